@@ -1,0 +1,15 @@
+# cmake -DSPV=in.spv -DOUT=out.cpp -DNAME=shader_name -P embed_spirv.cmake
+# Writes the SPIR-V module as a uint32_t array (little-endian words) for the shader registry.
+file(READ "${SPV}" hex HEX)
+string(LENGTH "${hex}" nchars)
+math(EXPR rem "${nchars} % 8")
+if(NOT rem EQUAL 0 OR nchars EQUAL 0)
+  message(FATAL_ERROR "embed_spirv: ${SPV} is not a whole number of 32-bit words")
+endif()
+math(EXPR nwords "${nchars} / 8")
+set(b "([0-9a-f][0-9a-f])")
+string(REGEX REPLACE "${b}${b}${b}${b}" "0x\\4\\3\\2\\1u," words "${hex}")
+string(REGEX REPLACE "(([^,]*,){8})" "\\1\n  " words "${words}")
+file(WRITE "${OUT}.tmp" "// Generated from ${SPV}; do not edit.\n#include <cstddef>\n#include <cstdint>\nnamespace esam::shaders {\nextern const uint32_t ${NAME}_spv[] = {\n  ${words}\n};\nextern const size_t ${NAME}_spv_words = ${nwords};\n}\n")
+file(COPY_FILE "${OUT}.tmp" "${OUT}" ONLY_IF_DIFFERENT)
+file(REMOVE "${OUT}.tmp")

@@ -1,0 +1,1 @@
+int esam_baseline_placeholder = 0;

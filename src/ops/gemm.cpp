@@ -1,0 +1,68 @@
+// Dense GEMM op: argument checks, variant choice (RGBA32F texel path when aligned) and dispatch.
+#include "esam/ops/gemm.h"
+
+#include "esam/error.h"
+#include "esam/gpu/context.h"
+
+namespace esam::ops {
+
+using gpu::DType;
+using gpu::Tensor;
+
+namespace {
+struct GemmPush {
+  uint32_t M, N, K, lda, ldb, ldc, a_off, b_off, c_off, bias_off, sa, sb, sc;
+};
+constexpr uint32_t kLanes = 16;  // lanes per workgroup, each 4 columns of C
+constexpr uint32_t kRows = 16;   // rows of C per invocation
+
+void check_extent(const Tensor& t, uint64_t last, const char* name) {
+  require(t.dtype == DType::f32, "gemm", std::string(name) + " must be f32, got " + t.describe());
+  require(last <= uint64_t(t.numel()), "gemm",
+          std::string(name) + " " + t.describe() + " is too small for the requested GEMM (needs " + std::to_string(last) +
+              " elements)");
+}
+}  // namespace
+
+void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C,
+                  GemmArgs g) {
+  if (g.lda == 0) g.lda = g.K;
+  if (g.ldb == 0) g.ldb = g.K;
+  if (g.ldc == 0) g.ldc = g.N;
+  if (g.M == 0 || g.N == 0 || g.batch == 0) return;
+  require(g.lda >= g.K && g.ldb >= g.K && g.ldc >= g.N, "gemm", "row strides must cover a row");
+  const uint64_t nb = g.batch - 1;
+  if (g.K > 0) {
+    check_extent(A, g.a_off + nb * g.sa + uint64_t(g.M - 1) * g.lda + g.K, "A");
+    check_extent(B, g.b_off + nb * g.sb + uint64_t(g.N - 1) * g.ldb + g.K, "B");
+  }
+  check_extent(C, g.c_off + nb * g.sc + uint64_t(g.M - 1) * g.ldc + g.N, "C");
+  if (bias) check_extent(*bias, g.bias_off + uint64_t(g.N), "bias");
+
+  const bool vec4 = g.K % 4 == 0 && g.lda % 4 == 0 && g.ldb % 4 == 0 && g.a_off % 4 == 0 && g.b_off % 4 == 0 &&
+                    g.sa % 4 == 0 && g.sb % 4 == 0;
+  auto& ctx = rec.context();
+  auto& p = ctx.pipeline("gemm", {{0, kLanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u}, {4, vec4 ? 1u : 0u}});
+  const GemmPush push{g.M, g.N, g.K, g.lda, g.ldb, g.ldc, g.a_off, g.b_off, g.c_off, g.bias_off, g.sa, g.sb, g.sc};
+  const uint32_t comps = vec4 ? 4 : 1;
+  const Tensor& bias_t = bias ? *bias : A;
+  // K == 0: the product is empty and C = epilogue(bias); the kernel's loops simply do not run.
+  rec.dispatch(p, {gpu::in(A, comps), gpu::in(B, comps), gpu::in(bias_t), gpu::out(C)}, push,
+               (g.N + 4 * kLanes - 1) / (4 * kLanes), (g.M + kRows - 1) / kRows, g.batch, "gemm");
+}
+
+void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C, Epilogue epilogue) {
+  require(A.shape.size() == 2 && B.shape.size() == 2 && C.shape.size() == 2, "gemm",
+          "expects 2-D A, B, C, got " + A.describe() + ", " + B.describe() + ", " + C.describe());
+  require(A.shape[1] == B.shape[1] && C.shape[0] == A.shape[0] && C.shape[1] == B.shape[0], "gemm",
+          "shape mismatch: A " + A.describe() + " · B " + B.describe() + "ᵀ -> C " + C.describe());
+  require(!bias || bias->numel() == B.shape[0], "gemm", "bias must have N = " + std::to_string(B.shape[0]) + " elements");
+  GemmArgs g;
+  g.M = uint32_t(A.shape[0]);
+  g.N = uint32_t(B.shape[0]);
+  g.K = uint32_t(A.shape[1]);
+  g.epilogue = epilogue;
+  gemm_strided(rec, A, B, bias, C, g);
+}
+
+}  // namespace esam::ops

@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+
+# Kernel and runtime tests: every op against a CPU reference (tests/ref), under the validation layer.
+file(GLOB ESAM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/ref/*.cpp)
+add_executable(esam_tests ${ESAM_TEST_SOURCES})
+target_include_directories(esam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(esam_tests PRIVATE esam_core GTest::gtest nlohmann_json::nlohmann_json)
+set_target_properties(esam_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+
+set(ESAM_TEST_ENV "ESAM_VALIDATION=1" "VK_DRIVER_FILES=$ENV{VK_DRIVER_FILES}")
+# Default lavapipe subgroup size (8), and 4 / 16 to catch subgroup-size assumptions in the kernels.
+add_test(NAME kernels COMMAND esam_tests)
+add_test(NAME kernels_subgroup4 COMMAND esam_tests --gtest_filter=Kernel*)
+add_test(NAME kernels_subgroup16 COMMAND esam_tests --gtest_filter=Kernel*)
+add_test(NAME kernels_no_push_descriptors COMMAND esam_tests --gtest_filter=Kernel*:Runtime*)
+set_tests_properties(kernels PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}")
+set_tests_properties(kernels_subgroup4 PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};LP_NATIVE_VECTOR_WIDTH=128")
+set_tests_properties(kernels_subgroup16 PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};LP_NATIVE_VECTOR_WIDTH=512")
+set_tests_properties(kernels_no_push_descriptors PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_NO_PUSH_DESCRIPTORS=1")
+
+# The CLI: `esam info` and a short benchmark must run and print valid output.
+add_test(NAME cli_info COMMAND esam info --json)
+add_test(NAME cli_bench_smoke COMMAND esam bench all --quick)
+set_tests_properties(cli_info cli_bench_smoke PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}")

@@ -1,0 +1,79 @@
+// GEMM kernel vs the naive reference: odd sizes, both texel paths, every epilogue, batched/strided.
+#include "esam/error.h"
+#include "esam/ops/gemm.h"
+#include "harness.h"
+#include "ref/gemm_ref.h"
+
+using namespace esam;
+using gpu::DType;
+
+namespace {
+
+void run_gemm(uint32_t M, uint32_t N, uint32_t K, ops::Epilogue epi, bool with_bias, uint32_t seed) {
+  auto a = test::random_floats(size_t(M) * K, seed);
+  auto b = test::random_floats(size_t(N) * K, seed + 1);
+  auto bias = test::random_floats(N, seed + 2);
+  auto A = test::upload(DType::f32, {M, K}, a);
+  auto B = test::upload(DType::f32, {N, K}, b);
+  auto Bias = test::upload(DType::f32, {N}, bias);
+  auto C = test::arena().tensor(DType::f32, {M, N});
+  gpu::Recorder rec(test::ctx());
+  ops::gemm(rec, A, B, with_bias ? &Bias : nullptr, C, epi);
+  rec.run();
+  auto want = ref::gemm(a, b, with_bias ? &bias : nullptr, M, N, K, uint32_t(epi));
+  test::expect_close(test::download<float>(C), want, 1e-6,
+                     "M=" + std::to_string(M) + " N=" + std::to_string(N) + " K=" + std::to_string(K));
+}
+
+}  // namespace
+
+TEST(KernelGemm, OddSizesBothPaths) {
+  const uint32_t sizes[][3] = {{1, 1, 1},   {1, 1, 4},    {3, 5, 7},   {17, 13, 8},  {31, 67, 99},
+                               {64, 64, 64}, {61, 131, 36}, {257, 5, 12}, {2, 300, 13}, {33, 1, 0}};
+  uint32_t seed = 1;
+  for (auto& s : sizes) run_gemm(s[0], s[1], s[2], ops::Epilogue::none, true, seed += 3);
+}
+
+TEST(KernelGemm, EpiloguesWithAndWithoutBias) {
+  for (auto epi : {ops::Epilogue::none, ops::Epilogue::relu, ops::Epilogue::gelu}) {
+    run_gemm(37, 29, 20, epi, true, 100 + uint32_t(epi));
+    run_gemm(37, 29, 21, epi, false, 200 + uint32_t(epi));
+  }
+}
+
+TEST(KernelGemm, EmptyOutputIsANoOp) {
+  run_gemm(0, 7, 8, ops::Epilogue::none, true, 5);
+  run_gemm(7, 0, 8, ops::Epilogue::none, true, 6);
+}
+
+TEST(KernelGemm, BatchedStrided) {
+  // Three batches of 19x23x(K=12 of a row stride 16), A and B with batch strides, C dense per batch.
+  const uint32_t M = 19, N = 23, K = 12, lda = 16, ldb = 16, batch = 3;
+  const uint32_t sa = M * lda + 4, sb = N * ldb;
+  auto a = test::random_floats(size_t(batch) * sa, 7);
+  auto b = test::random_floats(size_t(batch) * sb, 8);
+  auto A = test::upload(DType::f32, {int64_t(a.size())}, a);
+  auto B = test::upload(DType::f32, {int64_t(b.size())}, b);
+  auto C = test::arena().tensor(DType::f32, {batch, M, N});
+  gpu::Recorder rec(test::ctx());
+  ops::GemmArgs g;
+  g.M = M, g.N = N, g.K = K, g.lda = lda, g.ldb = ldb, g.batch = batch, g.sa = sa, g.sb = sb, g.sc = M * N;
+  g.epilogue = ops::Epilogue::relu;
+  ops::gemm_strided(rec, A, B, nullptr, C, g);
+  rec.run();
+  auto want = ref::gemm(a, b, nullptr, M, N, K, 1, batch, lda, ldb, sa, sb);
+  test::expect_close(test::download<float>(C), want);
+}
+
+TEST(KernelGemm, ShapeMismatchIsAClearError) {
+  auto A = test::arena().tensor(DType::f32, {4, 8});
+  auto B = test::arena().tensor(DType::f32, {5, 7});
+  auto C = test::arena().tensor(DType::f32, {4, 5});
+  gpu::Recorder rec(test::ctx());
+  try {
+    ops::gemm(rec, A, B, nullptr, C);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shape mismatch"), std::string::npos) << e.what();
+  }
+}

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs the Debian packages ESAM-VK needs to build, test and benchmark — only those missing.
+# Usage: tools/install-deps.sh            (build + test set)
+#        ESAM_DEPS_EXTRA="pkg ..." tools/install-deps.sh   (add packages)
+set -euo pipefail
+
+PACKAGES=(
+  cmake g++ make pkg-config
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
+  glslang-tools glslc spirv-tools
+  libeigen3-dev libglm-dev
+  libgtest-dev
+  nlohmann-json3-dev
+)
+# shellcheck disable=SC2206
+PACKAGES+=( ${ESAM_DEPS_EXTRA:-} )
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+echo "install-deps: missing: ${missing[*]}"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: error: not root; install them with:" >&2
+  echo "  sudo apt-get update && sudo apt-get install -y --no-install-recommends ${missing[*]}" >&2
+  exit 1
+fi
+echo "install-deps: apt-get update"
+apt-get update -qq
+echo "install-deps: apt-get install ${missing[*]}"
+DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"
