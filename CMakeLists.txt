@@ -14,6 +14,7 @@ find_package(Vulkan REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
 include(cmake/Shaders.cmake)
 
 # The library: runtime (src/gpu), kernels (src/ops) and the embedded SPIR-V of shaders/.
@@ -39,7 +40,7 @@ endif()
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})
 target_include_directories(esam PRIVATE host)
-target_link_libraries(esam PRIVATE esam_core esam_baseline nlohmann_json::nlohmann_json)
+target_link_libraries(esam PRIVATE esam_core esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
 set_target_properties(esam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 
 if(ESAM_BUILD_TESTS)

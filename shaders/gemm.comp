@@ -46,8 +46,14 @@ void main() {
       vec4 b0 = texelFetch(B, brow[0] + k), b1 = texelFetch(B, brow[1] + k);
       vec4 b2 = texelFetch(B, brow[2] + k), b3 = texelFetch(B, brow[3] + k);
       for (uint i = 0u; i < TM; ++i) {
+        // 16 independent FMAs: column j of the 4x4 block accumulates a · b_j.
         vec4 a = texelFetch(A, arow[i] + k);
-        acc[i] += vec4(dot(a, b0), dot(a, b1), dot(a, b2), dot(a, b3));
+        vec4 c = acc[i];
+        c = fma(vec4(a.x), vec4(b0.x, b1.x, b2.x, b3.x), c);
+        c = fma(vec4(a.y), vec4(b0.y, b1.y, b2.y, b3.y), c);
+        c = fma(vec4(a.z), vec4(b0.z, b1.z, b2.z, b3.z), c);
+        c = fma(vec4(a.w), vec4(b0.w, b1.w, b2.w, b3.w), c);
+        acc[i] = c;
       }
     }
   } else {

@@ -7,7 +7,7 @@ target_include_directories(esam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJ
 target_link_libraries(esam_tests PRIVATE esam_core GTest::gtest nlohmann_json::nlohmann_json)
 set_target_properties(esam_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 
-set(ESAM_TEST_ENV "ESAM_VALIDATION=1" "VK_DRIVER_FILES=$ENV{VK_DRIVER_FILES}")
+set(ESAM_TEST_ENV "ESAM_VALIDATION=1")
 # Default lavapipe subgroup size (8), and 4 / 16 to catch subgroup-size assumptions in the kernels.
 add_test(NAME kernels COMMAND esam_tests)
 add_test(NAME kernels_subgroup4 COMMAND esam_tests --gtest_filter=Kernel*)

@@ -10,7 +10,7 @@ PACKAGES=(
   glslang-tools glslc spirv-tools
   libeigen3-dev libglm-dev
   libgtest-dev
-  nlohmann-json3-dev
+  nlohmann-json3-dev libcli11-dev
 )
 # shellcheck disable=SC2206
 PACKAGES+=( ${ESAM_DEPS_EXTRA:-} )

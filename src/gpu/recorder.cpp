@@ -75,15 +75,25 @@ void Recorder::begin_if_needed() {
 
 static bool overlaps(VkBuffer b, VkDeviceSize lo, VkDeviceSize hi, const std::vector<Recorder::Range>& v);
 
-void Recorder::track(const Tensor& t, Access a) {
-  const VkBuffer b = t.view.buffer();
-  const VkDeviceSize lo = t.view.offset, hi = t.view.offset + std::max<VkDeviceSize>(t.view.size, 1);
-  const bool reads = a != Access::write, writes = a != Access::read;
-  bool hazard = (reads && overlaps(b, lo, hi, pending_writes_)) ||
-                (writes && (overlaps(b, lo, hi, pending_writes_) || overlaps(b, lo, hi, pending_reads_)));
+void Recorder::track(std::initializer_list<Arg> args) {
+  // Decide on one barrier for the whole command first, then record its ranges: a barrier emitted in the
+  // middle would forget the ranges of the command's own earlier arguments.
+  auto range = [](const Tensor& t) {
+    return Range{t.view.buffer(), t.view.offset, t.view.offset + std::max<VkDeviceSize>(t.view.size, 1)};
+  };
+  bool hazard = false;
+  for (const Arg& a : args) {
+    const Range r = range(*a.tensor);
+    const bool reads = a.access != Access::write, writes = a.access != Access::read;
+    hazard = hazard || (reads && overlaps(r.buffer, r.begin, r.end, pending_writes_)) ||
+             (writes && (overlaps(r.buffer, r.begin, r.end, pending_writes_) ||
+                         overlaps(r.buffer, r.begin, r.end, pending_reads_)));
+  }
   if (hazard) barrier();
-  if (reads) pending_reads_.push_back({b, lo, hi});
-  if (writes) pending_writes_.push_back({b, lo, hi});
+  for (const Arg& a : args) {
+    if (a.access != Access::write) pending_reads_.push_back(range(*a.tensor));
+    if (a.access != Access::read) pending_writes_.push_back(range(*a.tensor));
+  }
 }
 
 static bool overlaps(VkBuffer b, VkDeviceSize lo, VkDeviceSize hi, const std::vector<Recorder::Range>& v) {
@@ -177,7 +187,7 @@ void Recorder::dispatch(Pipeline& p, std::initializer_list<Arg> args, const void
     }
     ++i;
   }
-  for (const Arg& a : args) track(*a.tensor, a.access);
+  track(args);
 
   timestamp_begin(label);
   if (ctx_.vkCmdBeginDebugUtilsLabelEXT) {
@@ -238,8 +248,7 @@ void Recorder::copy(const Tensor& src, const Tensor& dst) {
   require(src.bytes() == dst.bytes(), "Recorder::copy", src.describe() + " and " + dst.describe() + " differ in size");
   if (src.bytes() == 0) return;
   begin_if_needed();
-  track(src, Access::read);
-  track(dst, Access::write);
+  track({in(src), out(dst)});
   VkBufferCopy c{src.view.offset, dst.view.offset, src.bytes()};
   vkCmdCopyBuffer(cb_, src.view.buffer(), dst.view.buffer(), 1, &c);
   stats_.transfers++;
@@ -249,7 +258,7 @@ void Recorder::fill(const Tensor& dst, uint32_t value) {
   require(dst.bytes() % 4 == 0, "Recorder::fill", dst.describe() + " is not a whole number of 32-bit words");
   if (dst.bytes() == 0) return;
   begin_if_needed();
-  track(dst, Access::write);
+  track({out(dst)});
   vkCmdFillBuffer(cb_, dst.view.buffer(), dst.view.offset, dst.bytes(), value);
   stats_.transfers++;
 }

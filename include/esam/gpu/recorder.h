@@ -86,7 +86,7 @@ class Recorder {
 
  private:
   void begin_if_needed();
-  void track(const Tensor& t, Access a);
+  void track(std::initializer_list<Arg> args);
   void barrier();
   void timestamp_begin(const std::string& label);
   void timestamp_end();

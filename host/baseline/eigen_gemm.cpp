@@ -1,1 +1,0 @@
-int esam_baseline_placeholder = 0;

@@ -1,0 +1,21 @@
+#pragma once
+// The benchmark cases of `esam bench`; each prints a table and returns its figures as JSON.
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "esam/gpu/context.h"
+#include "esam/gpu/recorder.h"
+
+#define EIGEN_WORLD_VERSION_FOR_BENCH 3
+
+namespace esam::cli {
+
+nlohmann::json bench_gemm(gpu::Context& ctx, const BenchOptions& o);
+nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o);
+nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o);
+nlohmann::json bench_sort(gpu::Context& ctx, const BenchOptions& o);
+
+// Best GPU time (µs) of one dispatch labelled `label` among the recorder's last timings.
+double best_gpu_us(const gpu::Recorder& rec, const std::string& label);
+
+}  // namespace esam::cli

@@ -1,0 +1,47 @@
+// esam bench: kernel throughput on the selected device, each figure beside a CPU baseline measured in the
+// same run (Eigen SGEMM with 2 threads, memcpy, std::stable_sort), with the device named.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "baseline/cpu_baseline.h"
+#include "cli/bench_cases.h"
+#include "cli/commands.h"
+#include "esam/error.h"
+
+namespace esam::cli {
+
+int run_bench(const BenchOptions& o) {
+  std::vector<std::string> what = o.what;
+  if (what.empty() || std::find(what.begin(), what.end(), "all") != what.end()) what = {"gemm", "copy", "dispatch", "sort"};
+  gpu::ContextOptions co = gpu::ContextOptions::from_env();
+  gpu::Context ctx(co);
+  const auto& c = ctx.caps();
+  nlohmann::json out = {{"device", c.name},
+                        {"device_type", c.type},
+                        {"driver", c.driver_name + " " + c.driver_info},
+                        {"cpu_baseline", std::string("Eigen ") + std::to_string(EIGEN_WORLD_VERSION_FOR_BENCH) + " (" +
+                                             baseline::eigen_simd() + "), 2 threads; memcpy; std::stable_sort"},
+                        {"quick", o.quick}};
+  std::printf("device: %s (%s), %s %s\n", c.name.c_str(), c.type.c_str(), c.driver_name.c_str(), c.driver_info.c_str());
+  if (o.quick) std::printf("(--quick: small sizes, a smoke test; the figures are not measurements)\n");
+  for (const auto& w : what) {
+    if (w == "gemm") out["gemm"] = bench_gemm(ctx, o);
+    if (w == "copy") out["copy"] = bench_copy(ctx, o);
+    if (w == "dispatch") out["dispatch"] = bench_dispatch(ctx, o);
+    if (w == "sort") out["sort"] = bench_sort(ctx, o);
+  }
+  if (!o.json_path.empty()) {
+    std::ofstream f(o.json_path);
+    if (!f) fail("bench", "cannot write " + o.json_path);
+    f << out.dump(2) << "\n";
+    std::printf("wrote %s\n", o.json_path.c_str());
+  }
+  return 0;
+}
+
+}  // namespace esam::cli
