@@ -22,3 +22,7 @@ set_tests_properties(kernels_no_push_descriptors PROPERTIES ENVIRONMENT "${ESAM_
 add_test(NAME cli_info COMMAND esam info --json)
 add_test(NAME cli_bench_smoke COMMAND esam bench all --quick)
 set_tests_properties(cli_info cli_bench_smoke PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}")
+# ESAM_PROFILE=1 prints the per-label table at exit.
+add_test(NAME cli_profile COMMAND esam bench dispatch --quick)
+set_tests_properties(cli_profile PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_PROFILE=1"
+                     PASS_REGULAR_EXPRESSION "esam profile \\(GPU time per dispatch label\\).*noop")

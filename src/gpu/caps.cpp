@@ -15,9 +15,9 @@ namespace esam::gpu {
 
 static bool has_layer(const char* name) {
   uint32_t n = 0;
-  vkEnumerateInstanceLayerProperties(&n, nullptr);
+  ESAM_VK_CHECK(vkEnumerateInstanceLayerProperties(&n, nullptr));
   std::vector<VkLayerProperties> layers(n);
-  vkEnumerateInstanceLayerProperties(&n, layers.data());
+  ESAM_VK_CHECK(vkEnumerateInstanceLayerProperties(&n, layers.data()));
   for (auto& l : layers)
     if (std::strcmp(l.layerName, name) == 0) return true;
   return false;
@@ -25,9 +25,9 @@ static bool has_layer(const char* name) {
 
 static bool has_instance_extension(const char* name) {
   uint32_t n = 0;
-  vkEnumerateInstanceExtensionProperties(nullptr, &n, nullptr);
+  ESAM_VK_CHECK(vkEnumerateInstanceExtensionProperties(nullptr, &n, nullptr));
   std::vector<VkExtensionProperties> ext(n);
-  vkEnumerateInstanceExtensionProperties(nullptr, &n, ext.data());
+  ESAM_VK_CHECK(vkEnumerateInstanceExtensionProperties(nullptr, &n, ext.data()));
   for (auto& e : ext)
     if (std::strcmp(e.extensionName, name) == 0) return true;
   return false;
@@ -78,9 +78,9 @@ DeviceCaps query_caps(VkPhysicalDevice pd, uint32_t index) {
   DeviceCaps c;
   c.index = index;
   uint32_t n = 0;
-  vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr);
+  ESAM_VK_CHECK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, nullptr));
   std::vector<VkExtensionProperties> ext(n);
-  vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, ext.data());
+  ESAM_VK_CHECK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, ext.data()));
   for (auto& e : ext) c.extensions.emplace_back(e.extensionName);
   auto has = [&](const char* name) { return std::find(c.extensions.begin(), c.extensions.end(), name) != c.extensions.end(); };
 
@@ -190,12 +190,17 @@ DeviceCaps query_caps(VkPhysicalDevice pd, uint32_t index) {
 
 std::vector<DeviceCaps> enumerate_devices() {
   InstanceSetup s = create_instance(false);
-  uint32_t n = 0;
-  vkEnumeratePhysicalDevices(s.instance, &n, nullptr);
-  std::vector<VkPhysicalDevice> pds(n);
-  vkEnumeratePhysicalDevices(s.instance, &n, pds.data());
   std::vector<DeviceCaps> out;
-  for (uint32_t i = 0; i < n; ++i) out.push_back(query_caps(pds[i], i));
+  try {
+    uint32_t n = 0;
+    ESAM_VK_CHECK(vkEnumeratePhysicalDevices(s.instance, &n, nullptr));
+    std::vector<VkPhysicalDevice> pds(n);
+    ESAM_VK_CHECK(vkEnumeratePhysicalDevices(s.instance, &n, pds.data()));
+    for (uint32_t i = 0; i < n; ++i) out.push_back(query_caps(pds[i], i));
+  } catch (...) {
+    vkDestroyInstance(s.instance, nullptr);
+    throw;
+  }
   vkDestroyInstance(s.instance, nullptr);
   return out;
 }

@@ -1,6 +1,8 @@
 // Dense GEMM op: argument checks, variant choice (RGBA32F texel path when aligned) and dispatch.
 #include "esam/ops/gemm.h"
 
+#include <cstdlib>
+
 #include "esam/error.h"
 #include "esam/gpu/context.h"
 
@@ -13,8 +15,15 @@ namespace {
 struct GemmPush {
   uint32_t M, N, K, lda, ldb, ldc, a_off, b_off, c_off, bias_off, sa, sb, sc;
 };
-constexpr uint32_t kLanes = 16;  // lanes per workgroup, each 4 columns of C
-constexpr uint32_t kRows = 16;   // rows of C per invocation
+// Register blocking, tuned on lavapipe (see README, Performance): lanes per workgroup, rows of C per
+// invocation, groups of 4 columns per invocation.
+uint32_t tune(const char* name, uint32_t dflt) {
+  const char* v = std::getenv(name);  // developer override for tuning sweeps
+  return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
+}
+const uint32_t kLanes = tune("ESAM_GEMM_LANES", 16);
+const uint32_t kRows = tune("ESAM_GEMM_ROWS", 16);
+const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 1);
 
 void check_extent(const Tensor& t, uint64_t last, const char* name) {
   require(t.dtype == DType::f32, "gemm", std::string(name) + " must be f32, got " + t.describe());
@@ -42,13 +51,13 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   const bool vec4 = g.K % 4 == 0 && g.lda % 4 == 0 && g.ldb % 4 == 0 && g.a_off % 4 == 0 && g.b_off % 4 == 0 &&
                     g.sa % 4 == 0 && g.sb % 4 == 0;
   auto& ctx = rec.context();
-  auto& p = ctx.pipeline("gemm", {{0, kLanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u}, {4, vec4 ? 1u : 0u}});
+  auto& p = ctx.pipeline("gemm", {{0, kLanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u}, {4, vec4 ? 1u : 0u}, {5, kCol4}});
   const GemmPush push{g.M, g.N, g.K, g.lda, g.ldb, g.ldc, g.a_off, g.b_off, g.c_off, g.bias_off, g.sa, g.sb, g.sc};
   const uint32_t comps = vec4 ? 4 : 1;
   const Tensor& bias_t = bias ? *bias : A;
   // K == 0: the product is empty and C = epilogue(bias); the kernel's loops simply do not run.
   rec.dispatch(p, {gpu::in(A, comps), gpu::in(B, comps), gpu::in(bias_t), gpu::out(C)}, push,
-               (g.N + 4 * kLanes - 1) / (4 * kLanes), (g.M + kRows - 1) / kRows, g.batch, "gemm");
+               (g.N + 4 * kCol4 * kLanes - 1) / (4 * kCol4 * kLanes), (g.M + kRows - 1) / kRows, g.batch, "gemm");
 }
 
 void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C, Epilogue epilogue) {
