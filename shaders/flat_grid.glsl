@@ -1,5 +1,7 @@
 // Flat invocation index for 1-D problems dispatched as a 2-D grid: one dispatch dimension holds at most
 // 65535 workgroups, so the host spreads the groups over x and y (see src/ops/flat_grid.h).
+// Include it after `layout(local_size_x_id = 0) in;`: before that declaration glslang folds
+// gl_WorkGroupSize to its default (1, 1, 1) and the index silently ignores the real workgroup size.
 #ifndef ESAM_FLAT_GRID_GLSL
 #define ESAM_FLAT_GRID_GLSL
 

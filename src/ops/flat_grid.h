@@ -24,7 +24,8 @@ inline uint64_t ceil_div(uint64_t a, uint64_t b) { return (a + b - 1) / b; }
 
 // Index math in the shaders is 32-bit; the flat element index must stay below 2^31 so that "+4" never wraps.
 inline void require_u32_elements(uint64_t n, const char* where, const std::string& what) {
-  require(n < (uint64_t(1) << 31), where, what + " has " + std::to_string(n) + " elements; the kernels index with 32 bits (< 2^31)");
+  require(n < (uint64_t(1) << 31), where,
+          what + " has " + std::to_string(n) + " elements; the kernels index with 32 bits (< 2^31)");
 }
 
 }  // namespace esam::ops::detail

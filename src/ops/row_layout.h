@@ -1,0 +1,34 @@
+#pragma once
+// Lane layout of the row kernels (shaders/rows.glsl): LANES cooperating invocations per row (a power of
+// two up to the workgroup size), WG / LANES rows per workgroup, on a 2-D grid.
+// More lanes only pay when rows alone cannot fill the device: each extra lane level costs a barrier per
+// reduction, and on a CPU driver (lavapipe) barriers and shared memory are expensive while one lane per
+// row is fully vectorised. So rows go first, and a row is split only until rows * LANES reaches a
+// device-dependent parallelism target, never below kMinUnitsPerLane units (elements or RGBA texels) per lane.
+#include <cstdint>
+
+#include "esam/gpu/caps.h"
+#include "ops/flat_grid.h"
+
+namespace esam::ops::detail {
+
+constexpr uint32_t kRowWorkgroup = 64;  // <= ESAM_ROWS_MAX_WG of shaders/rows.glsl
+static_assert(kRowWorkgroup <= 256 && (kRowWorkgroup & (kRowWorkgroup - 1)) == 0);
+constexpr uint64_t kMinUnitsPerLane = 8;
+constexpr uint64_t kCpuParallelism = 8 * kRowWorkgroup;  // a few workgroups per worker thread
+constexpr uint64_t kGpuParallelism = 1u << 16;           // enough invocations to hide memory latency
+
+struct RowLayout {
+  uint32_t lanes = 1;
+  Grid grid;
+};
+
+inline RowLayout row_layout(const gpu::DeviceCaps& caps, uint64_t rows, uint64_t units, const char* where) {
+  const uint64_t target = caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU ? kCpuParallelism : kGpuParallelism;
+  RowLayout l;
+  while (l.lanes < kRowWorkgroup && rows * l.lanes < target && units >= 2 * l.lanes * kMinUnitsPerLane) l.lanes *= 2;
+  l.grid = flat_grid(ceil_div(rows, kRowWorkgroup / l.lanes), where);
+  return l;
+}
+
+}  // namespace esam::ops::detail
