@@ -22,8 +22,8 @@ uint32_t tune(const char* name, uint32_t dflt) {
   return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
 }
 const uint32_t kLanes = tune("ESAM_GEMM_LANES", 16);
-const uint32_t kRows = tune("ESAM_GEMM_ROWS", 16);
-const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 1);
+const uint32_t kRows = tune("ESAM_GEMM_ROWS", 32);
+const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 2);
 
 void check_extent(const Tensor& t, uint64_t last, const char* name) {
   require(t.dtype == DType::f32, "gemm", std::string(name) + " must be f32, got " + t.describe());
