@@ -16,6 +16,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 include(cmake/Shaders.cmake)
+include(cmake/OpenCVModules.cmake)
 
 # The library: runtime (src/gpu), kernels (src/ops) and the embedded SPIR-V of shaders/.
 file(GLOB_RECURSE ESAM_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
@@ -36,11 +37,17 @@ if(ESAM_NATIVE_BASELINE)
   target_compile_options(esam_baseline PRIVATE -march=native)
 endif()
 
+# Host-side I/O: RGB-D frames, trajectories (OpenCV imgcodecs for PNG/JPEG).
+file(GLOB ESAM_IO_SOURCES CONFIGURE_DEPENDS host/io/*.cpp)
+add_library(esam_io STATIC ${ESAM_IO_SOURCES})
+target_include_directories(esam_io PUBLIC host)
+target_link_libraries(esam_io PUBLIC esam_core esam_opencv)
+
 # The command-line tool, built at build/esam.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})
 target_include_directories(esam PRIVATE host)
-target_link_libraries(esam PRIVATE esam_core esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(esam PRIVATE esam_core esam_io esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
 set_target_properties(esam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 
 if(ESAM_BUILD_TESTS)

@@ -1,0 +1,94 @@
+#include "io/rgbd.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "esam/error.h"
+
+namespace esam::io {
+
+std::vector<Pose> read_trajectory_log(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) fail(path, "cannot open trajectory file");
+  std::vector<Pose> poses;
+  std::string header;
+  while (std::getline(f, header)) {
+    if (header.find_first_not_of(" \t\r") == std::string::npos) continue;
+    Pose p;
+    for (int r = 0; r < 4; ++r) {
+      std::string line;
+      if (!std::getline(f, line)) fail(path, "truncated matrix of frame " + std::to_string(poses.size()));
+      std::istringstream ls(line);
+      for (int c = 0; c < 4; ++c)
+        if (!(ls >> p[size_t(r * 4 + c)]))
+          fail(path, "bad number in row " + std::to_string(r) + " of frame " + std::to_string(poses.size()));
+    }
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+PointCloud backproject(const uint16_t* depth, const uint8_t* rgb, int width, int height, const Intrinsics& K,
+                       const Pose& T, double depth_scale) {
+  PointCloud pc;
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      const uint16_t d = depth[size_t(v) * width + u];
+      if (d == 0) continue;
+      const double z = d * depth_scale, x = (u - K.cx) / K.fx * z, y = (v - K.cy) / K.fy * z;
+      for (int r = 0; r < 3; ++r) pc.xyz.push_back(float(T[r * 4] * x + T[r * 4 + 1] * y + T[r * 4 + 2] * z + T[r * 4 + 3]));
+      for (int c = 0; c < 3; ++c) pc.rgb.push_back(rgb ? float(rgb[(size_t(v) * width + u) * 3 + c]) : 0.f);
+    }
+  return pc;
+}
+
+PointCloud sample_points(const PointCloud& cloud, size_t n, uint64_t seed) {
+  const size_t m = cloud.size();
+  if (m == 0) fail("sample_points", "the frame has no valid depth pixels");
+  std::mt19937_64 rng(seed);
+  std::vector<size_t> pick(n);
+  if (m >= n) {
+    std::vector<size_t> all(m);
+    std::iota(all.begin(), all.end(), 0);
+    for (size_t i = 0; i < n; ++i) std::swap(all[i], all[i + rng() % (m - i)]);  // partial Fisher–Yates
+    std::copy(all.begin(), all.begin() + long(n), pick.begin());
+  } else {
+    for (auto& p : pick) p = rng() % m;
+  }
+  PointCloud out;
+  for (size_t i : pick) {
+    out.xyz.insert(out.xyz.end(), cloud.xyz.begin() + long(3 * i), cloud.xyz.begin() + long(3 * i + 3));
+    out.rgb.insert(out.rgb.end(), cloud.rgb.begin() + long(3 * i), cloud.rgb.begin() + long(3 * i + 3));
+  }
+  return out;
+}
+
+PointCloud load_redwood_frame(const std::string& dir, size_t index, const Intrinsics& K) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%05zu", index);
+  const std::string dpath = dir + "/depth/" + name + ".png", cpath = dir + "/color/" + name + ".jpg";
+  auto poses = read_trajectory_log(dir + "/trajectory.log");
+  if (index >= poses.size()) fail(dir + "/trajectory.log", "has no pose for frame " + std::to_string(index));
+  cv::Mat depth = cv::imread(dpath, cv::IMREAD_UNCHANGED);
+  if (depth.empty()) fail(dpath, "cannot read the depth image");
+  if (depth.type() != CV_16UC1) fail(dpath, "depth must be a 16-bit single-channel PNG");
+  cv::Mat bgr = cv::imread(cpath, cv::IMREAD_COLOR), rgb;
+  if (bgr.empty()) fail(cpath, "cannot read the colour image");
+  if (bgr.size() != depth.size())
+    fail(cpath, "colour is " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " but depth is " +
+                    std::to_string(depth.cols) + "x" + std::to_string(depth.rows));
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  for (double v : poses[index])
+    if (!std::isfinite(v)) fail(dir + "/trajectory.log", "non-finite pose for frame " + std::to_string(index));
+  return backproject(depth.ptr<uint16_t>(), rgb.ptr<uint8_t>(), depth.cols, depth.rows, K, poses[index], 1e-3);
+}
+
+}  // namespace esam::io
