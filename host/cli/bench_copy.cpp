@@ -57,10 +57,12 @@ nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o) {
     for (int i = 0; i < n; ++i) rec.dispatch(p, {gpu::inout(t)}, 1, 1, 1, "noop");
     rec.run();
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / n);
-    t0 = std::chrono::steady_clock::now();
-    rec.dispatch(p, {gpu::inout(t)}, 1, 1, 1, "noop");
-    rec.run();
-    best_submit = std::min(best_submit, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    for (int i = 0; i < 20; ++i) {  // the first also resets the long command buffer above
+      t0 = std::chrono::steady_clock::now();
+      rec.dispatch(p, {gpu::inout(t)}, 1, 1, 1, "noop");
+      rec.run();
+      best_submit = std::min(best_submit, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
   }
   std::printf("\ndispatch: %.2f µs per dispatch (%d dependent dispatches in one batch, wall); "
               "%.1f µs to record, submit and wait for a one-dispatch batch\n",

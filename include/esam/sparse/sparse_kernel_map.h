@@ -1,0 +1,35 @@
+#pragma once
+// Kernel maps with MinkowskiEngine conventions (shared/spec/esam_inference.md §3.2): kernel index k has
+// the x axis fastest (i_x = k % K, i_y = k / K % K, i_z = k / K²); odd K offsets are centred,
+// (i - K/2) · dilation · s; the K = 2 stride-2 offsets are i · s (not centred). Tensor strides are
+// powers of two. Coordinates must be multiples of the tensor stride s.
+#include <cstdint>
+
+#include "esam/sparse/sparse_tensor.h"
+
+namespace esam::sparse {
+
+// Submanifold (stride-1) map at tensor stride s: output set = input set, neighbors[o, k] = row of
+// coords[o] + offset_k, or -1. K = 1 gives the identity map (no table). K odd in [1, 7].
+// The table is allocated in `arena`; only records (no submit).
+KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
+                          uint32_t K, uint32_t dilation = 1);
+
+// Stride-2, K = 2 down-sampling from tensor stride s to 2s.
+struct Downsampling {
+  gpu::Tensor coords;  // i32 [n_out, 4]: unique(floor(c / 2s) · 2s), ordered by first input voxel
+  uint32_t stride = 0; // 2s
+  KernelMap map;       // [n_out, 8]: output o gathers input o + i·s with k = i_x + 2 i_y + 4 i_z
+};
+// Outputs are allocated in `arena` for n_in rows and cut to n_out. Submits the recorder and waits (the
+// output count sizes the result).
+Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride);
+
+// Transposed stride-2, K = 2 map from the coarse set (stride 2s) onto the given fine set (stride s,
+// e.g. the encoder's skip coordinates): every fine p has one source q = floor(p / 2s) · 2s, so
+// neighbors[p, k] = row of q in coarse_coords for k from i = (p - q) / s, and -1 for the other 7 k
+// (also -1 everywhere when the coarse set lacks q). n_in = coarse rows, n_out = fine rows. Only records.
+KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coarse_coords,
+                       const gpu::Tensor& fine_coords, uint32_t fine_stride);
+
+}  // namespace esam::sparse

@@ -1,0 +1,118 @@
+// Kernel maps: hash of the input coordinates, then per (output, offset) lookups (submanifold), a
+// scatter from the input side after unique() of the parents (down-sampling), or one lookup per fine
+// voxel (up-sampling).
+#include "esam/sparse/sparse_kernel_map.h"
+
+#include <bit>
+
+#include "esam/error.h"
+#include "esam/sparse/sparse_hash.h"
+#include "ops/sparse_detail.h"
+
+namespace esam::sparse {
+
+using gpu::DType;
+using gpu::Tensor;
+
+namespace {
+
+struct CoarsenPush {
+  uint32_t n;
+  int32_t keep;
+};
+struct DownPush {
+  uint32_t n;
+  int32_t keep, log2s;
+};
+struct UpPush {
+  uint32_t n;
+  int32_t keep, log2s;
+  uint32_t mask;
+};
+
+void check_stride(uint32_t stride, const char* where) {
+  require(detail::is_pow2(stride) && stride <= (1u << 16), where,
+          "tensor stride must be a power of two up to 2^16, got " + std::to_string(stride));
+}
+
+}  // namespace
+
+KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride, uint32_t K,
+                          uint32_t dilation) {
+  const char* where = "submanifold_map";
+  const uint32_t n = detail::coord_rows(coords, where, "coords");
+  check_stride(stride, where);
+  require(K % 2 == 1 && K <= 7, where, "submanifold kernels have odd K in [1, 7], got " + std::to_string(K));
+  require(dilation >= 1 && dilation <= 64, where, "dilation must be in [1, 64], got " + std::to_string(dilation));
+  KernelMap m;
+  m.volume = K * K * K;
+  m.n_in = m.n_out = n;
+  if (K == 1) {
+    m.identity = true;
+    return m;
+  }
+  m.neighbors = arena.tensor(DType::i32, {int64_t(n), int64_t(m.volume)});
+  if (n == 0) return m;
+  const CoordHash h = hash_build(rec, coords);
+  detail::kernel_query(rec, h, coords, K, int32_t(dilation * stride), m.neighbors, nullptr, where);
+  return m;
+}
+
+Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride) {
+  const char* where = "downsample_map";
+  const uint32_t n = detail::coord_rows(coords, where, "coords");
+  check_stride(stride, where);
+  const int32_t keep = ~int32_t(2 * stride - 1);
+  const int32_t log2s = std::countr_zero(stride);
+  Downsampling d;
+  d.stride = 2 * stride;
+  d.map.volume = 8;
+  d.map.n_in = n;
+  Tensor out_coords = arena.tensor(DType::i32, {int64_t(n), 4});
+  Tensor neighbors = arena.tensor(DType::i32, {int64_t(n), 8});
+  if (n == 0) {
+    d.coords = out_coords;
+    d.map.neighbors = neighbors;
+    return d;
+  }
+  const Tensor parents = rec.scratch(DType::i32, {int64_t(n), 4});
+  detail::dispatch_1d(rec, "sparse_coarsen", {gpu::in(coords, 4), gpu::out(parents)}, CoarsenPush{n, keep}, n, where);
+  const Tensor parent = rec.scratch(DType::i32, {int64_t(n)});
+  const Tensor count = rec.scratch(DType::u32, {1});
+  detail::unique_coords(rec, parents, out_coords, parent, count, where);
+  rec.fill(neighbors, 0xFFFFFFFFu);
+  detail::dispatch_1d(rec, "sparse_down_map", {gpu::in(coords, 4), gpu::in(parent), gpu::out(neighbors)},
+                      DownPush{n, keep, log2s}, n, where);
+  rec.run();
+  const uint32_t n_out = detail::download_u32(rec.context(), count);
+  d.coords = detail::first_rows(out_coords, n_out);
+  d.map.n_out = n_out;
+  d.map.neighbors = detail::first_rows(neighbors, n_out);
+  return d;
+}
+
+KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coarse_coords, const Tensor& fine_coords,
+                       uint32_t fine_stride) {
+  const char* where = "upsample_map";
+  const uint32_t nc = detail::coord_rows(coarse_coords, where, "coarse_coords");
+  const uint32_t nf = detail::coord_rows(fine_coords, where, "fine_coords");
+  check_stride(fine_stride, where);
+  KernelMap m;
+  m.volume = 8;
+  m.n_in = nc;
+  m.n_out = nf;
+  m.neighbors = arena.tensor(DType::i32, {int64_t(nf), 8});
+  if (nf == 0) return m;
+  if (nc == 0) {
+    rec.fill(m.neighbors, 0xFFFFFFFFu);
+    return m;
+  }
+  const CoordHash h = hash_build(rec, coarse_coords);
+  const UpPush push{nf, ~int32_t(2 * fine_stride - 1), int32_t(std::countr_zero(fine_stride)), h.capacity - 1};
+  detail::dispatch_1d(rec, "sparse_up_map",
+                      {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(fine_coords, 4), gpu::out(m.neighbors)}, push, nf,
+                      where);
+  return m;
+}
+
+}  // namespace esam::sparse

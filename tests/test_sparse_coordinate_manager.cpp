@@ -1,0 +1,48 @@
+// The coordinate manager builds each kernel map once per (coordinate set, K, dilation, stride).
+#include "esam/sparse/coordinate_manager.h"
+#include "harness.h"
+
+using namespace esam;
+
+TEST(KernelSparseCoordinateManager, BuildsEachMapOnceAndReusesIt) {
+  // A 4x3x2 block of voxels at stride 2 (coordinates are multiples of the stride, some negative).
+  std::vector<int32_t> c;
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 4; ++x) c.insert(c.end(), {2 * x - 4, 2 * y, -2 * z, 0});
+  auto coords = test::upload(gpu::DType::i32, {24, 4}, c);
+  gpu::Recorder rec(test::ctx());
+  sparse::CoordinateManager cm(test::ctx());
+  const auto& a = cm.submanifold(rec, coords, 2, 3, 1);
+  const auto& b = cm.submanifold(rec, coords, 2, 3, 1);
+  EXPECT_EQ(&a, &b);
+  EXPECT_EQ(cm.maps_built(), 1u);
+  EXPECT_EQ(cm.cache_hits(), 1u);
+  const auto& d3 = cm.submanifold(rec, coords, 2, 3, 3);
+  EXPECT_NE(&a, &d3);
+  const auto& k5 = cm.submanifold(rec, coords, 2, 5, 1);
+  EXPECT_EQ(k5.volume, 125u);
+  EXPECT_EQ(cm.maps_built(), 3u);
+  const auto& down1 = cm.downsample(rec, coords, 2);
+  const auto& down2 = cm.downsample(rec, coords, 2);
+  EXPECT_EQ(&down1, &down2);
+  EXPECT_EQ(down1.stride, 4u);
+  const auto& up = cm.upsample(rec, down1.coords, coords, 2);
+  EXPECT_EQ(up.n_out, 24u);
+  EXPECT_EQ(&up, &cm.upsample(rec, down1.coords, coords, 2));
+  EXPECT_EQ(cm.maps_built(), 5u);
+  EXPECT_EQ(cm.cache_hits(), 3u);
+  rec.run();
+  // The K=3 map of the centre voxel (x=-2, y=2, z=0 -> row 1 + 4 = 5) sees its 3x3x3 neighbourhood
+  // within the block: x∈{-4,-2,0}, y∈{0,2,4}, z∈{0,-2}; the k = 13 entry is itself.
+  std::vector<int32_t> nb(size_t(a.n_out) * a.volume);
+  test::ctx().download(a.neighbors, nb.data(), nb.size() * 4);
+  EXPECT_EQ(nb[5 * 27 + 13], 5);
+  int present = 0;
+  for (int k = 0; k < 27; ++k) present += nb[5 * 27 + k] >= 0;
+  EXPECT_EQ(present, 3 * 3 * 2);
+  cm.reset();
+  cm.submanifold(rec, coords, 2, 3, 1);
+  EXPECT_EQ(cm.maps_built(), 6u);
+  rec.run();
+}

@@ -1,0 +1,157 @@
+// Kernel maps vs the std::map reference: submanifold K = 1, 3 (dilation 1 and 3), 5 at strides 1-8,
+// the stride-2 K = 2 down-sampling (coordinates and map) at strides 1-8, the transposed map onto a
+// given fine set, empty and single-voxel sets, coordinates near ±2^20 and bit-identical reruns.
+#include "esam/sparse/sparse_kernel_map.h"
+#include "kernel_expect.h"
+#include "sparse_test_util.h"
+
+using namespace esam;
+using gpu::DType;
+using ref::Coord;
+
+namespace {
+
+void check_submanifold(const std::vector<Coord>& c, uint32_t s, uint32_t K, uint32_t dil, const std::string& what) {
+  auto t = test::upload_coords(c);
+  gpu::Recorder rec(test::ctx());
+  auto m = sparse::submanifold_map(rec, test::arena(), t, s, K, dil);
+  rec.run();
+  EXPECT_EQ(m.volume, K * K * K) << what;
+  EXPECT_EQ(m.n_in, c.size()) << what;
+  EXPECT_EQ(m.n_out, c.size()) << what;
+  EXPECT_FALSE(m.identity) << what;
+  test::expect_equal(test::download<int32_t>(m.neighbors), ref::kernel_map(c, c, K, int32_t(s * dil)), what);
+}
+
+sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const std::string& what) {
+  auto t = test::upload_coords(c);
+  gpu::Recorder rec(test::ctx());
+  auto d = sparse::downsample_map(rec, test::arena(), t, s);
+  const auto want = ref::downsample(c, s);
+  EXPECT_EQ(d.stride, 2 * s);
+  EXPECT_EQ(d.map.n_in, c.size());
+  EXPECT_EQ(d.map.n_out, want.coords.size()) << what;
+  EXPECT_EQ(d.map.volume, 8u);
+  test::expect_equal(test::flat(test::download_coords(d.coords)), test::flat(want.coords), what + " coords");
+  test::expect_equal(test::download<int32_t>(d.map.neighbors), want.neighbors, what + " map");
+  return d;
+}
+
+void check_up(const std::vector<Coord>& coarse, const std::vector<Coord>& fine, uint32_t s, const std::string& what) {
+  auto tc = test::upload_coords(coarse);
+  auto tf = test::upload_coords(fine);
+  gpu::Recorder rec(test::ctx());
+  auto m = sparse::upsample_map(rec, test::arena(), tc, tf, s);
+  rec.run();
+  EXPECT_EQ(m.n_in, coarse.size());
+  EXPECT_EQ(m.n_out, fine.size()) << what << ": the target set is the given fine set";
+  test::expect_equal(test::download<int32_t>(m.neighbors), ref::upsample(coarse, fine, s), what);
+}
+
+}  // namespace
+
+TEST(KernelSparseKernelMap, SubmanifoldAllKernelsAndStrides) {
+  uint32_t seed = 100;
+  for (uint32_t s : {1u, 2u, 4u, 8u}) {
+    // 1500 voxels in a 16³ box starting at -8 (about a third occupied: many neighbours present).
+    const auto c = test::random_coords(1500, seed++, s, -8, 16);
+    const std::string at = " s=" + std::to_string(s);
+    check_submanifold(c, s, 3, 1, "K=3 d=1" + at);
+    check_submanifold(c, s, 3, 3, "K=3 d=3" + at);
+    if (s <= 2) check_submanifold(c, s, 5, 1, "K=5" + at);
+  }
+  auto t = test::upload_coords(test::random_coords(10, 1, 1, -3, 6));
+  gpu::Recorder rec(test::ctx());
+  auto id = sparse::submanifold_map(rec, test::arena(), t, 1, 1);
+  EXPECT_TRUE(id.identity);
+  EXPECT_EQ(id.volume, 1u);
+  EXPECT_EQ(id.n_out, 10u);
+}
+
+TEST(KernelSparseKernelMap, DownsampleAllStrides) {
+  uint32_t seed = 200;
+  for (uint32_t s : {1u, 2u, 4u, 8u}) check_down(test::random_coords(2000, seed++, s, -11, 23), s, "s=" + std::to_string(s));
+}
+
+TEST(KernelSparseKernelMap, UpsampleOntoGivenFineSet) {
+  uint32_t seed = 300;
+  for (uint32_t s : {1u, 2u, 4u, 8u}) {
+    const auto fine = test::random_coords(1500, seed++, s, -9, 19);
+    const auto coarse = ref::downsample(fine, s).coords;
+    check_up(coarse, fine, s, "s=" + std::to_string(s));
+    // A coarse set in another order and with holes: every fine voxel still has exactly its one source.
+    std::vector<Coord> holes;
+    for (size_t i = coarse.size(); i-- > 0;)
+      if (i % 3) holes.push_back(coarse[i]);
+    check_up(holes, fine, s, "holes s=" + std::to_string(s));
+  }
+}
+
+TEST(KernelSparseKernelMap, EmptyAndSingleVoxel) {
+  check_submanifold({}, 1, 3, 1, "empty K=3");
+  check_submanifold({{-5, 7, -1}}, 1, 3, 1, "single K=3");
+  check_submanifold({{-5, 7, -1}}, 2, 5, 1, "single K=5");
+  check_down({}, 1, "empty down");
+  check_down({{-5, 7, -1}}, 1, "single down");
+  check_down({{-4, 8, -2}}, 2, "single down s=2");
+  check_up({}, {{-5, 7, -1}}, 1, "no coarse");
+  check_up({{-6, 6, -2}}, {}, 1, "no fine");
+  check_up({{-6, 6, -2}}, {{-5, 7, -1}, {-6, 6, -2}, {-7, 6, -2}}, 1, "single coarse");
+}
+
+TEST(KernelSparseKernelMap, NearCoordinateRange) {
+  const int32_t L = 1 << 20;
+  for (uint32_t s : {1u, 8u}) {
+    auto c = test::random_coords(400, 400 + s, s, L / int32_t(s) - 6, 12);
+    const auto neg = test::random_coords(400, 410 + s, s, -L / int32_t(s) - 6, 12);
+    c.insert(c.end(), neg.begin(), neg.end());
+    check_submanifold(c, s, 3, 1, "K=3 near 2^20 s=" + std::to_string(s));
+    check_down(c, s, "down near 2^20 s=" + std::to_string(s));
+    check_up(ref::downsample(c, s).coords, c, s, "up near 2^20 s=" + std::to_string(s));
+  }
+}
+
+TEST(KernelSparseKernelMap, RerunsAreBitIdentical) {
+  const auto c = test::random_coords(3000, 500, 2, -15, 30);
+  auto t = test::upload_coords(c);
+  std::vector<int32_t> first_c, first_m;
+  for (int run = 0; run < 2; ++run) {
+    gpu::Recorder rec(test::ctx());
+    auto d = sparse::downsample_map(rec, test::arena(), t, 2);
+    auto cc = test::download<int32_t>(d.coords);
+    auto mm = test::download<int32_t>(d.map.neighbors);
+    if (run == 0) {
+      first_c = cc;
+      first_m = mm;
+    } else {
+      test::expect_equal(cc, first_c, "coords");
+      test::expect_equal(mm, first_m, "map");
+    }
+  }
+}
+
+TEST(KernelSparseKernelMap, ArgumentErrorsAreClear) {
+  auto t = test::arena().tensor(DType::i32, {10, 4});
+  gpu::Recorder rec(test::ctx());
+  test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), t, 3, 3); }, "power of two");
+  test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), t, 1, 4); }, "odd K");
+  test::expect_error([&] { sparse::downsample_map(rec, test::arena(), t, 6); }, "power of two");
+}
+
+TEST(KernelSparseKernelMap, TenThousandVoxelsK3Timed) {
+  // A frame-sized level: 10k voxels, K = 3; prints the GPU time per dispatch of the map build.
+  const auto c = test::random_coords(10000, 600, 1, -20, 40);
+  auto t = test::upload_coords(c);
+  for (int run = 0; run < 2; ++run) {  // the first run carries the JIT
+    gpu::Recorder rec(test::ctx());
+    rec.set_timing(true);
+    auto m = sparse::submanifold_map(rec, test::arena(), t, 1, 3);
+    rec.run();
+    double us = 0;
+    for (const auto& d : rec.timings()) us += d.gpu_us;
+    if (run == 1) {
+      std::printf("[ info ] submanifold_map 10k voxels K=3: %.0f us GPU over %zu dispatches\n", us, rec.timings().size());
+      test::expect_equal(test::download<int32_t>(m.neighbors), ref::kernel_map(c, c, 3, 1), "10k K=3");
+    }
+  }
+}
