@@ -14,6 +14,7 @@ nlohmann::json bench_gemm(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_sort(gpu::Context& ctx, const BenchOptions& o);
+nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o);
 
 // Best GPU time (µs) of one dispatch labelled `label` among the recorder's last timings.
 double best_gpu_us(const gpu::Recorder& rec, const std::string& label);

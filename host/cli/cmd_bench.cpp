@@ -17,7 +17,7 @@ namespace esam::cli {
 
 int run_bench(const BenchOptions& o) {
   std::vector<std::string> what = o.what;
-  if (what.empty() || std::find(what.begin(), what.end(), "all") != what.end()) what = {"gemm", "copy", "dispatch", "sort"};
+  if (what.empty() || std::find(what.begin(), what.end(), "all") != what.end()) what = {"gemm", "copy", "dispatch", "sort", "spconv"};
   gpu::ContextOptions co = gpu::ContextOptions::from_env();
   gpu::Context ctx(co);
   const auto& c = ctx.caps();
@@ -34,6 +34,7 @@ int run_bench(const BenchOptions& o) {
     if (w == "copy") out["copy"] = bench_copy(ctx, o);
     if (w == "dispatch") out["dispatch"] = bench_dispatch(ctx, o);
     if (w == "sort") out["sort"] = bench_sort(ctx, o);
+    if (w == "spconv") out["spconv"] = bench_spconv(ctx, o);
   }
   if (!o.json_path.empty()) {
     std::ofstream f(o.json_path);

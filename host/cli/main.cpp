@@ -16,8 +16,8 @@ int main(int argc, char** argv) {
 
   esam::cli::BenchOptions bench_opts;
   auto* bench = app.add_subcommand("bench", "Benchmark kernels against CPU baselines measured in the same run");
-  bench->add_option("what", bench_opts.what, "gemm, copy, dispatch, sort or all (default all)")
-      ->check(CLI::IsMember({"gemm", "copy", "dispatch", "sort", "all"}));
+  bench->add_option("what", bench_opts.what, "gemm, copy, dispatch, sort, spconv or all (default all)")
+      ->check(CLI::IsMember({"gemm", "copy", "dispatch", "sort", "spconv", "all"}));
   bench->add_option("--json", bench_opts.json_path, "Also write the results as JSON to this file");
   bench->add_option("--reps", bench_opts.reps, "Timed repetitions per case (best is reported)")->check(CLI::Range(1, 1000));
   bench->add_flag("--quick", bench_opts.quick, "Small sizes: a smoke test, not a measurement");

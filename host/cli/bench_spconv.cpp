@@ -1,0 +1,197 @@
+// esam bench spconv: the ESAM backbone's sparse-conv layer shapes (spec §3.3) on a real frame — 20,000
+// points of ../shared/data/livingroom1-micro frame 0 voxelised at 2 cm — with kernel-map build time,
+// conv time, effective GFLOP/s (2 · pairs · Cin · Cout / time) and the ratio to the dense GEMM of the
+// same run.
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "cli/bench_cases.h"
+#include "esam/error.h"
+#include "esam/ops/gemm.h"
+#include "esam/sparse/conv.h"
+#include "esam/sparse/coordinate_manager.h"
+#include "esam/sparse/sparse_voxelize.h"
+#include "io/rgbd.h"
+
+namespace esam::cli {
+
+namespace {
+
+struct Layer {
+  const char* name;
+  int level;       // 0..4 = stride 1..16 (of the output)
+  char kind;       // 's' submanifold, 'd' stride-2 down (input level-1), 'u' transposed up (input level+1)
+  uint32_t K, dilation, cin, cout;
+};
+
+const Layer kLayers[] = {
+    {"conv0p1s1 5x5x5", 0, 's', 5, 1, 3, 32},     {"conv1p1s2", 1, 'd', 2, 1, 32, 32},
+    {"block1", 1, 's', 3, 1, 32, 32},             {"conv2p2s2", 2, 'd', 2, 1, 32, 32},
+    {"block2 (first)", 2, 's', 3, 1, 32, 64},     {"block2", 2, 's', 3, 1, 64, 64},
+    {"adapter d3 (level 1)", 2, 's', 3, 3, 64, 64}, {"conv3p4s2", 3, 'd', 2, 1, 64, 64},
+    {"block3 (first)", 3, 's', 3, 1, 64, 128},    {"block3", 3, 's', 3, 1, 128, 128},
+    {"conv4p8s2", 4, 'd', 2, 1, 128, 128},        {"block4 (first)", 4, 's', 3, 1, 128, 256},
+    {"block4", 4, 's', 3, 1, 256, 256},           {"convtr4p16s2", 3, 'u', 2, 1, 256, 256},
+    {"block5 (first)", 3, 's', 3, 1, 384, 256},   {"block5", 3, 's', 3, 1, 256, 256},
+    {"convtr5p8s2", 2, 'u', 2, 1, 256, 128},      {"block6 (first)", 2, 's', 3, 1, 192, 128},
+    {"block6", 2, 's', 3, 1, 128, 128},           {"convtr6p4s2", 1, 'u', 2, 1, 128, 96},
+    {"block7 (first)", 1, 's', 3, 1, 128, 96},    {"block7", 1, 's', 3, 1, 96, 96},
+    {"convtr7p2s2", 0, 'u', 2, 1, 96, 96},        {"block8 (first)", 0, 's', 3, 1, 128, 96},
+    {"block8", 0, 's', 3, 1, 96, 96},
+};
+
+std::vector<float> random_vec(size_t n, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> d(-1.f, 1.f);
+  std::vector<float> v(n);
+  for (auto& x : v) x = d(rng);
+  return v;
+}
+
+double gpu_total_us(const gpu::Recorder& rec) {
+  double s = 0;
+  for (auto& t : rec.timings()) s += t.gpu_us;
+  return s;
+}
+
+uint64_t count_pairs(gpu::Context& ctx, const sparse::KernelMap& m) {
+  if (m.identity) return m.n_out;
+  std::vector<int32_t> nb(size_t(m.n_out) * m.volume);
+  ctx.download(m.neighbors, nb.data(), nb.size() * 4);
+  uint64_t n = 0;
+  for (int32_t v : nb) n += v >= 0;
+  return n;
+}
+
+// A real frame if the shared data is there, else a synthetic room-like shell of the same size.
+io::PointCloud bench_frame(size_t n) {
+  for (const char* dir : {"../shared/data/livingroom1-micro", "../../shared/data/livingroom1-micro"})
+    if (std::filesystem::exists(std::string(dir) + "/trajectory.log"))
+      return io::sample_points(io::load_redwood_frame(dir, 0, {525.0, 525.0, 319.5, 239.5}), n, 0);
+  std::printf("  (../shared/data not found: using a synthetic box room of %zu points)\n", n);
+  io::PointCloud pc;
+  std::mt19937 rng(0);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  for (size_t i = 0; i < n; ++i) {
+    float a = u(rng) * 4.f, b = u(rng) * 2.5f;
+    int face = int(rng() % 3);
+    float p[3] = {face == 0 ? a : (face == 1 ? 0.f : a), face == 0 ? 3.f : b * 1.2f, face == 2 ? 0.f : b};
+    pc.xyz.insert(pc.xyz.end(), p, p + 3);
+    pc.rgb.insert(pc.rgb.end(), {128.f, 128.f, 128.f});
+  }
+  return pc;
+}
+
+}  // namespace
+
+nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
+  const size_t n_points = o.quick ? 3000 : 20000;
+  io::PointCloud pc = bench_frame(n_points);
+  gpu::Arena arena(ctx, "bench", gpu::MemoryKind::device, 64ull << 20);
+  gpu::Recorder rec(ctx);
+  rec.set_timing(true);
+
+  // Dense GEMM reference rate of this run (the im2col shape of a 3x3x3 conv at 64 channels).
+  const uint32_t gM = o.quick ? 2000 : 20000, gK = 1728, gN = 64;
+  auto A = arena.tensor(gpu::DType::f32, {gM, gK}), B = arena.tensor(gpu::DType::f32, {gN, gK});
+  auto Cg = arena.tensor(gpu::DType::f32, {gM, gN});
+  ctx.upload(A, random_vec(size_t(gM) * gK, 1).data(), A.bytes());
+  ctx.upload(B, random_vec(size_t(gN) * gK, 2).data(), B.bytes());
+  for (int r = 0; r < o.reps + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
+  rec.run();
+  const double dense_gflops = 2.0 * gM * gN * gK / (best_gpu_us(rec, "gemm") * 1e3);
+
+  auto pts = arena.tensor(gpu::DType::f32, {int64_t(pc.size()), 3});
+  auto rgb = arena.tensor(gpu::DType::f32, {int64_t(pc.size()), 3});
+  ctx.upload(pts, pc.xyz.data(), pts.bytes());
+  ctx.upload(rgb, pc.rgb.data(), rgb.bytes());
+  // Every timed build below is the second of two: lavapipe compiles a pipeline at its first dispatch.
+  sparse::voxelize(rec, arena, pts, rgb, 0.02f);
+  sparse::Voxelization vox = sparse::voxelize(rec, arena, pts, rgb, 0.02f);
+  const double voxelize_us = gpu_total_us(rec);
+
+  sparse::CoordinateManager cm(ctx);
+  std::vector<gpu::Tensor> level_coords = {vox.voxels.coords};
+  std::vector<double> down_build_us = {0};
+  {
+    sparse::CoordinateManager warm(ctx);
+    warm.downsample(rec, level_coords[0], 1);
+  }
+  for (int l = 1; l < 5; ++l) {
+    const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
+    down_build_us.push_back(gpu_total_us(rec));
+    level_coords.push_back(d.coords);
+  }
+  std::printf("\nspconv on %zu points -> voxels per stride 1/2/4/8/16: %lld / %lld / %lld / %lld / %lld "
+              "(voxelise %.2f ms)\n", pc.size(), (long long)level_coords[0].shape[0], (long long)level_coords[1].shape[0],
+              (long long)level_coords[2].shape[0], (long long)level_coords[3].shape[0], (long long)level_coords[4].shape[0],
+              voxelize_us * 1e-3);
+  std::printf("  dense GEMM %ux%ux%u in the same run: %.1f GFLOP/s\n", gM, gK, gN, dense_gflops);
+  std::printf("  %-22s %6s %5s %9s %8s %10s %10s %9s %9s %7s\n", "layer", "stride", "K", "Cin>Cout", "voxels", "pairs",
+              "map ms", "conv ms", "GFLOP/s", "ratio");
+
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Layer& L : kLayers) {
+    const uint32_t stride = 1u << L.level;
+    const gpu::Tensor& out_coords = level_coords[size_t(L.level)];
+    const sparse::KernelMap* map = nullptr;
+    double map_us = 0;
+    uint32_t n_in = 0;
+    if (L.kind == 's') {
+      for (int warm = 0; warm < 2; ++warm) {  // a cold build of the map (the frame's manager reuses it)
+        sparse::CoordinateManager fresh(ctx);
+        fresh.submanifold(rec, out_coords, stride, L.K, L.dilation);
+        rec.run();
+        map_us = gpu_total_us(rec);
+      }
+      map = &cm.submanifold(rec, out_coords, stride, L.K, L.dilation);
+      rec.run();
+      n_in = map->n_in;
+    } else if (L.kind == 'd') {
+      map = &cm.downsample(rec, level_coords[size_t(L.level - 1)], stride / 2).map;
+      map_us = down_build_us[size_t(L.level)];
+      n_in = map->n_in;
+    } else {
+      for (int warm = 0; warm < 2; ++warm) {
+        sparse::CoordinateManager fresh(ctx);
+        fresh.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
+        rec.run();
+        map_us = gpu_total_us(rec);
+      }
+      map = &cm.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
+      rec.run();
+      n_in = map->n_in;
+    }
+    const uint64_t pairs = count_pairs(ctx, *map);
+    gpu::Arena la(ctx, "layer", gpu::MemoryKind::device, 16ull << 20);
+    auto in = la.tensor(gpu::DType::f32, {n_in, L.cin});
+    auto w = la.tensor(gpu::DType::f32, {int64_t(map->volume), L.cin, L.cout});
+    auto out = la.tensor(gpu::DType::f32, {map->n_out, L.cout});
+    ctx.upload(in, random_vec(in.numel(), 3).data(), in.bytes());
+    ctx.upload(w, random_vec(w.numel(), 4).data(), w.bytes());
+    for (int r = 0; r < o.reps + 1; ++r) sparse::sparse_conv(rec, in, *map, w, out);
+    rec.run();
+    // One conv = its pair-list pre-pass (sparse_conv_pairs) + the conv kernel; best over the timed reps.
+    double conv_us = 1e30, acc = 0;
+    int seen = 0;
+    for (const auto& t : rec.timings()) {
+      acc += t.gpu_us;
+      if (t.label != "sparse_conv") continue;
+      if (seen++ > 0) conv_us = std::min(conv_us, acc);  // the first rep carried the JIT
+      acc = 0;
+    }
+    const double gflops = 2.0 * double(pairs) * L.cin * L.cout / (conv_us * 1e3);
+    char ch[16];
+    std::snprintf(ch, sizeof ch, "%u>%u", L.cin, L.cout);
+    std::printf("  %-22s %6u %5u %9s %8u %10llu %10.3f %9.3f %9.1f %7.2f\n", L.name, stride, L.K, ch, map->n_out,
+                (unsigned long long)pairs, map_us * 1e-3, conv_us * 1e-3, gflops, gflops / dense_gflops);
+    rows.push_back({{"layer", L.name}, {"stride", stride}, {"K", L.K}, {"dilation", L.dilation}, {"cin", L.cin},
+                    {"cout", L.cout}, {"voxels", map->n_out}, {"pairs", pairs}, {"map_ms", map_us * 1e-3},
+                    {"conv_ms", conv_us * 1e-3}, {"gflops", gflops}, {"ratio_to_dense", gflops / dense_gflops},
+                    {"map_to_conv", map_us / conv_us}});
+  }
+  return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
+}
+
+}  // namespace esam::cli

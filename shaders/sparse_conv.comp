@@ -1,0 +1,153 @@
+#version 450
+// Output-stationary sparse convolution (MinkowskiEngine semantics, shared/spec/esam_inference.md §3.2):
+//   out[o] = relu?( (Σ_k in[nbr[o][k]] · W[k]) · scale + shift + residual[o] ),  k ascending, absent pairs skipped.
+// in [n_in, Cin], W [K³, Cin, Cout] (row vector times matrix), out [n_out, Cout]; f32.
+// An invocation owns a pool of P output rows × 4·TN4 columns and is the only one to touch them, so the sum
+// is deterministic without atomics. For each k it walks that k's present pairs (from sparse_conv_pairs) in
+// slots of S: the S input rows share each weight fetch, S·4·TN4 partial sums stay in vec4 registers over
+// the whole Cin loop and are then added to the output rows (ascending k, so the order is fixed). The x lanes
+// of a workgroup span Cout and share the rows, so all their loops are uniform. Inputs, weights and pairs are
+// read through texel buffers (RGBA32F where the channel count allows; lavapipe.md §4b).
+#extension GL_EXT_control_flow_attributes : require
+
+layout(local_size_x_id = 0, local_size_y_id = 1) in;  // x: lanes along Cout; y: row pools (1 on lavapipe)
+layout(constant_id = 2) const uint P = 128;            // output rows per invocation (pool)
+layout(constant_id = 3) const uint S = 12;             // pairs per slot group (register block rows)
+layout(constant_id = 4) const uint TN4 = 2;            // groups of 4 output columns per invocation
+layout(constant_id = 5) const uint U = 2;              // 4-channel steps per Cin loop iteration
+layout(constant_id = 6) const bool VEC_IN = true;      // Cin % 4 == 0: input rows read as RGBA32F
+layout(constant_id = 7) const bool VEC_OUT = true;     // Cout % 4 == 0: W, scale, shift, residual, out as vec4
+layout(constant_id = 8) const bool AFFINE = false;
+layout(constant_id = 9) const bool RESIDUAL = false;
+layout(constant_id = 10) const bool RELU = false;
+const uint TN = 4u * TN4;
+
+layout(binding = 0) uniform samplerBuffer feats;
+layout(binding = 1) uniform samplerBuffer weight;
+layout(binding = 2) uniform isamplerBuffer pairs;   // RG32I [blocks, volume, P] (src, local row)
+layout(binding = 3) uniform isamplerBuffer counts;  // R32I [blocks, volume]
+layout(binding = 4) uniform samplerBuffer scale;
+layout(binding = 5) uniform samplerBuffer shift;
+layout(binding = 6) uniform samplerBuffer residual;
+layout(std430, binding = 7) buffer Out { vec4 O4[]; };  // [n_out, Cout] (range padded to 16 bytes)
+
+layout(push_constant) uniform Push {
+  uint n_out, cin, cout, volume;
+} p;
+
+int col4[TN4];  // texel column of group g (clamped into the row; writes skip the clamped groups)
+int col[TN];    // scalar column of j (clamped)
+
+// v[n0 + 4g .. n0 + 4g + 3] of row r of a [rows, Cout] tensor.
+vec4 row_cols(samplerBuffer t, int r, uint g) {
+  if (VEC_OUT) return texelFetch(t, r * int(p.cout >> 2) + col4[g]);
+  const int b = r * int(p.cout);
+  return vec4(texelFetch(t, b + col[4u * g]).x, texelFetch(t, b + col[4u * g + 1u]).x,
+              texelFetch(t, b + col[4u * g + 2u]).x, texelFetch(t, b + col[4u * g + 3u]).x);
+}
+
+// Output row m, column group g (valid columns only when Cout % 4 != 0).
+vec4 load_out(uint m, uint n0, uint g) {
+  if (VEC_OUT) return O4[m * (p.cout >> 2) + uint(col4[g])];
+  vec4 v = vec4(0.0);
+  [[unroll]] for (uint q = 0u; q < 4u; ++q) {
+    const uint e = m * p.cout + n0 + 4u * g + q;
+    if (n0 + 4u * g + q < p.cout) v[q] = O4[e >> 2u][e & 3u];
+  }
+  return v;
+}
+void store_out(uint m, uint n0, uint g, vec4 v) {
+  if (VEC_OUT) {
+    if (n0 + 4u * g < p.cout) O4[m * (p.cout >> 2) + uint(col4[g])] = v;
+    return;
+  }
+  [[unroll]] for (uint q = 0u; q < 4u; ++q) {
+    const uint e = m * p.cout + n0 + 4u * g + q;
+    if (n0 + 4u * g + q < p.cout) O4[e >> 2u][e & 3u] = v[q];
+  }
+}
+
+void main() {
+  const uint n0 = gl_GlobalInvocationID.x * TN;
+  if (n0 >= p.cout) return;
+  const uint block = (gl_WorkGroupID.y + gl_WorkGroupID.z * gl_NumWorkGroups.y) * gl_WorkGroupSize.y +
+                     gl_LocalInvocationID.y;
+  const uint m0 = block * P;
+  if (m0 >= p.n_out) return;
+  const uint rows = min(P, p.n_out - m0);
+
+  [[unroll]] for (uint g = 0u; g < TN4; ++g) col4[g] = int(min((n0 >> 2) + g, (p.cout >> 2) - 1u));
+  [[unroll]] for (uint j = 0u; j < TN; ++j) col[j] = int(min(n0 + j, p.cout - 1u));
+
+  for (uint r = 0u; r < rows; ++r)
+    [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, vec4(0.0));
+
+  const int cin = int(p.cin), cin4 = int(p.cin >> 2);
+  const int steps = (cin + int(4u * U) - 1) / int(4u * U);
+  for (uint k = 0u; k < p.volume; ++k) {
+    const int list = int((block * p.volume + k) * P);
+    const int n = texelFetch(counts, int(block * p.volume + k)).x;
+    for (int j0 = 0; j0 < n; j0 += int(S)) {
+      // Slot s takes pair j0 + s; slots past the count repeat the last pair and are not added.
+      int src[S], dst[S];
+      [[unroll]] for (uint s = 0u; s < S; ++s) {
+        const ivec2 e = texelFetch(pairs, list + min(j0 + int(s), n - 1)).xy;
+        src[s] = e.x;
+        dst[s] = e.y;
+      }
+      vec4 acc[S * TN4];  // acc[s * TN4 + g]: partial sum of slot s, column group g
+      [[unroll]] for (uint i = 0u; i < S * TN4; ++i) acc[i] = vec4(0.0);
+      for (int st = 0; st < steps; ++st) {
+        [[unroll]] for (uint u = 0u; u < U; ++u) {
+          const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
+          vec4 w[4u * TN4];  // w[q * TN4 + g] = W[k][c + q][columns of group g] (rows past Cin clamped)
+          [[unroll]] for (uint q = 0u; q < 4u; ++q)
+            [[unroll]] for (uint g = 0u; g < TN4; ++g)
+              w[q * TN4 + g] = row_cols(weight, int(k) * cin + min(c + int(q), cin - 1), g);
+          [[unroll]] for (uint s = 0u; s < S; ++s) {
+            vec4 a;
+            if (VEC_IN) {
+              a = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
+              if (c >= cin) a = vec4(0.0);
+            } else {
+              [[unroll]] for (int q = 0; q < 4; ++q)
+                a[q] = c + q < cin ? texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x : 0.0;
+            }
+            [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+              vec4 t = acc[s * TN4 + g];
+              t = fma(vec4(a.x), w[g], t);
+              t = fma(vec4(a.y), w[TN4 + g], t);
+              t = fma(vec4(a.z), w[2u * TN4 + g], t);
+              t = fma(vec4(a.w), w[3u * TN4 + g], t);
+              acc[s * TN4 + g] = t;
+            }
+          }
+        }
+      }
+      [[unroll]] for (uint s = 0u; s < S; ++s) {
+        if (j0 + int(s) < n) {
+          const uint m = m0 + uint(dst[s]);
+          [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m, n0, g, load_out(m, n0, g) + acc[s * TN4 + g]);
+        }
+      }
+    }
+  }
+
+  vec4 sc[TN4], sh[TN4];
+  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+    sc[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
+    sh[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
+  }
+  if (AFFINE || RESIDUAL || RELU) {
+    for (uint r = 0u; r < rows; ++r) {
+      const uint m = m0 + r;
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+        vec4 v = load_out(m, n0, g);
+        if (AFFINE) v = v * sc[g] + sh[g];
+        if (RESIDUAL) v += row_cols(residual, int(m), g);
+        if (RELU) v = max(v, vec4(0.0));
+        store_out(m, n0, g, v);
+      }
+    }
+  }
+}

@@ -1,0 +1,198 @@
+// Sparse convolution op: argument checks, register-block choice and the dispatch of shaders/sparse_conv.comp.
+#include "esam/sparse/conv.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "esam/error.h"
+#include "esam/gpu/context.h"
+#include "ops/flat_grid.h"
+#include "ops/kernel_util.h"
+
+namespace esam::sparse {
+
+using gpu::DType;
+using gpu::Tensor;
+
+namespace {
+
+struct ConvPush {
+  uint32_t n_out, cin, cout, volume;
+};
+
+struct PairsPush {
+  uint32_t n_out, volume, blocks, identity;
+};
+
+// Register block, tuned on lavapipe. Developer overrides for tuning sweeps (0 = automatic).
+uint32_t tune(const char* name, uint32_t dflt) {
+  const char* v = std::getenv(name);
+  return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
+}
+const uint32_t kPool = tune("ESAM_SPCONV_POOL", 0);           // output rows per invocation (P)
+const uint32_t kSlots = tune("ESAM_SPCONV_SLOTS", 12);        // pairs per register block (S)
+const uint32_t kCol4 = tune("ESAM_SPCONV_COL4", 0);           // 4-column groups per invocation (TN4)
+const uint32_t kMaxLanes = tune("ESAM_SPCONV_LANES", 16);     // most lanes along Cout per workgroup
+const uint32_t kUnroll = tune("ESAM_SPCONV_UNROLL", 0);       // 4-channel steps per Cin loop iteration
+const uint32_t kRowGroups = tune("ESAM_SPCONV_WG_ROWS", 1);   // row pools per workgroup (>1 for real GPUs)
+const uint32_t kMinGroups = tune("ESAM_SPCONV_MIN_GROUPS", 0);  // keep at least this many workgroups
+constexpr uint32_t kPairsWorkgroup = 64;
+
+struct Block {
+  uint32_t pool, slots, col4, lanes, unroll;
+};
+
+// llvmpipe ends every loop of an invocation once 65535 loop iterations have run in total (gallivm's
+// LP_MAX_TGSI_LOOP_ITERATIONS, shared by all loops; leaving a loop counts as one), and the result is then
+// silently wrong. Worst case (every pair present) of the kernel's count, kept under the limit with margin.
+uint64_t loop_iterations(uint64_t volume, uint64_t cin, const Block& b) {
+  const uint64_t steps = (cin + 4 * b.unroll - 1) / (4 * b.unroll);
+  const uint64_t slot_groups = (b.pool + b.slots - 1) / b.slots;
+  return 2 * (b.pool + 1) + volume * (1 + (slot_groups + 1) * (steps + 2));
+}
+constexpr uint64_t kLoopBudget = 60000;
+
+// Lanes span Cout and share rows; wider column blocks amortise each input fetch over more FMAs, the lane
+// count follows from Cout so that few lanes idle. A large pool keeps the partly filled last slot group of
+// each k rare; it shrinks for small layers (parallelism) and for the loop budget.
+// CPU drivers want a few workgroups per core, GPUs thousands of invocations in flight.
+Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64_t volume) {
+  const uint64_t min_groups = kMinGroups ? kMinGroups : cpu ? 32 : 2048;
+  Block b;
+  const uint32_t groups = uint32_t((cout + 3) / 4);
+  b.col4 = kCol4 ? kCol4 : groups % 3 == 0 && groups >= 24 ? 3 : groups >= 8 ? 2 : 1;
+  b.col4 = std::min(b.col4, groups);
+  b.lanes = std::clamp<uint32_t>((groups + b.col4 - 1) / b.col4, 1, std::max(1u, kMaxLanes));
+  b.slots = std::max(1u, kSlots);
+  const uint32_t cin4 = uint32_t((cin + 3) / 4);
+  b.unroll = std::min<uint32_t>(kUnroll ? kUnroll : cin4 % 2 == 0 ? 2 : 1, cin4);
+  const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
+  b.pool = kPool ? kPool : 128;
+  while (!kPool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
+  while (b.pool > b.slots && loop_iterations(volume, cin, b) > kLoopBudget) b.pool /= 2;
+  while (b.unroll < 8 && loop_iterations(volume, cin, b) > kLoopBudget) b.unroll *= 2;
+  return b;
+}
+
+void check_f32(const Tensor& t, const char* what) {
+  require(t.dtype == DType::f32, "sparse_conv", std::string(what) + " must be f32, got " + t.describe());
+}
+
+}  // namespace
+
+void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& map, const Tensor& weight,
+                 const Tensor& out_feats, const ConvEpilogue& epi) {
+  const char* where = "sparse_conv";
+  check_f32(in_feats, "in_feats");
+  check_f32(weight, "weight");
+  check_f32(out_feats, "out_feats");
+  require(in_feats.shape.size() == 2 && out_feats.shape.size() == 2, where,
+          "in_feats and out_feats must be 2-D, got " + in_feats.describe() + " and " + out_feats.describe());
+  const uint64_t n_in = uint64_t(in_feats.shape[0]), cin = uint64_t(in_feats.shape[1]);
+  const uint64_t n_out = uint64_t(out_feats.shape[0]), cout = uint64_t(out_feats.shape[1]);
+  require(cin >= 1 && cout >= 1, where, "channel counts must be >= 1");
+  require(map.n_in == n_in && map.n_out == n_out, where,
+          "kernel map (n_in " + std::to_string(map.n_in) + ", n_out " + std::to_string(map.n_out) + ") does not match " +
+              in_feats.describe() + " -> " + out_feats.describe());
+  const uint64_t volume = map.volume;
+  if (map.identity) {
+    require(volume == 1 && n_in == n_out, where, "an identity map needs volume 1 and n_in == n_out");
+    require((weight.shape.size() == 2 && uint64_t(weight.shape[0]) == cin && uint64_t(weight.shape[1]) == cout) ||
+                (weight.shape.size() == 3 && weight.shape[0] == 1 && uint64_t(weight.shape[1]) == cin &&
+                 uint64_t(weight.shape[2]) == cout),
+            where, "weight " + weight.describe() + " must be [Cin, Cout] = [" + std::to_string(cin) + ", " +
+                       std::to_string(cout) + "] for a 1x1 conv");
+  } else {
+    require(volume >= 1, where, "kernel map volume must be >= 1");
+    require(weight.shape.size() == 3 && uint64_t(weight.shape[0]) == volume && uint64_t(weight.shape[1]) == cin &&
+                uint64_t(weight.shape[2]) == cout,
+            where, "weight " + weight.describe() + " must be [K^3, Cin, Cout] = [" + std::to_string(volume) + ", " +
+                       std::to_string(cin) + ", " + std::to_string(cout) + "]");
+    require((map.neighbors.dtype == DType::i32 || map.neighbors.dtype == DType::u32) &&
+                uint64_t(map.neighbors.numel()) == n_out * volume,
+            where, "neighbors " + map.neighbors.describe() + " must be i32 [n_out, volume] = [" + std::to_string(n_out) +
+                       ", " + std::to_string(volume) + "]");
+  }
+  require(!epi.scale == !epi.shift, where, "scale and shift come together");
+  for (const Tensor* t : {epi.scale, epi.shift}) {
+    if (!t) continue;
+    check_f32(*t, "scale/shift");
+    require(uint64_t(t->numel()) == cout, where, "scale/shift " + t->describe() + " must have Cout elements");
+  }
+  if (epi.residual) {
+    check_f32(*epi.residual, "residual");
+    require(uint64_t(epi.residual->numel()) == n_out * cout, where,
+            "residual " + epi.residual->describe() + " must be [n_out, Cout] like " + out_feats.describe());
+    require(!ops::detail::overlaps(*epi.residual, out_feats), where, "residual must not overlap out_feats");
+  }
+  require(!ops::detail::overlaps(in_feats, out_feats) && !ops::detail::overlaps(weight, out_feats), where,
+          "out_feats must not overlap the inputs");
+  for (uint64_t n : {n_in * cin, n_out * cout, volume * cin * cout, n_out * volume})
+    ops::detail::require_u32_elements(n, where, "an operand");
+  if (n_out == 0) return;
+
+  const bool vec_in = cin % 4 == 0 && in_feats.view.offset % 16 == 0;
+  const bool vec_out = cout % 4 == 0 && weight.view.offset % 16 == 0 && out_feats.view.offset % 16 == 0 &&
+                       (!epi.scale || epi.scale->view.offset % 16 == 0) &&
+                       (!epi.shift || epi.shift->view.offset % 16 == 0) &&
+                       (!epi.residual || epi.residual->view.offset % 16 == 0);
+  const bool cpu = rec.context().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  const Block b = choose_block(cpu, n_out, cin, cout, volume);
+  require(!cpu || loop_iterations(volume, cin, b) <= kLoopBudget, where,
+          "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
+              " exceeds the loop budget of the CPU driver");
+  const uint32_t row_groups = std::max(1u, kRowGroups);
+  const uint64_t blocks = ops::detail::ceil_div(n_out, b.pool);
+
+  // Pass 1: the present pairs of every (block of P rows, k), in row order.
+  const Tensor pairs = rec.scratch(DType::i32, {int64_t(blocks * volume * b.pool), 2});
+  const Tensor counts = rec.scratch(DType::i32, {int64_t(blocks * volume)});
+  {
+    auto& pp = rec.context().pipeline("sparse_conv_pairs", {{0, kPairsWorkgroup}, {1, b.pool}});
+    const auto g = ops::detail::flat_grid(ops::detail::ceil_div(blocks * volume, kPairsWorkgroup), where);
+    const PairsPush push{uint32_t(n_out), uint32_t(volume), uint32_t(blocks), map.identity ? 1u : 0u};
+    // An identity map has no table; the binding then gets the counts (never read).
+    rec.dispatch(pp, {gpu::in(map.identity ? counts : map.neighbors), gpu::out(pairs), gpu::out(counts)}, push, g.x,
+                 g.y, 1, "sparse_conv_pairs");
+  }
+
+  // Pass 2: the convolution over present pairs with the fused epilogue.
+  auto& p = rec.context().pipeline(
+      "sparse_conv", {{0, b.lanes}, {1, row_groups}, {2, b.pool}, {3, b.slots}, {4, b.col4}, {5, b.unroll},
+                      {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
+                      {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
+  // Bindings the variant does not read get the weight tensor (never fetched); an empty input has no
+  // present pair, so it is never read either (a texel view must not be empty).
+  const uint32_t ci = vec_in ? 4 : 1, co = vec_out ? 4 : 1;
+  const Tensor& feats = n_in == 0 ? weight : in_feats;
+  const Tensor& scale = epi.scale ? *epi.scale : weight;
+  const Tensor& shift = epi.shift ? *epi.shift : weight;
+  const Tensor& residual = epi.residual ? *epi.residual : weight;
+  const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
+  const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
+  const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume)};
+  rec.dispatch(p,
+               {gpu::in(feats, ci), gpu::in(weight, co), gpu::in(pairs, 2), gpu::in(counts), gpu::in(scale, co),
+                gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats)},
+               push, uint32_t(col_groups), grid.x, grid.y, where);
+}
+
+FoldedBatchNorm fold_batchnorm(const std::vector<float>& gamma, const std::vector<float>& beta,
+                               const std::vector<float>& running_mean, const std::vector<float>& running_var,
+                               float eps) {
+  const size_t c = gamma.size();
+  require(beta.size() == c && running_mean.size() == c && running_var.size() == c, "fold_batchnorm",
+          "gamma, beta, running_mean and running_var must have the same length");
+  FoldedBatchNorm f;
+  f.scale.resize(c);
+  f.shift.resize(c);
+  for (size_t i = 0; i < c; ++i) {
+    const double s = double(gamma[i]) / std::sqrt(double(running_var[i]) + double(eps));
+    f.scale[i] = float(s);
+    f.shift[i] = float(double(beta[i]) - double(running_mean[i]) * s);
+  }
+  return f;
+}
+
+}  // namespace esam::sparse

@@ -1,0 +1,221 @@
+// Sparse convolution kernel vs the naive reference: random neighbour tables with many absent pairs, odd
+// channel counts, volumes 1/8/27/125, every epilogue; and against a dense conv3d on a full grid, which pins
+// the kernel-offset convention (x fastest, §3.2 of the spec).
+#include <algorithm>
+#include <random>
+
+#include "esam/sparse/conv.h"
+#include "harness.h"
+#include "kernel_expect.h"
+#include "ref/sparse_conv_ref.h"
+
+using namespace esam;
+using gpu::DType;
+
+namespace {
+
+// A random output-stationary table: each pair present with probability `density`, every 5th row empty.
+std::vector<int32_t> random_map(uint32_t n_out, uint32_t volume, uint32_t n_in, double density, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::uniform_int_distribution<int32_t> pick(0, int32_t(n_in) - 1);
+  std::vector<int32_t> nbr(size_t(n_out) * volume, -1);
+  for (uint32_t o = 0; o < n_out; ++o)
+    for (uint32_t k = 0; k < volume; ++k)
+      if (o % 5 != 3 && n_in > 0 && u(rng) < density) nbr[size_t(o) * volume + k] = pick(rng);
+  return nbr;
+}
+
+struct Case {
+  uint32_t n_in, n_out, volume, cin, cout;
+  double density = 0.3;
+  bool identity = false, affine = false, residual = false, relu = false;
+};
+
+std::string describe(const Case& c) {
+  return "n_in=" + std::to_string(c.n_in) + " n_out=" + std::to_string(c.n_out) + " vol=" + std::to_string(c.volume) +
+         " cin=" + std::to_string(c.cin) + " cout=" + std::to_string(c.cout) + (c.identity ? " identity" : "") +
+         (c.affine ? " affine" : "") + (c.residual ? " residual" : "") + (c.relu ? " relu" : "");
+}
+
+// Runs one case on the GPU and returns its output (also checked against the reference).
+std::vector<float> run_case(const Case& c, uint32_t seed) {
+  auto in = test::random_floats(size_t(c.n_in) * c.cin, seed);
+  auto w = test::random_floats(size_t(c.volume) * c.cin * c.cout, seed + 1);
+  auto scale = test::random_floats(c.cout, seed + 2, 0.5f, 2.f);
+  auto shift = test::random_floats(c.cout, seed + 3);
+  auto res = test::random_floats(size_t(c.n_out) * c.cout, seed + 4);
+  std::vector<int32_t> nbr;
+  if (!c.identity) nbr = random_map(c.n_out, c.volume, c.n_in, c.density, seed + 5);
+
+  sparse::KernelMap map;
+  map.volume = c.volume;
+  map.n_in = c.n_in;
+  map.n_out = c.n_out;
+  map.identity = c.identity;
+  if (!c.identity) map.neighbors = test::upload(DType::i32, {c.n_out, c.volume}, nbr);
+  auto In = test::upload(DType::f32, {c.n_in, c.cin}, in);
+  auto W = c.identity ? test::upload(DType::f32, {c.cin, c.cout}, w) : test::upload(DType::f32, {c.volume, c.cin, c.cout}, w);
+  auto Scale = test::upload(DType::f32, {c.cout}, scale);
+  auto Shift = test::upload(DType::f32, {c.cout}, shift);
+  auto Res = test::upload(DType::f32, {c.n_out, c.cout}, res);
+  auto Out = test::arena().tensor(DType::f32, {c.n_out, c.cout});
+  sparse::ConvEpilogue epi;
+  if (c.affine) epi.scale = &Scale, epi.shift = &Shift;
+  if (c.residual) epi.residual = &Res;
+  epi.relu = c.relu;
+
+  gpu::Recorder rec(test::ctx());
+  sparse::sparse_conv(rec, In, map, W, Out, epi);
+  rec.run();
+  auto got = test::download<float>(Out);
+  auto want = ref::sparse_conv(in, c.identity ? nullptr : &nbr, w, c.n_out, c.volume, c.cin, c.cout,
+                               c.affine ? &scale : nullptr, c.affine ? &shift : nullptr, c.residual ? &res : nullptr,
+                               c.relu);
+  test::expect_close(got, want, 1e-6, describe(c));
+  return got;
+}
+
+}  // namespace
+
+TEST(KernelSparseConv, OddChannelCountsAllVolumes) {
+  const uint32_t chans[] = {1, 3, 5, 32, 67, 96};
+  uint32_t seed = 10;
+  for (uint32_t vol : {8u, 27u, 125u})
+    for (uint32_t cin : chans)
+      for (uint32_t cout : chans) {
+        // Keep each case near 10^5..10^6 multiply-adds: fewer rows for the wide channel pairs.
+        const uint32_t n_out = cin * cout >= 2000 ? 37 : 75;
+        const double density = vol == 125 ? 0.12 : vol == 8 ? 0.5 : 0.27;
+        run_case({n_out + 11, n_out, vol, cin, cout, density}, seed += 7);
+      }
+}
+
+TEST(KernelSparseConv, IdentityOneByOne) {
+  uint32_t seed = 300;
+  for (uint32_t cin : {1u, 3u, 32u, 67u, 96u})
+    for (uint32_t cout : {1u, 5u, 32u, 96u}) run_case({101, 101, 1, cin, cout, 1.0, true}, seed += 5);
+}
+
+TEST(KernelSparseConv, EveryEpilogueCombination) {
+  uint32_t seed = 500;
+  for (int e = 0; e < 8; ++e)
+    for (bool vec : {true, false})
+      for (bool identity : {false, true}) {
+        Case c{70, 70, identity ? 1u : 27u, vec ? 32u : 5u, vec ? 64u : 67u, 0.3, identity};
+        c.affine = e & 1, c.residual = e & 2, c.relu = e & 4;
+        run_case(c, seed += 11);
+      }
+}
+
+TEST(KernelSparseConv, DenseNeighbourhoodsAndManyRowBlocks) {
+  // Every pair present, several row blocks and column workgroups, and the largest channel counts.
+  run_case({300, 300, 27, 64, 64, 1.0}, 700);
+  run_case({100, 90, 8, 384, 384, 0.4, false, true, true, true}, 701);
+  run_case({200, 150, 27, 128, 96, 0.26, false, true, false, true}, 702);
+}
+
+TEST(KernelSparseConv, LargeRowPools) {
+  // Enough rows for the largest pool of 128 rows per invocation (small channels keep it cheap), with a
+  // partly filled last pool.
+  run_case({5000, 4500, 27, 4, 12, 0.26, false, true, true, true}, 750);
+  run_case({4500, 4200, 8, 3, 5, 0.5}, 751);
+}
+
+TEST(KernelSparseConv, EmptyCases) {
+  run_case({20, 0, 27, 32, 32}, 800);            // no outputs: nothing to do
+  run_case({0, 17, 27, 8, 12, 0.5, false, true, true, true}, 801);  // no inputs: epilogue of 0
+  run_case({40, 33, 27, 16, 16, 0.0, false, true, false, true}, 802);  // a table of -1 only
+}
+
+TEST(KernelSparseConv, DeterministicRerun) {
+  const Case c{500, 400, 27, 32, 48, 0.3, false, true, true, true};
+  auto a = run_case(c, 900);
+  auto b = run_case(c, 900);
+  test::expect_equal(a, b, "rerun");
+}
+
+// A fully occupied X×Y×Z grid; voxel (x, y, z) is row x + X·(y + Y·z). The dense reference uses PyTorch's
+// conv3d layout with the grid as [C][z][y][x], so W[k] with k = ix + K·iy + K²·iz (x fastest) must equal
+// torch_weight[:, :, iz, iy, ix] and the neighbour of o through k is o + (ix, iy, iz) - K/2.
+TEST(KernelSparseConv, MatchesDenseConv3dOnFullGrid) {
+  const uint32_t X = 6, Y = 5, Z = 7, V = X * Y * Z;
+  struct Dense { uint32_t K, cin, cout; };
+  uint32_t seed = 1000;
+  for (Dense d : {Dense{3, 8, 12}, Dense{3, 3, 5}, Dense{5, 3, 32}}) {
+    const uint32_t K = d.K, vol = K * K * K;
+    const int r = int(K / 2);
+    auto grid_in = test::random_floats(size_t(d.cin) * V, seed += 3);    // [Cin][z][y][x]
+    auto torch_w = test::random_floats(size_t(d.cout) * d.cin * vol, seed + 1);  // [Cout][Cin][kz][ky][kx]
+    std::vector<float> feats(size_t(V) * d.cin), w(size_t(vol) * d.cin * d.cout);
+    for (uint32_t v = 0; v < V; ++v)
+      for (uint32_t c = 0; c < d.cin; ++c) feats[size_t(v) * d.cin + c] = grid_in[size_t(c) * V + v];
+    std::vector<int32_t> nbr(size_t(V) * vol, -1);
+    for (uint32_t k = 0; k < vol; ++k) {
+      const int ix = int(k % K), iy = int(k / K % K), iz = int(k / (K * K));
+      for (uint32_t ci = 0; ci < d.cin; ++ci)
+        for (uint32_t co = 0; co < d.cout; ++co)
+          w[(size_t(k) * d.cin + ci) * d.cout + co] =
+              torch_w[(((size_t(co) * d.cin + ci) * K + iz) * K + iy) * K + ix];
+      for (int z = 0; z < int(Z); ++z)
+        for (int y = 0; y < int(Y); ++y)
+          for (int x = 0; x < int(X); ++x) {
+            const int sx = x + ix - r, sy = y + iy - r, sz = z + iz - r;
+            if (sx < 0 || sy < 0 || sz < 0 || sx >= int(X) || sy >= int(Y) || sz >= int(Z)) continue;
+            nbr[size_t(x + X * (y + Y * z)) * vol + k] = sx + int(X) * (sy + int(Y) * sz);
+          }
+    }
+    sparse::KernelMap map;
+    map.volume = vol, map.n_in = V, map.n_out = V;
+    map.neighbors = test::upload(DType::i32, {V, vol}, nbr);
+    auto In = test::upload(DType::f32, {V, d.cin}, feats);
+    auto W = test::upload(DType::f32, {vol, d.cin, d.cout}, w);
+    auto Out = test::arena().tensor(DType::f32, {V, d.cout});
+    gpu::Recorder rec(test::ctx());
+    sparse::sparse_conv(rec, In, map, W, Out);
+    rec.run();
+    auto got = test::download<float>(Out);
+    auto dense = ref::dense_conv3d(grid_in, torch_w, d.cin, d.cout, Z, Y, X, K);  // D = z, H = y, W = x
+    std::vector<double> want(size_t(V) * d.cout);
+    for (uint32_t v = 0; v < V; ++v)
+      for (uint32_t co = 0; co < d.cout; ++co) want[size_t(v) * d.cout + co] = dense[size_t(co) * V + v];
+    test::expect_close(got, want, 1e-6, "K=" + std::to_string(K) + " cin=" + std::to_string(d.cin));
+  }
+}
+
+TEST(KernelSparseConv, FoldBatchNormMatchesEvalBatchNorm) {
+  const uint32_t C = 24;
+  auto gamma = test::random_floats(C, 1), beta = test::random_floats(C, 2), mean = test::random_floats(C, 3);
+  auto var = test::random_floats(C, 4, 0.1f, 3.f);
+  auto f = sparse::fold_batchnorm(gamma, beta, mean, var);
+  auto x = test::random_floats(C, 5, -4.f, 4.f);
+  std::vector<float> got(C);
+  std::vector<double> want(C);
+  for (uint32_t c = 0; c < C; ++c) {
+    got[c] = x[c] * f.scale[c] + f.shift[c];
+    want[c] = (double(x[c]) - mean[c]) / std::sqrt(double(var[c]) + 1e-5) * gamma[c] + beta[c];
+  }
+  test::expect_close(got, want, 1e-6, "folded BN");
+}
+
+TEST(KernelSparseConv, BadArgumentsAreClearErrors) {
+  auto In = test::arena().tensor(DType::f32, {10, 8});
+  auto Out = test::arena().tensor(DType::f32, {6, 4});
+  auto W = test::arena().tensor(DType::f32, {27, 8, 4});
+  auto Wbad = test::arena().tensor(DType::f32, {27, 4, 8});
+  auto Nbr = test::arena().tensor(DType::i32, {6, 27});
+  sparse::KernelMap map;
+  map.volume = 27, map.n_in = 10, map.n_out = 6, map.neighbors = Nbr;
+  gpu::Recorder rec(test::ctx());
+  test::expect_error([&] { sparse::sparse_conv(rec, In, map, Wbad, Out); }, "must be [K^3, Cin, Cout]");
+  sparse::KernelMap wrong = map;
+  wrong.n_in = 11;
+  test::expect_error([&] { sparse::sparse_conv(rec, In, wrong, W, Out); }, "does not match");
+  auto Scale = test::arena().tensor(DType::f32, {4});
+  sparse::ConvEpilogue only_scale;
+  only_scale.scale = &Scale;
+  test::expect_error([&] { sparse::sparse_conv(rec, In, map, W, Out, only_scale); }, "scale and shift come together");
+  sparse::ConvEpilogue in_place;
+  in_place.residual = &Out;
+  test::expect_error([&] { sparse::sparse_conv(rec, In, map, W, Out, in_place); }, "must not overlap");
+}
