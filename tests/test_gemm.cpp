@@ -77,3 +77,17 @@ TEST(KernelGemm, ShapeMismatchIsAClearError) {
     EXPECT_NE(std::string(e.what()).find("shape mismatch"), std::string::npos) << e.what();
   }
 }
+
+TEST(KernelGemm, OverlongKIsRefusedOnCpuDrivers) {
+  if (test::ctx().caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU) GTEST_SKIP() << "only CPU drivers limit loops";
+  const int64_t K = 4 * 60000;
+  auto A = test::arena().tensor(DType::f32, {1, K});
+  auto C = test::arena().tensor(DType::f32, {1, 1});
+  gpu::Recorder rec(test::ctx());
+  try {
+    ops::gemm(rec, A, A, nullptr, C);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("65535"), std::string::npos) << e.what();
+  }
+}

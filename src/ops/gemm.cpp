@@ -51,6 +51,12 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   const bool vec4 = g.K % 4 == 0 && g.lda % 4 == 0 && g.ldb % 4 == 0 && g.a_off % 4 == 0 && g.b_off % 4 == 0 &&
                     g.sa % 4 == 0 && g.sb % 4 == 0;
   auto& ctx = rec.context();
+  // llvmpipe silently ends an invocation's loops after 65535 iterations in total (see sparse_conv.cpp);
+  // the K loop is the only loop of this kernel.
+  const uint64_t k_iterations = vec4 ? g.K / 4 : g.K;
+  require(ctx.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || k_iterations < 60000, "gemm",
+          "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name +
+              " (llvmpipe ends loops after 65535 iterations); split K into chunks and add the partial products");
   auto& p = ctx.pipeline("gemm", {{0, kLanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u}, {4, vec4 ? 1u : 0u}, {5, kCol4}});
   const GemmPush push{g.M, g.N, g.K, g.lda, g.ldb, g.ldc, g.a_off, g.b_off, g.c_off, g.bias_off, g.sa, g.sb, g.sc};
   const uint32_t comps = vec4 ? 4 : 1;

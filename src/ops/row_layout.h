@@ -7,6 +7,9 @@
 // device-dependent parallelism target, never below kMinUnitsPerLane units (elements or RGBA texels) per lane.
 #include <cstdint>
 
+#include <string>
+
+#include "esam/error.h"
 #include "esam/gpu/caps.h"
 #include "ops/flat_grid.h"
 
@@ -23,10 +26,19 @@ struct RowLayout {
   Grid grid;
 };
 
+// llvmpipe silently ends every loop of an invocation after 65535 loop iterations in total (see
+// src/ops/sparse_conv.cpp); the row kernels make up to three passes over a lane's share of the row.
+constexpr uint64_t kCpuLoopBudget = 60000 / 3;
+
 inline RowLayout row_layout(const gpu::DeviceCaps& caps, uint64_t rows, uint64_t units, const char* where) {
-  const uint64_t target = caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU ? kCpuParallelism : kGpuParallelism;
+  const bool cpu = caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  const uint64_t target = cpu ? kCpuParallelism : kGpuParallelism;
   RowLayout l;
   while (l.lanes < kRowWorkgroup && rows * l.lanes < target && units >= 2 * l.lanes * kMinUnitsPerLane) l.lanes *= 2;
+  while (cpu && l.lanes < kRowWorkgroup && ceil_div(units, l.lanes) > kCpuLoopBudget) l.lanes *= 2;
+  if (cpu && ceil_div(units, l.lanes) > kCpuLoopBudget)
+    esam::fail(where, "rows of " + std::to_string(units) + " texels exceed what one workgroup can loop over on " +
+                          caps.name + " (llvmpipe ends loops after 65535 iterations); split the rows");
   l.grid = flat_grid(ceil_div(rows, kRowWorkgroup / l.lanes), where);
   return l;
 }
