@@ -72,6 +72,10 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   while (!kPool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > kLoopBudget) b.pool /= 2;
   while (b.unroll < 8 && loop_iterations(volume, cin, b) > kLoopBudget) b.unroll *= 2;
+  // Small layers end up with small pools, whose few pairs per k fill only part of a 12-pair block:
+  // fewer slots then waste fewer FMAs (measured with `esam bench spconv`: +25–40 % at strides 8–16,
+  // while the large stride-1/2 layers keep 12).
+  if (!std::getenv("ESAM_SPCONV_SLOTS")) b.slots = std::min(b.slots, std::max(4u, b.pool / 2));
   return b;
 }
 
