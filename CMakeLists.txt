@@ -43,6 +43,12 @@ add_library(esam_io STATIC ${ESAM_IO_SOURCES})
 target_include_directories(esam_io PUBLIC host)
 target_link_libraries(esam_io PUBLIC esam_core esam_opencv)
 
+# Evaluation: ScanNet instance AP as ESAM computes it, 1-NN mapping to mesh vertices (nanoflann k-d tree).
+file(GLOB ESAM_EVAL_SOURCES CONFIGURE_DEPENDS host/eval/*.cpp)
+add_library(esam_eval STATIC ${ESAM_EVAL_SOURCES})
+target_include_directories(esam_eval PUBLIC host)
+target_link_libraries(esam_eval PUBLIC esam_core)
+
 # The command-line tool, built at build/esam.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})

@@ -10,7 +10,7 @@ PACKAGES=(
   glslang-tools glslc spirv-tools
   libeigen3-dev libglm-dev
   libopencv-core-dev libopencv-imgcodecs-dev
-  libgtest-dev
+  libgtest-dev libnanoflann-dev
   nlohmann-json3-dev libcli11-dev
 )
 # shellcheck disable=SC2206
