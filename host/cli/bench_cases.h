@@ -16,6 +16,9 @@ nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_sort(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o);
 
+// Uploads uniform random values in [-1, 1) (seeded) into an f32 tensor.
+void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed);
+
 // Best GPU time (µs) of one dispatch labelled `label` among the recorder's last timings.
 double best_gpu_us(const gpu::Recorder& rec, const std::string& label);
 

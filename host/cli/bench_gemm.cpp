@@ -15,7 +15,7 @@ double best_gpu_us(const gpu::Recorder& rec, const std::string& label) {
   return best;
 }
 
-static void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed) {
+void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> d(-1.f, 1.f);
   std::vector<float> v(size_t(t.numel()));

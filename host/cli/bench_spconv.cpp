@@ -41,14 +41,6 @@ const Layer kLayers[] = {
     {"block8", 0, 's', 3, 1, 96, 96},
 };
 
-std::vector<float> random_vec(size_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> d(-1.f, 1.f);
-  std::vector<float> v(n);
-  for (auto& x : v) x = d(rng);
-  return v;
-}
-
 double gpu_total_us(const gpu::Recorder& rec) {
   double s = 0;
   for (auto& t : rec.timings()) s += t.gpu_us;
@@ -96,8 +88,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   const uint32_t gM = o.quick ? 2000 : 20000, gK = 1728, gN = 64;
   auto A = arena.tensor(gpu::DType::f32, {gM, gK}), B = arena.tensor(gpu::DType::f32, {gN, gK});
   auto Cg = arena.tensor(gpu::DType::f32, {gM, gN});
-  ctx.upload(A, random_vec(size_t(gM) * gK, 1).data(), A.bytes());
-  ctx.upload(B, random_vec(size_t(gN) * gK, 2).data(), B.bytes());
+  fill_random(ctx, A, 1);
+  fill_random(ctx, B, 2);
   for (int r = 0; r < o.reps + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
   rec.run();
   const double dense_gflops = 2.0 * gM * gN * gK / (best_gpu_us(rec, "gemm") * 1e3);
@@ -168,8 +160,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     auto in = la.tensor(gpu::DType::f32, {n_in, L.cin});
     auto w = la.tensor(gpu::DType::f32, {int64_t(map->volume), L.cin, L.cout});
     auto out = la.tensor(gpu::DType::f32, {map->n_out, L.cout});
-    ctx.upload(in, random_vec(in.numel(), 3).data(), in.bytes());
-    ctx.upload(w, random_vec(w.numel(), 4).data(), w.bytes());
+    fill_random(ctx, in, 3);
+    fill_random(ctx, w, 4);
     for (int r = 0; r < o.reps + 1; ++r) sparse::sparse_conv(rec, in, *map, w, out);
     rec.run();
     // One conv = its pair-list pre-pass (sparse_conv_pairs) + the conv kernel; best over the timed reps.
