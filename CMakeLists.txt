@@ -49,6 +49,12 @@ add_library(esam_eval STATIC ${ESAM_EVAL_SOURCES})
 target_include_directories(esam_eval PUBLIC host)
 target_link_libraries(esam_eval PUBLIC esam_core)
 
+# Online merging on the host: exact assignment (spec §7.4).
+file(GLOB ESAM_MERGE_SOURCES CONFIGURE_DEPENDS host/merge/*.cpp)
+add_library(esam_merge STATIC ${ESAM_MERGE_SOURCES})
+target_include_directories(esam_merge PUBLIC host)
+target_link_libraries(esam_merge PUBLIC esam_core)
+
 # The command-line tool, built at build/esam.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})
