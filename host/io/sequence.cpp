@@ -1,0 +1,247 @@
+#include "io/sequence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "esam/error.h"
+
+namespace fs = std::filesystem;
+
+namespace esam::io {
+
+namespace {
+
+bool is_int(const std::string& s) { return !s.empty() && std::all_of(s.begin(), s.end(), ::isdigit); }
+
+// Files of `dir` whose stem is an integer and whose extension is one of `exts`, keyed by that integer.
+std::map<long long, std::string> numbered_files(const fs::path& dir, std::initializer_list<const char*> exts) {
+  std::map<long long, std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string stem = e.path().stem().string(), ext = e.path().extension().string();
+    if (!is_int(stem) || std::find_if(exts.begin(), exts.end(), [&](const char* x) { return ext == x; }) == exts.end())
+      continue;
+    out.emplace(std::stoll(stem), e.path().string());
+  }
+  return out;
+}
+
+std::vector<double> read_numbers(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) fail(path, "cannot open");
+  std::vector<double> v;
+  std::string tok;
+  while (f >> tok) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(tok, &used));
+      if (used != tok.size()) throw std::invalid_argument(tok);
+    } catch (const std::exception&) {
+      fail(path, "not a number: '" + tok + "'");
+    }
+  }
+  return v;
+}
+
+Intrinsics intrinsics_from_matrix(const std::vector<double>& m, const std::string& path) {
+  size_t n = m.size() == 9 ? 3 : m.size() == 16 ? 4 : 0;
+  if (!n) fail(path, "expected a 3×3 or 4×4 matrix, found " + std::to_string(m.size()) + " numbers");
+  Intrinsics K{m[0], m[n + 1], m[2], m[n + 2]};
+  if (!(K.fx > 0 && K.fy > 0) || !std::isfinite(K.cx) || !std::isfinite(K.cy))
+    fail(path, "focal lengths must be positive and finite");
+  return K;
+}
+
+Pose quaternion_pose(double tx, double ty, double tz, double qx, double qy, double qz, double qw) {
+  const double n = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
+  qx /= n, qy /= n, qz /= n, qw /= n;
+  return {1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw), tx,
+          2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw), ty,
+          2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy), tz,
+          0, 0, 0, 1};
+}
+
+// TUM list file: "timestamp value..." lines, '#' comments.
+std::vector<std::pair<double, std::vector<std::string>>> read_tum_list(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) fail(path, "cannot open");
+  std::vector<std::pair<double, std::vector<std::string>>> rows;
+  std::string line;
+  for (size_t ln = 1; std::getline(f, line); ++ln) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    double t;
+    if (!(ls >> t)) fail(path + ":" + std::to_string(ln), "expected a timestamp");
+    std::vector<std::string> rest;
+    for (std::string tok; ls >> tok;) rest.push_back(tok);
+    rows.push_back({t, rest});
+  }
+  return rows;
+}
+
+template <class Row>
+const Row* nearest(const std::vector<Row>& rows, double t, double max_diff) {
+  const Row* best = nullptr;
+  for (const auto& r : rows)
+    if (std::abs(r.first - t) <= max_diff && (!best || std::abs(r.first - t) < std::abs(best->first - t))) best = &r;
+  return best;
+}
+
+void open_esam(Sequence& s) {
+  const fs::path root(s.dir);
+  const auto colors = numbered_files(root / "color", {".jpg", ".png"});
+  const auto depths = numbered_files(root / "depth", {".png"});
+  const fs::path pose_dir = root / "pose";
+  if (!fs::is_directory(pose_dir)) fail((pose_dir).string(), "missing folder (esam layout needs pose/<i>.txt)");
+  const fs::path intr = root / "intrinsic.txt";
+  if (!fs::exists(intr) && s.intrinsics_source.empty())
+    fail(intr.string(), "missing intrinsics: add intrinsic.txt (3×3 or 4×4) or pass --intrinsics fx,fy,cx,cy");
+  if (s.intrinsics_source.empty()) {
+    s.K = intrinsics_from_matrix(read_numbers(intr.string()), intr.string());
+    s.intrinsics_source = intr.string();
+  }
+  for (const auto& [id, depth] : depths) {
+    auto c = colors.find(id);
+    if (c == colors.end()) fail(depth, "has no colour image color/" + std::to_string(id) + ".jpg|png");
+    const std::string pose_path = (pose_dir / (fs::path(depth).stem().string() + ".txt")).string();
+    if (!fs::exists(pose_path)) fail(pose_path, "missing pose for frame " + std::to_string(id));
+    const auto m = read_numbers(pose_path);
+    if (m.size() != 16) fail(pose_path, "expected a 4×4 matrix, found " + std::to_string(m.size()) + " numbers");
+    FrameFiles f{c->second, depth, {}, pose_path};
+    std::copy(m.begin(), m.end(), f.pose.begin());
+    s.frames.push_back(f);
+  }
+}
+
+void open_redwood(Sequence& s) {
+  const fs::path root(s.dir);
+  const auto colors = numbered_files(root / "color", {".jpg", ".png"});
+  const auto depths = numbered_files(root / "depth", {".png"});
+  const std::string traj = (root / "trajectory.log").string();
+  const auto poses = read_trajectory_log(traj);
+  if (s.intrinsics_source.empty()) {
+    for (const auto& e : fs::directory_iterator(root)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("camera", 0) != 0 || e.path().extension() != ".json") continue;
+      std::ifstream f(e.path());
+      try {
+        const auto j = nlohmann::json::parse(f);
+        const auto& m = j.at("intrinsic_matrix");  // Open3D: column-major 3×3
+        s.K = {m.at(0).get<double>(), m.at(4).get<double>(), m.at(6).get<double>(), m.at(7).get<double>()};
+      } catch (const std::exception& ex) {
+        fail(e.path().string(), std::string("not an Open3D camera JSON: ") + ex.what());
+      }
+      s.intrinsics_source = e.path().string();
+      break;
+    }
+  }
+  if (s.intrinsics_source.empty()) {
+    s.K = {525.0, 525.0, 319.5, 239.5};
+    s.intrinsics_source = "PrimeSense defaults";
+    s.warnings.push_back(s.dir + ": no camera JSON and no --intrinsics; using the PrimeSense defaults fx = fy = 525, cx = 319.5, cy = 239.5");
+  }
+  size_t i = 0;
+  for (const auto& [id, depth] : depths) {
+    auto c = colors.find(id);
+    if (c == colors.end()) fail(depth, "has no colour image with the same number");
+    if (i >= poses.size())
+      fail(traj, "has " + std::to_string(poses.size()) + " poses but depth/ has more frames (" + depth + ")");
+    s.frames.push_back({c->second, depth, poses[i], traj + " (frame " + std::to_string(i) + ")"});
+    ++i;
+  }
+}
+
+void open_tum(Sequence& s) {
+  const fs::path root(s.dir);
+  const auto rgb = read_tum_list((root / "rgb.txt").string());
+  const auto depth = read_tum_list((root / "depth.txt").string());
+  const std::string gt_path = (root / "groundtruth.txt").string();
+  const auto gt = read_tum_list(gt_path);
+  if (s.intrinsics_source.empty()) {
+    s.K = {525.0, 525.0, 319.5, 239.5};
+    s.intrinsics_source = "TUM ROS defaults";
+    s.warnings.push_back(s.dir + ": TUM recordings carry no intrinsics; using fx = fy = 525, cx = 319.5, cy = 239.5 (pass --intrinsics for the freiburg calibrations)");
+  }
+  for (const auto& d : depth) {
+    if (d.second.empty()) fail((root / "depth.txt").string(), "line without a file name");
+    const auto* c = nearest(rgb, d.first, 0.02);
+    const auto* g = nearest(gt, d.first, 0.02);
+    if (!c || !g) continue;  // unassociated frames are dropped, as TUM's associate.py does
+    if (g->second.size() != 7) fail(gt_path, "expected 'timestamp tx ty tz qx qy qz qw'");
+    std::vector<double> q;
+    for (const auto& v : g->second) q.push_back(std::stod(v));
+    s.frames.push_back({(root / c->second.at(0)).string(), (root / d.second[0]).string(),
+                        quaternion_pose(q[0], q[1], q[2], q[3], q[4], q[5], q[6]), gt_path});
+  }
+}
+
+std::string detect(const fs::path& root) {
+  if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt")) return "tum";
+  if (fs::is_directory(root / "pose")) return "esam";
+  if (fs::exists(root / "trajectory.log")) return "redwood";
+  fail(root.string(), "unknown recording layout: expected rgb.txt + depth.txt (tum), pose/ (esam) or "
+                      "trajectory.log (redwood); choose one with --format");
+}
+
+}  // namespace
+
+Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
+  if (!fs::is_directory(dir)) fail(dir, "no such folder");
+  Sequence s;
+  s.dir = dir;
+  s.format = o.format.empty() ? detect(dir) : o.format;
+  if (s.format != "tum")
+    for (const char* sub : {"color", "depth"})
+      if (!fs::is_directory(fs::path(dir) / sub)) fail((fs::path(dir) / sub).string(), "missing folder");
+  if (o.intrinsics) {
+    if (!(o.intrinsics->fx > 0 && o.intrinsics->fy > 0)) fail("--intrinsics", "focal lengths must be positive");
+    s.K = *o.intrinsics;
+    s.intrinsics_source = "--intrinsics";
+  }
+  if (s.format == "esam") open_esam(s);
+  else if (s.format == "redwood") open_redwood(s);
+  else if (s.format == "tum") open_tum(s);
+  else fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum)");
+  s.depth_scale = o.depth_scale ? *o.depth_scale : s.format == "tum" ? 1.0 / 5000.0 : 1e-3;
+  if (!(s.depth_scale > 0)) fail("--depth-scale", "must be positive");
+  std::vector<FrameFiles> kept;
+  for (size_t i = 0; i < s.frames.size(); i += std::max<size_t>(1, o.every))
+    if (!o.max_frames || kept.size() < o.max_frames) kept.push_back(s.frames[i]);
+  s.frames = std::move(kept);
+  if (s.frames.empty()) fail(dir, "no frames found (" + s.format + " layout)");
+  return s;
+}
+
+bool pose_is_finite(const Pose& p) {
+  return std::all_of(p.begin(), p.end(), [](double v) { return std::isfinite(v); });
+}
+
+RgbdImages read_images(const FrameFiles& f) {
+  cv::Mat depth = cv::imread(f.depth, cv::IMREAD_UNCHANGED);
+  if (depth.empty()) fail(f.depth, "cannot read the depth image");
+  if (depth.type() != CV_16UC1) fail(f.depth, "depth must be a 16-bit single-channel PNG");
+  cv::Mat bgr = cv::imread(f.color, cv::IMREAD_COLOR);
+  if (bgr.empty()) fail(f.color, "cannot read the colour image");
+  if (bgr.size() != depth.size())
+    fail(f.color, "colour is " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " but depth " + f.depth +
+                      " is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows));
+  if (cv::countNonZero(depth) == 0) fail(f.depth, "empty depth: no pixel has a reading");
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  RgbdImages out;
+  out.width = depth.cols;
+  out.height = depth.rows;
+  out.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + depth.total());
+  out.rgb.assign(rgb.ptr<uint8_t>(), rgb.ptr<uint8_t>() + rgb.total() * 3);
+  return out;
+}
+
+}  // namespace esam::io
