@@ -1,7 +1,7 @@
 #pragma once
 // Test helpers of the kernel suites: exact comparison for outputs that must be bit-identical to the
 // reference (copies, indices, max), reporting the count and the first mismatch instead of whole vectors;
-// and a check that an op call throws esam::Error whose message contains a given text.
+// and checks that an op call throws esam::Error whose message contains a given text.
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -30,6 +30,18 @@ void expect_error(F&& f, const std::string& text) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
   }
+}
+
+// The message of the esam::Error that f throws, or "" when it throws none (for several checks on one
+// message).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace esam::test

@@ -9,9 +9,11 @@
 #include "esam/gpu/caps.h"
 #include "esam/ops/gemm.h"
 #include "harness.h"
+#include "kernel_expect.h"
 
 using namespace esam;
 using gpu::DType;
+using test::error_of;
 
 namespace {
 
@@ -19,16 +21,6 @@ void copy_kernel(gpu::Recorder& rec, const gpu::Tensor& src, const gpu::Tensor& 
   auto& p = rec.context().pipeline("copy_u32x4", {{0, 64}});
   const uint32_t n4 = uint32_t(src.bytes() / 16);
   rec.dispatch(p, {gpu::in(src, 4), gpu::out(dst)}, n4, (n4 + 255) / 256, 1, 1, "copy");
-}
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace

@@ -11,9 +11,11 @@
 
 #include "esam/error.h"
 #include "io/sequence.h"
+#include "kernel_expect.h"
 
 namespace fs = std::filesystem;
 using namespace esam;
+using esam::test::error_of;
 
 namespace {
 
@@ -40,15 +42,6 @@ fs::path esam_layout(const std::string& name, int frames) {
   write_text(d / "intrinsic.txt", "500 0 3.5 0\n0 510 2.5 0\n0 0 1 0\n0 0 0 1\n");
   for (int i = 0; i < frames; ++i) write_frame(d, i);
   return d;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace
