@@ -2,6 +2,7 @@
 #include "esam/error.h"
 #include "esam/ops/gemm.h"
 #include "harness.h"
+#include "kernel_expect.h"
 #include "ref/gemm_ref.h"
 
 using namespace esam;
@@ -70,12 +71,7 @@ TEST(KernelGemm, ShapeMismatchIsAClearError) {
   auto B = test::arena().tensor(DType::f32, {5, 7});
   auto C = test::arena().tensor(DType::f32, {4, 5});
   gpu::Recorder rec(test::ctx());
-  try {
-    ops::gemm(rec, A, B, nullptr, C);
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("shape mismatch"), std::string::npos) << e.what();
-  }
+  test::expect_error([&] { ops::gemm(rec, A, B, nullptr, C); }, "shape mismatch");
 }
 
 TEST(KernelGemm, OverlongKIsRefusedOnCpuDrivers) {
@@ -84,10 +80,5 @@ TEST(KernelGemm, OverlongKIsRefusedOnCpuDrivers) {
   auto A = test::arena().tensor(DType::f32, {1, K});
   auto C = test::arena().tensor(DType::f32, {1, 1});
   gpu::Recorder rec(test::ctx());
-  try {
-    ops::gemm(rec, A, A, nullptr, C);
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("65535"), std::string::npos) << e.what();
-  }
+  test::expect_error([&] { ops::gemm(rec, A, A, nullptr, C); }, "65535");
 }

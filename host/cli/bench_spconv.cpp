@@ -12,7 +12,7 @@
 #include "esam/sparse/conv.h"
 #include "esam/sparse/coordinate_manager.h"
 #include "esam/sparse/sparse_voxelize.h"
-#include "io/rgbd.h"
+#include "io/sequence.h"
 
 namespace esam::cli {
 
@@ -60,7 +60,7 @@ uint64_t count_pairs(gpu::Context& ctx, const sparse::KernelMap& m) {
 io::PointCloud bench_frame(size_t n) {
   for (const char* dir : {"../shared/data/livingroom1-micro", "../../shared/data/livingroom1-micro"})
     if (std::filesystem::exists(std::string(dir) + "/trajectory.log"))
-      return io::sample_points(io::load_redwood_frame(dir, 0, {525.0, 525.0, 319.5, 239.5}), n, 0);
+      return io::sample_points(io::load_frame_points(io::open_sequence(dir), 0), n, 0);
   std::printf("  (../shared/data not found: using a synthetic box room of %zu points)\n", n);
   io::PointCloud pc;
   std::mt19937 rng(0);

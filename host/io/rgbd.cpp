@@ -1,15 +1,11 @@
 #include "io/rgbd.h"
 
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <numeric>
 #include <random>
 #include <sstream>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "esam/error.h"
 
@@ -69,26 +65,6 @@ PointCloud sample_points(const PointCloud& cloud, size_t n, uint64_t seed) {
     out.rgb.insert(out.rgb.end(), cloud.rgb.begin() + long(3 * i), cloud.rgb.begin() + long(3 * i + 3));
   }
   return out;
-}
-
-PointCloud load_redwood_frame(const std::string& dir, size_t index, const Intrinsics& K) {
-  char name[32];
-  std::snprintf(name, sizeof name, "%05zu", index);
-  const std::string dpath = dir + "/depth/" + name + ".png", cpath = dir + "/color/" + name + ".jpg";
-  auto poses = read_trajectory_log(dir + "/trajectory.log");
-  if (index >= poses.size()) fail(dir + "/trajectory.log", "has no pose for frame " + std::to_string(index));
-  cv::Mat depth = cv::imread(dpath, cv::IMREAD_UNCHANGED);
-  if (depth.empty()) fail(dpath, "cannot read the depth image");
-  if (depth.type() != CV_16UC1) fail(dpath, "depth must be a 16-bit single-channel PNG");
-  cv::Mat bgr = cv::imread(cpath, cv::IMREAD_COLOR), rgb;
-  if (bgr.empty()) fail(cpath, "cannot read the colour image");
-  if (bgr.size() != depth.size())
-    fail(cpath, "colour is " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " but depth is " +
-                    std::to_string(depth.cols) + "x" + std::to_string(depth.rows));
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  for (double v : poses[index])
-    if (!std::isfinite(v)) fail(dir + "/trajectory.log", "non-finite pose for frame " + std::to_string(index));
-  return backproject(depth.ptr<uint16_t>(), rgb.ptr<uint8_t>(), depth.cols, depth.rows, K, poses[index], 1e-3);
 }
 
 }  // namespace esam::io

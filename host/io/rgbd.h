@@ -31,8 +31,4 @@ PointCloud backproject(const uint16_t* depth, const uint8_t* rgb, int width, int
 // Exactly n points: uniform without replacement when the cloud has ≥ n, else with replacement.
 PointCloud sample_points(const PointCloud& cloud, size_t n, uint64_t seed);
 
-// Reads color/NNNNN.jpg and depth/NNNNN.png of a Redwood-layout folder and back-projects frame `index`
-// with the pose from trajectory.log (depth in millimetres).
-PointCloud load_redwood_frame(const std::string& dir, size_t index, const Intrinsics& K);
-
 }  // namespace esam::io

@@ -244,4 +244,12 @@ RgbdImages read_images(const FrameFiles& f) {
   return out;
 }
 
+PointCloud load_frame_points(const Sequence& seq, size_t i) {
+  require(i < seq.frames.size(), "load_frame_points", seq.dir + " has no frame " + std::to_string(i));
+  const FrameFiles& f = seq.frames[i];
+  if (!pose_is_finite(f.pose)) fail(f.pose_source, "non-finite pose for frame " + std::to_string(i));
+  const RgbdImages img = read_images(f);
+  return backproject(img.depth.data(), img.rgb.data(), img.width, img.height, seq.K, f.pose, seq.depth_scale);
+}
+
 }  // namespace esam::io

@@ -52,6 +52,10 @@ struct RgbdImages {
 // colour and depth of different sizes, empty depth (no pixel > 0).
 RgbdImages read_images(const FrameFiles& frame);
 
+// Frame i of the sequence as a world-frame point cloud (read_images + backproject); throws on a
+// non-finite pose.
+PointCloud load_frame_points(const Sequence& seq, size_t i);
+
 // True when every entry of the pose is finite (frames with a non-finite pose are skipped with a warning).
 bool pose_is_finite(const Pose& pose);
 
