@@ -37,29 +37,43 @@ if(ESAM_NATIVE_BASELINE)
   target_compile_options(esam_baseline PRIVATE -march=native)
 endif()
 
-# Host-side I/O: RGB-D frames, trajectories (OpenCV imgcodecs for PNG/JPEG).
-file(GLOB ESAM_IO_SOURCES CONFIGURE_DEPENDS host/io/*.cpp)
-add_library(esam_io STATIC ${ESAM_IO_SOURCES})
-target_include_directories(esam_io PUBLIC host)
-target_link_libraries(esam_io PUBLIC esam_core esam_opencv)
+# Host libraries, one per folder of host/ (globbed; a folder without sources yet gives an empty
+# INTERFACE library so that the targets below can always link to it).
+function(esam_host_library name dir)
+  file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/${dir}/*.cpp)
+  if(srcs)
+    add_library(${name} STATIC ${srcs})
+    target_include_directories(${name} PUBLIC host)
+    target_link_libraries(${name} PUBLIC ${ARGN})
+    target_compile_options(${name} PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+  else()
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE host)
+    target_link_libraries(${name} INTERFACE ${ARGN})
+  endif()
+endfunction()
 
+# RGB-D recordings and frames (OpenCV imgcodecs for PNG/JPEG).
+esam_host_library(esam_io io esam_core esam_opencv nlohmann_json::nlohmann_json)
 # Evaluation: ScanNet instance AP as ESAM computes it, 1-NN mapping to mesh vertices (nanoflann k-d tree).
-file(GLOB ESAM_EVAL_SOURCES CONFIGURE_DEPENDS host/eval/*.cpp)
-add_library(esam_eval STATIC ${ESAM_EVAL_SOURCES})
-target_include_directories(esam_eval PUBLIC host)
-target_link_libraries(esam_eval PUBLIC esam_core)
+esam_host_library(esam_eval eval esam_core esam_io nlohmann_json::nlohmann_json)
+# Online merging on the host: exact assignment, merger state (spec §7).
+esam_host_library(esam_merge merge esam_core)
+# Procedural RGB-D scenes with ground truth and fake-SAM masks (`esam synth`).
+esam_host_library(esam_synth synth esam_core esam_io esam_opencv nlohmann_json::nlohmann_json)
+# Per-frame pipeline pieces: 2D mask sources, superpoints.
+esam_host_library(esam_pipeline pipeline esam_core esam_io esam_opencv)
+# Result writers: PLY, JSON, render.
+esam_host_library(esam_output output esam_core esam_io esam_merge esam_opencv nlohmann_json::nlohmann_json)
+# The online session (`esam run`): frames → superpoints → model or geometric segmenter → merger → outputs.
+esam_host_library(esam_session session esam_core esam_io esam_pipeline esam_merge esam_output nlohmann_json::nlohmann_json)
+set(ESAM_HOST_LIBS esam_io esam_eval esam_merge esam_synth esam_pipeline esam_output esam_session)
 
-# Online merging on the host: exact assignment (spec §7.4).
-file(GLOB ESAM_MERGE_SOURCES CONFIGURE_DEPENDS host/merge/*.cpp)
-add_library(esam_merge STATIC ${ESAM_MERGE_SOURCES})
-target_include_directories(esam_merge PUBLIC host)
-target_link_libraries(esam_merge PUBLIC esam_core)
-
-# The command-line tool, built at build/esam.
+# The command-line tool, built at build/esam. Each host/cli/cmd_*.cpp registers its own sub-command.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})
 target_include_directories(esam PRIVATE host)
-target_link_libraries(esam PRIVATE esam_core esam_io esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(esam PRIVATE esam_core ${ESAM_HOST_LIBS} esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
 set_target_properties(esam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 
 if(ESAM_BUILD_TESTS)

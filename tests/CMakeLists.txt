@@ -4,7 +4,7 @@ find_package(GTest REQUIRED)
 file(GLOB ESAM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/ref/*.cpp)
 add_executable(esam_tests ${ESAM_TEST_SOURCES})
 target_include_directories(esam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(esam_tests PRIVATE esam_core esam_io esam_eval esam_merge GTest::gtest nlohmann_json::nlohmann_json)
+target_link_libraries(esam_tests PRIVATE esam_core ${ESAM_HOST_LIBS} GTest::gtest nlohmann_json::nlohmann_json)
 set_target_properties(esam_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 
 set(ESAM_TEST_ENV "ESAM_VALIDATION=1")

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <fstream>
 #include <random>
 
@@ -44,5 +45,18 @@ int run_bench(const BenchOptions& o) {
   }
   return 0;
 }
+
+namespace {
+const Command bench_command(20, [](CLI::App& app) -> Command::Run {
+  auto o = std::make_shared<BenchOptions>();
+  auto* sub = app.add_subcommand("bench", "Benchmark kernels against CPU baselines measured in the same run");
+  sub->add_option("what", o->what, "gemm, copy, dispatch, sort, spconv or all (default all)")
+      ->check(CLI::IsMember({"gemm", "copy", "dispatch", "sort", "spconv", "all"}));
+  sub->add_option("--json", o->json_path, "Also write the results as JSON to this file");
+  sub->add_option("--reps", o->reps, "Timed repetitions per case (best is reported)")->check(CLI::Range(1, 1000));
+  sub->add_flag("--quick", o->quick, "Small sizes: a smoke test, not a measurement");
+  return [o] { return run_bench(*o); };
+});
+}  // namespace
 
 }  // namespace esam::cli

@@ -1,6 +1,7 @@
 // esam info: every Vulkan device with its caps, and which one ESAM-VK selects.
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 
 #include <nlohmann/json.hpp>
 
@@ -39,5 +40,14 @@ int run_info(bool json) {
   std::printf("selected: device %u (override with ESAM_DEVICE=<index or name>)\n", sel);
   return 0;
 }
+
+namespace {
+const Command info_command(10, [](CLI::App& app) -> Command::Run {
+  auto json = std::make_shared<bool>(false);
+  auto* sub = app.add_subcommand("info", "List every Vulkan device with its capabilities and the selected one");
+  sub->add_flag("--json", *json, "Print JSON instead of a table");
+  return [json] { return run_info(*json); };
+});
+}  // namespace
 
 }  // namespace esam::cli

@@ -1,18 +1,35 @@
 #pragma once
-// Sub-commands of the `esam` tool.
+// Sub-commands of the `esam` tool. Each host/cli/cmd_*.cpp registers its own sub-command with a static
+// `Command` object, so adding a command touches no other file.
+#include <CLI/CLI.hpp>
+
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace esam::cli {
 
-int run_info(bool json);
+// `add` creates the sub-command on the app (options bound to state it owns) and returns the function
+// that runs it; that function returns the process exit code.
+struct Command {
+  using Run = std::function<int()>;
+  using Add = std::function<Run(CLI::App& app)>;
+  Command(int order, Add add);  // order: position in `esam --help`
+};
+
+struct RegisteredCommand {
+  int order;
+  Command::Add add;
+};
+std::vector<RegisteredCommand>& command_registry();
 
 struct BenchOptions {
-  std::vector<std::string> what;  // gemm, copy, dispatch, sort, all
+  std::vector<std::string> what;  // gemm, copy, dispatch, sort, spconv, all
   std::string json_path;
   bool quick = false;  // small sizes (smoke test)
   int reps = 5;
 };
 int run_bench(const BenchOptions& o);
+int run_info(bool json);
 
 }  // namespace esam::cli

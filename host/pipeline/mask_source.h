@@ -1,0 +1,30 @@
+#pragma once
+// 2D mask sources behind one interface (issue 5): per-frame mask files, the built-in classical
+// segmenter, the synthetic generator's fake-SAM masks — and later a learned 2D model.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "io/sequence.h"
+
+namespace esam::pipeline {
+
+// A frame's 2D masks at the colour/depth resolution. Masks may overlap (SAM-style); superpoint
+// painting resolves overlaps (spec §2.1 step 3: largest first, smaller masks win).
+struct MaskSet {
+  int width = 0, height = 0;
+  std::vector<cv::Mat> masks;  // each CV_8UC1, width × height, non-zero = inside
+};
+
+class MaskSource {
+ public:
+  virtual ~MaskSource() = default;
+  virtual std::string name() const = 0;
+  // The masks of frame `index` of `seq`, whose images are `images`. Throws esam::Error naming the file
+  // on a missing or wrong-sized mask file.
+  virtual MaskSet masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) = 0;
+};
+
+}  // namespace esam::pipeline
