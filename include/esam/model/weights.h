@@ -25,6 +25,9 @@ class Weights {
   static Weights load(const std::string& path);
   // In-memory weights (tests): tensors by key and a config.
   static Weights from_tensors(ModelConfig config, std::map<std::string, HostTensor> tensors);
+  // Writes a safetensors file (all F32 except num_batches_tracked as I64) with the format and config
+  // metadata plus `extra` metadata.
+  void save(const std::string& path, const std::map<std::string, std::string>& extra = {}) const;
 
   const ModelConfig& config() const { return config_; }
   const std::map<std::string, std::string>& metadata() const { return metadata_; }
