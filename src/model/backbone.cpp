@@ -11,6 +11,16 @@ namespace esam::model {
 using gpu::DType;
 using gpu::Tensor;
 
+namespace {
+thread_local std::vector<ConvLogEntry>* conv_log = nullptr;
+thread_local const char* conv_stage = "";
+}  // namespace
+
+void set_conv_log(std::vector<ConvLogEntry>* log, const char* stage) {
+  conv_log = log;
+  conv_stage = stage;
+}
+
 FoldedConv FoldedConv::load(gpu::Context& ctx, const Weights& w, const std::string& conv_key,
                             const std::string& bn_key, uint32_t K) {
   FoldedConv c;
@@ -37,6 +47,7 @@ Tensor FoldedConv::apply(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& in
   epi.residual = residual;
   epi.relu = relu;
   sparse::sparse_conv(rec, in, map, *kernel, out, epi);
+  if (conv_log) conv_log->push_back({&map, cin, cout, conv_stage});
   return out;
 }
 

@@ -28,6 +28,15 @@ struct FoldedConv {
                     bool relu, const gpu::Tensor* residual = nullptr) const;
 };
 
+// FLOP accounting: while a log is set (Model does so for one frame when asked), every FoldedConv::apply
+// appends its kernel map and widths under the current stage name.
+struct ConvLogEntry {
+  const sparse::KernelMap* map;
+  uint32_t cin, cout;
+  const char* stage;
+};
+void set_conv_log(std::vector<ConvLogEntry>* log, const char* stage);
+
 // The encoder's outputs: out_p1 (stride 1, the block8 skip) and the four adapter levels (raw).
 struct EncoderOutput {
   sparse::SparseTensor out_p1;

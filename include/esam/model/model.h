@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "esam/gpu/context.h"
+#include "esam/model/flops.h"
 #include "esam/model/frame_io.h"
 #include "esam/model/weights.h"
 
@@ -24,6 +25,7 @@ inline constexpr std::array<const char*, 7> kStageNames{"upload", "voxelize", "b
 struct ModelOptions {
   bool reset_memory_every_frame = false;  // the stream demo's behaviour (spec §3.4 caveat)
   std::string dump_dir;                   // non-empty: write the stage dumps of every frame there
+  bool count_flops = false;               // count the sparse convs' pairs (downloads the kernel maps)
 };
 
 class Model {
@@ -42,6 +44,8 @@ class Model {
   const ModelConfig& config() const { return weights_.config(); }
   const Weights& weights() const { return weights_; }
   const StageTimes& last_times() const { return times_; }
+  const FrameStats& last_stats() const { return stats_; }
+  void set_count_flops(bool on) { options_.count_flops = on; }
   size_t frames_seen() const { return frame_index_; }
   // Device memory held by the model (weights, frame arenas, adapter memory), bytes reserved.
   uint64_t device_bytes_reserved() const;
@@ -54,6 +58,7 @@ class Model {
   ModelOptions options_;
   std::unique_ptr<Impl> impl_;
   StageTimes times_;
+  FrameStats stats_;
   size_t frame_index_ = 0;
 };
 

@@ -1,0 +1,29 @@
+#include "esam/model/flops.h"
+
+namespace esam::model {
+
+FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
+  FrameFlops f;
+  for (const ConvRecord& r : s.convs) (r.stage == "adapters" ? f.adapters : f.backbone) += 2.0 * double(r.pairs) * r.cin * r.cout;
+  const double N = double(s.points), M = double(s.superpoints), Q = M, P = c.point_dim(), D = c.d_model,
+               F = c.ffn_dim, L = c.num_decoder_layers;
+  // Pooling: per point Lin(3→P), Lin(P→P), Lin(2P→P), Lin(P→1), plus the weighted mean.
+  f.pooling = 2.0 * N * (3 * P + P * P + 2 * P * P + P + P);
+  // Decoder: the once-per-frame projections, the heads' mask products, the layers, the last heads.
+  double proj = M * (P * D) + M * (P * D + D * D) * 2 + N * ((P + 3) * D + D * D);
+  double heads = 0;
+  for (const auto& mode : c.mask_pred_mode) heads += Q * D * (mode == "P" ? N : M);
+  double layer = Q * D * D + M * 2 * D * D + 2 * Q * M * D + Q * D * D  // cross-attention
+                 + Q * 3 * D * D + 2 * Q * Q * D + Q * D * D           // self-attention
+                 + 2 * Q * D * F;                                       // FFN
+  double last = Q * (D * D + D * (c.num_classes + 1) + D * (c.num_sem_classes + 1));
+  if (c.box_head) last += Q * (D * D + 6 * D);
+  f.decoder = 2.0 * (proj + heads + L * layer + last);
+  // Post-processing: soft-mask statistics and pairwise soft intersections of the top-k, the merge head.
+  const double K0 = double(s.kept_candidates), K = double(s.instances);
+  f.postprocess = 2.0 * (K0 * K0 * N + 2 * K0 * N);
+  if (c.merge_head) f.postprocess += 2.0 * K * (D * c.merge_hidden + c.merge_hidden * double(c.merge_dim));
+  return f;
+}
+
+}  // namespace esam::model
