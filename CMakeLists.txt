@@ -75,6 +75,8 @@ add_executable(esam ${ESAM_CLI_SOURCES})
 target_include_directories(esam PRIVATE host)
 target_link_libraries(esam PRIVATE esam_core ${ESAM_HOST_LIBS} esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
 set_target_properties(esam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+# The benchmark finds the bundled data (../shared/data) and the PyTorch reference (tools/reference) here.
+target_compile_definitions(esam PRIVATE ESAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(ESAM_BUILD_TESTS)
   enable_testing()

@@ -6,6 +6,8 @@ add_executable(esam_tests ${ESAM_TEST_SOURCES})
 target_include_directories(esam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(esam_tests PRIVATE esam_core ${ESAM_HOST_LIBS} GTest::gtest nlohmann_json::nlohmann_json)
 set_target_properties(esam_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+# Fixtures (tests/fixtures) are read from the source tree.
+target_compile_definitions(esam_tests PRIVATE ESAM_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 set(ESAM_TEST_ENV "ESAM_VALIDATION=1")
 # Default lavapipe subgroup size (8), and 4 / 16 to catch subgroup-size assumptions in the kernels.
