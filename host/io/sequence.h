@@ -7,6 +7,9 @@
 //           (camera*.json, Open3D's column-major intrinsic_matrix), the flags, or the PrimeSense defaults
 //   tum     rgb.txt, depth.txt, groundtruth.txt (timestamps associated within 20 ms, quaternion poses,
 //           depth ÷ 5000)
+//   processed  ESAM's preprocessed frames (spec §2.2): points/<i>.bin (float32 N×6 xyz rgb, world
+//           frame, already sampled), super_points/<i>.bin (int64 N), optional instance_mask/<i>.bin and
+//           semantic_mask/<i>.bin (int64 N); no images, poses or intrinsics (see io/processed.h)
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,17 +19,21 @@
 namespace esam::io {
 
 struct SequenceOptions {
-  std::string format;                   // "" = detect; esam | redwood | tum
+  std::string format;                   // "" = detect; esam | redwood | tum | processed
   std::optional<Intrinsics> intrinsics;  // overrides the file's
   std::optional<double> depth_scale;     // metres per depth unit; default 1e-3 (esam, redwood), 2e-4 (tum)
   size_t every = 1;                      // keep every n-th frame
   size_t max_frames = 0;                 // 0 = all
+  double max_depth = kNoMaxDepth;        // metres; deeper pixels are dropped at back-projection
 };
 
 struct FrameFiles {
   std::string color, depth;
   Pose pose{};
   std::string pose_source;  // file (and line) the pose came from, for error messages
+  std::string name;         // the frame's file stem ("17", a TUM timestamp): mask files are named after it
+  // processed layout only ("" otherwise; instance_mask / semantic_mask "" when the folder is absent)
+  std::string points, super_points, instance_mask, semantic_mask;
 };
 
 struct Sequence {
@@ -34,6 +41,7 @@ struct Sequence {
   Intrinsics K;
   std::string intrinsics_source;
   double depth_scale = 1e-3;
+  double max_depth = kNoMaxDepth;
   std::vector<FrameFiles> frames;
   std::vector<std::string> warnings;  // e.g. default intrinsics used
 };
@@ -52,8 +60,8 @@ struct RgbdImages {
 // colour and depth of different sizes, empty depth (no pixel > 0).
 RgbdImages read_images(const FrameFiles& frame);
 
-// Frame i of the sequence as a world-frame point cloud (read_images + backproject); throws on a
-// non-finite pose.
+// Frame i of the sequence as a world-frame point cloud (read_images + backproject with the sequence's
+// max_depth; points keep their pixel index); throws on a non-finite pose and on a processed sequence.
 PointCloud load_frame_points(const Sequence& seq, size_t i);
 
 // True when every entry of the pose is finite (frames with a non-finite pose are skipped with a warning).

@@ -27,4 +27,13 @@ class MaskSource {
   virtual MaskSet masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) = 0;
 };
 
+// The mask source a user asked for (`esam run --masks SPEC`):
+//   "segmenter"  the built-in classical segmenter (pipeline/segmenter.h, default options)
+//   "auto"       <seq.dir>/masks when it is a mask folder holding this recording's first frame
+//                (pipeline/mask_files.h), the segmenter otherwise; a synthetic scene keeps one folder
+//                per preset, so pass e.g. SCENE/masks/fastsam-like explicitly
+//   a path       a mask folder (label PNGs or per-frame folders of binary PNGs, detected)
+// name() says which was chosen. Throws esam::Error on a path that is no mask folder.
+std::unique_ptr<MaskSource> open_mask_source(const std::string& spec, const io::Sequence& seq);
+
 }  // namespace esam::pipeline

@@ -1,0 +1,38 @@
+#pragma once
+// 2D masks read from files, one set per frame, named after the frame's file stem (FrameFiles::name):
+//   label   DIR/<stem>.png: a 16-bit (or 8-bit) single-channel label image, 0 = no mask, every other
+//           value one mask (masks do not overlap); masks ordered by label value
+//   binary  DIR/<stem>/<k>.png, k = 0, 1, …: one 8-bit binary PNG per mask (non-zero = inside), masks
+//           may overlap or nest; an empty folder = no masks (what `esam synth` writes under
+//           masks/<preset>/)
+#include <string>
+
+#include "pipeline/mask_source.h"
+
+namespace esam::pipeline {
+
+enum class MaskFileLayout { label, binary };
+
+// Detects the layout of a mask folder: sub-folders only → binary, .png files only → label. Throws
+// esam::Error naming the folder when it does not exist, is empty, or holds both.
+MaskFileLayout detect_mask_layout(const std::string& dir);
+
+// Reads the masks of one frame from `dir` in `layout`. Throws esam::Error naming the file on a missing
+// file or folder, an unreadable PNG, a wrong pixel type or a size other than width × height.
+MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
+                         int height);
+
+class MaskFileSource : public MaskSource {
+ public:
+  explicit MaskFileSource(std::string dir);  // detects the layout
+  MaskFileSource(std::string dir, MaskFileLayout layout);
+  std::string name() const override;
+  MaskSet masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) override;
+  MaskFileLayout layout() const { return layout_; }
+
+ private:
+  std::string dir_;
+  MaskFileLayout layout_;
+};
+
+}  // namespace esam::pipeline
