@@ -3,7 +3,8 @@
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
 add_library(esam_opencv INTERFACE)
 target_include_directories(esam_opencv INTERFACE ${OPENCV_INCLUDE_DIR})
-foreach(module core imgproc imgcodecs)
+# ximgproc (graph segmentation of the built-in 2D segmenter) comes from libopencv-contrib-dev.
+foreach(module core imgproc imgcodecs ximgproc)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
   target_link_libraries(esam_opencv INTERFACE ${OPENCV_${module}_LIBRARY})
 endforeach()

@@ -9,7 +9,7 @@ PACKAGES=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
   glslang-tools glslc spirv-tools
   libeigen3-dev libglm-dev
-  libopencv-core-dev libopencv-imgcodecs-dev
+  libopencv-core-dev libopencv-imgcodecs-dev libopencv-contrib-dev
   libgtest-dev libnanoflann-dev
   nlohmann-json3-dev libcli11-dev
 )

@@ -116,6 +116,7 @@ void open_esam(Sequence& s) {
     const auto m = read_numbers(pose_path);
     if (m.size() != 16) fail(pose_path, "expected a 4×4 matrix, found " + std::to_string(m.size()) + " numbers");
     FrameFiles f{c->second, depth, {}, pose_path};
+    f.name = fs::path(c->second).stem().string();
     std::copy(m.begin(), m.end(), f.pose.begin());
     s.frames.push_back(f);
   }
@@ -155,6 +156,7 @@ void open_redwood(Sequence& s) {
     if (i >= poses.size())
       fail(traj, "has " + std::to_string(poses.size()) + " poses but depth/ has more frames (" + depth + ")");
     s.frames.push_back({c->second, depth, poses[i], traj + " (frame " + std::to_string(i) + ")"});
+    s.frames.back().name = fs::path(c->second).stem().string();
     ++i;
   }
 }
@@ -180,15 +182,45 @@ void open_tum(Sequence& s) {
     for (const auto& v : g->second) q.push_back(std::stod(v));
     s.frames.push_back({(root / c->second.at(0)).string(), (root / d.second[0]).string(),
                         quaternion_pose(q[0], q[1], q[2], q[3], q[4], q[5], q[6]), gt_path});
+    s.frames.back().name = fs::path(c->second.at(0)).stem().string();
   }
+}
+
+// Processed frames are numbered .bin files; points/ drives the frame list and every other folder present
+// must hold the same numbers.
+void open_processed(Sequence& s) {
+  const fs::path root(s.dir);
+  const auto points = numbered_files(root / "points", {".bin"});
+  const auto supers = numbered_files(root / "super_points", {".bin"});
+  std::map<long long, std::string> instance, semantic;
+  if (fs::is_directory(root / "instance_mask")) instance = numbered_files(root / "instance_mask", {".bin"});
+  if (fs::is_directory(root / "semantic_mask")) semantic = numbered_files(root / "semantic_mask", {".bin"});
+  auto matching = [](const std::map<long long, std::string>& m, long long id, const fs::path& dir) -> std::string {
+    auto it = m.find(id);
+    if (it == m.end()) fail((dir / (std::to_string(id) + ".bin")).string(), "missing (points/ has this frame)");
+    return it->second;
+  };
+  for (const auto& [id, path] : points) {
+    FrameFiles f;
+    f.name = fs::path(path).stem().string();
+    f.points = path;
+    f.super_points = matching(supers, id, root / "super_points");
+    if (fs::is_directory(root / "instance_mask")) f.instance_mask = matching(instance, id, root / "instance_mask");
+    if (fs::is_directory(root / "semantic_mask")) f.semantic_mask = matching(semantic, id, root / "semantic_mask");
+    f.pose = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // the stored points are already in the world frame
+    f.pose_source = path;
+    s.frames.push_back(f);
+  }
+  s.intrinsics_source = "none (processed points are already in the world frame)";
 }
 
 std::string detect(const fs::path& root) {
   if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt")) return "tum";
+  if (fs::is_directory(root / "points") && fs::is_directory(root / "super_points")) return "processed";
   if (fs::is_directory(root / "pose")) return "esam";
   if (fs::exists(root / "trajectory.log")) return "redwood";
-  fail(root.string(), "unknown recording layout: expected rgb.txt + depth.txt (tum), pose/ (esam) or "
-                      "trajectory.log (redwood); choose one with --format");
+  fail(root.string(), "unknown recording layout: expected rgb.txt + depth.txt (tum), points/ + super_points/ "
+                      "(processed), pose/ (esam) or trajectory.log (redwood); choose one with --format");
 }
 
 }  // namespace
@@ -198,8 +230,10 @@ Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   Sequence s;
   s.dir = dir;
   s.format = o.format.empty() ? detect(dir) : o.format;
+  const bool processed = s.format == "processed";
   if (s.format != "tum")
-    for (const char* sub : {"color", "depth"})
+    for (const char* sub : processed ? std::initializer_list<const char*>{"points", "super_points"}
+                                     : std::initializer_list<const char*>{"color", "depth"})
       if (!fs::is_directory(fs::path(dir) / sub)) fail((fs::path(dir) / sub).string(), "missing folder");
   if (o.intrinsics) {
     if (!(o.intrinsics->fx > 0 && o.intrinsics->fy > 0)) fail("--intrinsics", "focal lengths must be positive");
@@ -209,9 +243,12 @@ Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   if (s.format == "esam") open_esam(s);
   else if (s.format == "redwood") open_redwood(s);
   else if (s.format == "tum") open_tum(s);
-  else fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum)");
+  else if (processed) open_processed(s);
+  else fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum, processed)");
   s.depth_scale = o.depth_scale ? *o.depth_scale : s.format == "tum" ? 1.0 / 5000.0 : 1e-3;
   if (!(s.depth_scale > 0)) fail("--depth-scale", "must be positive");
+  if (!(o.max_depth > 0)) fail("--max-depth", "must be positive");
+  s.max_depth = o.max_depth;
   std::vector<FrameFiles> kept;
   for (size_t i = 0; i < s.frames.size(); i += std::max<size_t>(1, o.every))
     if (!o.max_frames || kept.size() < o.max_frames) kept.push_back(s.frames[i]);
@@ -246,10 +283,11 @@ RgbdImages read_images(const FrameFiles& f) {
 
 PointCloud load_frame_points(const Sequence& seq, size_t i) {
   require(i < seq.frames.size(), "load_frame_points", seq.dir + " has no frame " + std::to_string(i));
+  require(seq.format != "processed", "load_frame_points", seq.dir + " is a processed recording (use read_processed_frame)");
   const FrameFiles& f = seq.frames[i];
   if (!pose_is_finite(f.pose)) fail(f.pose_source, "non-finite pose for frame " + std::to_string(i));
   const RgbdImages img = read_images(f);
-  return backproject(img.depth.data(), img.rgb.data(), img.width, img.height, seq.K, f.pose, seq.depth_scale);
+  return backproject(img.depth.data(), img.rgb.data(), img.width, img.height, seq.K, f.pose, seq.depth_scale, seq.max_depth);
 }
 
 }  // namespace esam::io

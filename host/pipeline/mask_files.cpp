@@ -1,0 +1,103 @@
+#include "pipeline/mask_files.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "esam/error.h"
+
+namespace fs = std::filesystem;
+
+namespace esam::pipeline {
+
+namespace {
+
+std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+cv::Mat read_png(const fs::path& path, int width, int height, bool allow_16bit) {
+  if (!fs::exists(path)) fail(path.string(), "missing mask file");
+  cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (m.empty()) fail(path.string(), "cannot read the mask image");
+  const bool ok_type = m.type() == CV_8UC1 || (allow_16bit && m.type() == CV_16UC1);
+  if (!ok_type)
+    fail(path.string(), allow_16bit ? "a label mask must be a single-channel 16-bit or 8-bit PNG"
+                                    : "a binary mask must be a single-channel 8-bit PNG");
+  if (m.cols != width || m.rows != height)
+    fail(path.string(), "mask is " + size_text(m.cols, m.rows) + " but the frame is " + size_text(width, height));
+  return m;
+}
+
+MaskSet label_masks(const fs::path& path, int width, int height) {
+  cv::Mat labels = read_png(path, width, height, true);
+  if (labels.type() == CV_8UC1) labels.convertTo(labels, CV_16UC1);
+  std::map<uint16_t, cv::Mat> by_label;  // ordered by label value
+  for (int v = 0; v < height; ++v) {
+    const uint16_t* row = labels.ptr<uint16_t>(v);
+    for (int u = 0; u < width; ++u) {
+      if (row[u] == 0) continue;
+      cv::Mat& m = by_label[row[u]];
+      if (m.empty()) m = cv::Mat::zeros(height, width, CV_8UC1);
+      m.at<uint8_t>(v, u) = 255;
+    }
+  }
+  MaskSet set{width, height, {}};
+  for (auto& [label, m] : by_label) set.masks.push_back(m);
+  return set;
+}
+
+MaskSet binary_masks(const fs::path& dir, int width, int height) {
+  if (!fs::is_directory(dir)) fail(dir.string(), "missing mask folder for this frame");
+  std::map<long long, fs::path> files;  // k → path, in integer order
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string stem = e.path().stem().string();
+    if (e.path().extension() != ".png") continue;
+    if (stem.empty() || !std::all_of(stem.begin(), stem.end(), ::isdigit))
+      fail(e.path().string(), "mask files must be named <k>.png with k = 0, 1, …");
+    files.emplace(std::stoll(stem), e.path());
+  }
+  MaskSet set{width, height, {}};
+  for (const auto& [k, path] : files) {
+    cv::Mat m = read_png(path, width, height, false);
+    set.masks.push_back(m != 0);  // 0 / 255
+  }
+  return set;
+}
+
+}  // namespace
+
+MaskFileLayout detect_mask_layout(const std::string& dir) {
+  if (!fs::is_directory(dir)) fail(dir, "no such mask folder");
+  bool folders = false, pngs = false;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.is_directory()) folders = true;
+    else if (e.path().extension() == ".png") pngs = true;
+  }
+  if (folders && pngs) fail(dir, "holds both per-frame folders and .png files: cannot tell the mask layout");
+  if (!folders && !pngs) fail(dir, "empty mask folder: expected <frame>.png label images or <frame>/<k>.png folders");
+  return folders ? MaskFileLayout::binary : MaskFileLayout::label;
+}
+
+MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
+                         int height) {
+  require(width > 0 && height > 0, "read_frame_masks", "frame size must be positive");
+  if (layout == MaskFileLayout::label) return label_masks(fs::path(dir) / (stem + ".png"), width, height);
+  return binary_masks(fs::path(dir) / stem, width, height);
+}
+
+MaskFileSource::MaskFileSource(std::string dir) : dir_(std::move(dir)), layout_(detect_mask_layout(dir_)) {}
+MaskFileSource::MaskFileSource(std::string dir, MaskFileLayout layout) : dir_(std::move(dir)), layout_(layout) {
+  if (!fs::is_directory(dir_)) fail(dir_, "no such mask folder");
+}
+
+std::string MaskFileSource::name() const {
+  return std::string(layout_ == MaskFileLayout::label ? "label PNGs " : "binary mask folders ") + dir_;
+}
+
+MaskSet MaskFileSource::masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) {
+  require(index < seq.frames.size(), "MaskFileSource", seq.dir + " has no frame " + std::to_string(index));
+  return read_frame_masks(dir_, layout_, seq.frames[index].name, images.width, images.height);
+}
+
+}  // namespace esam::pipeline
