@@ -1,6 +1,7 @@
 #include "io/sequence.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -227,13 +228,15 @@ std::string detect(const fs::path& root) {
 
 Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   if (!fs::is_directory(dir)) fail(dir, "no such folder");
+  if (!(o.max_depth > 0)) fail("--max-depth", "must be positive");
   Sequence s;
+  s.max_depth = o.max_depth;
   s.dir = dir;
   s.format = o.format.empty() ? detect(dir) : o.format;
   const bool processed = s.format == "processed";
+  const std::array<const char*, 2> image_dirs{"color", "depth"}, processed_dirs{"points", "super_points"};
   if (s.format != "tum")
-    for (const char* sub : processed ? std::initializer_list<const char*>{"points", "super_points"}
-                                     : std::initializer_list<const char*>{"color", "depth"})
+    for (const char* sub : processed ? processed_dirs : image_dirs)
       if (!fs::is_directory(fs::path(dir) / sub)) fail((fs::path(dir) / sub).string(), "missing folder");
   if (o.intrinsics) {
     if (!(o.intrinsics->fx > 0 && o.intrinsics->fy > 0)) fail("--intrinsics", "focal lengths must be positive");
@@ -247,8 +250,7 @@ Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   else fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum, processed)");
   s.depth_scale = o.depth_scale ? *o.depth_scale : s.format == "tum" ? 1.0 / 5000.0 : 1e-3;
   if (!(s.depth_scale > 0)) fail("--depth-scale", "must be positive");
-  if (!(o.max_depth > 0)) fail("--max-depth", "must be positive");
-  s.max_depth = o.max_depth;
+
   std::vector<FrameFiles> kept;
   for (size_t i = 0; i < s.frames.size(); i += std::max<size_t>(1, o.every))
     if (!o.max_frames || kept.size() < o.max_frames) kept.push_back(s.frames[i]);
