@@ -44,13 +44,18 @@ int masks_crossing(const pipeline::MaskSet& set) {
 
 TEST(PipelineSegmenter, DoesNotCrossADepthEdge) {
   const io::RgbdImages img = step_scene(1);
-  const pipeline::MaskSet set = pipeline::segment_rgbd(img, 1e-3);
-  ASSERT_GE(set.masks.size(), 2u);
-  EXPECT_EQ(masks_crossing(set), 0);
-  // Colour alone (no depth cut) puts the uniform image into segments that do cross: the test can fail.
-  pipeline::SegmenterOptions colour_only;
-  colour_only.depth_jump_m = 1e9;
-  EXPECT_GT(masks_crossing(pipeline::segment_rgbd(img, 1e-3, colour_only)), 0);
+  for (int max_width : {0, 40, 17}) {  // full resolution, and colour segmentation on shrunk images
+    pipeline::SegmenterOptions o;
+    o.max_width = max_width;
+    const pipeline::MaskSet set = pipeline::segment_rgbd(img, 1e-3, o);
+    ASSERT_GE(set.masks.size(), 2u) << max_width;
+    EXPECT_EQ(set.width, kW);
+    EXPECT_EQ(set.height, kH);
+    EXPECT_EQ(masks_crossing(set), 0) << max_width;
+    // Colour alone (no depth cut) puts the uniform image into segments that do cross: the test can fail.
+    o.depth_jump_m = 1e9;
+    EXPECT_GT(masks_crossing(pipeline::segment_rgbd(img, 1e-3, o)), 0) << max_width;
+  }
 }
 
 TEST(PipelineSegmenter, DisjointMasksWithDepthAndNoSmallParts) {

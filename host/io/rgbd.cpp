@@ -34,6 +34,9 @@ std::vector<Pose> read_trajectory_log(const std::string& path) {
 PointCloud backproject(const uint16_t* depth, const uint8_t* rgb, int width, int height, const Intrinsics& K,
                        const Pose& T, double depth_scale, double max_depth_m) {
   PointCloud pc;
+  pc.xyz.reserve(size_t(width) * height * 3);
+  pc.rgb.reserve(size_t(width) * height * 3);
+  pc.pixel.reserve(size_t(width) * height);
   for (int v = 0; v < height; ++v)
     for (int u = 0; u < width; ++u) {
       const size_t pixel = size_t(v) * width + u;

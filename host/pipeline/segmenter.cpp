@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc/segmentation.hpp>
 
 #include "esam/error.h"
@@ -35,13 +36,24 @@ MaskSet segment_rgbd(const io::RgbdImages& img, double depth_scale, const Segmen
           "depth / colour buffers do not match the image size");
   require(depth_scale > 0, "segment_rgbd", "depth_scale must be positive");
 
-  // Colour segmentation (the colour image is copied: processImage does not take a const view of ours).
+  // Colour segmentation at the working resolution, labels scaled back to full resolution.
   cv::Mat rgb(h, w, CV_8UC3);
   std::copy(img.rgb.begin(), img.rgb.end(), rgb.ptr<uint8_t>());
-  auto graph = cv::ximgproc::segmentation::createGraphSegmentation(o.sigma, o.k, o.min_size);
+  const double scale = o.max_width > 0 && w > o.max_width ? double(o.max_width) / w : 1.0;
+  cv::Mat work = rgb;
+  if (scale < 1.0)
+    cv::resize(rgb, work, cv::Size(std::max(1, int(std::lround(w * scale))), std::max(1, int(std::lround(h * scale)))), 0,
+               0, cv::INTER_AREA);
+  const int min_size = std::max(1, int(std::lround(o.min_size * scale * scale)));
+  auto graph = cv::ximgproc::segmentation::createGraphSegmentation(o.sigma, o.k, min_size);
   cv::Mat labels;
-  graph->processImage(rgb, labels);
-  require(labels.type() == CV_32SC1 && labels.size() == rgb.size(), "segment_rgbd", "unexpected segmentation output");
+  graph->processImage(work, labels);
+  require(labels.type() == CV_32SC1 && labels.size() == work.size(), "segment_rgbd", "unexpected segmentation output");
+  if (scale < 1.0) {
+    cv::Mat full;
+    cv::resize(labels, full, rgb.size(), 0, 0, cv::INTER_NEAREST);
+    labels = full;
+  }
 
   // Split every colour segment where the depth jumps (or is missing): 4-neighbours join only when they
   // share a colour segment and both depths are valid and agree.

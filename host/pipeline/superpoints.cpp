@@ -4,6 +4,7 @@
 #include <numeric>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "esam/error.h"
 
@@ -23,14 +24,14 @@ std::vector<int32_t> paint_masks(const MaskSet& set) {
   std::vector<size_t> order(set.masks.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return area[a] > area[b]; });
+  // Painted only inside each mask's bounding box: segmenter masks are small and many.
   std::vector<int32_t> ids(size_t(set.width) * set.height, -1);
+  cv::Mat id_image(set.height, set.width, CV_32SC1, ids.data());
   for (size_t rank = 0; rank < order.size(); ++rank) {
     const cv::Mat& m = set.masks[order[rank]];
-    for (int v = 0; v < set.height; ++v) {
-      const uint8_t* row = m.ptr<uint8_t>(v);
-      for (int u = 0; u < set.width; ++u)
-        if (row[u]) ids[size_t(v) * set.width + u] = int32_t(rank);
-    }
+    if (area[order[rank]] == 0) continue;
+    const cv::Rect box = cv::boundingRect(m);
+    id_image(box).setTo(cv::Scalar(double(rank)), m(box));
   }
   return ids;
 }
