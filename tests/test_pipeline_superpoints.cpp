@@ -131,6 +131,19 @@ TEST(PipelineSuperpoints, KmeansSeededAndRecoversSeparatedClusters) {
   const auto b = pipeline::kmeans_labels(pc.xyz, pc.rgb, 20, 10, 42);
   test::expect_equal(a, b, "same seed");
   EXPECT_TRUE(same_partition(a, truth));
+  // OpenCV's thread count does not change the result (noisy points where the partition is not obvious).
+  test::SplitMix rng(3);
+  std::vector<float> xyz, rgb;
+  for (int i = 0; i < 900; ++i)
+    for (int d = 0; d < 3; ++d) xyz.push_back(float(rng.uniform(-2, 2))), rgb.push_back(float(rng.below(256)));
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const auto one = pipeline::kmeans_labels(xyz, rgb, 20, 3, 11);
+  cv::setNumThreads(4);
+  const auto four = pipeline::kmeans_labels(xyz, rgb, 20, 3, 11);
+  cv::setNumThreads(threads);
+  test::expect_equal(one, four, "1 vs 4 OpenCV threads");
+  EXPECT_NE(one, pipeline::kmeans_labels(xyz, rgb, 20, 3, 12));  // and the seed matters
   for (int32_t l : a) EXPECT_TRUE(l >= 0 && l < 20);
   // The caller's OpenCV RNG is left as it was.
   cv::theRNG().state = 12345;

@@ -1,6 +1,7 @@
 #include "pipeline/superpoints.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 #include <opencv2/core.hpp>
@@ -58,12 +59,21 @@ std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vec
     for (int c = 0; c < 3; ++c) row[c] = xyz[size_t(3 * i + c)], row[3 + c] = rgb[size_t(3 * i + c)];
   }
   k = std::min(k, n);
+  // scikit-learn's stopping rule: centre shift² ≤ tol · (mean per-feature variance), tol 1e-4, at most
+  // 300 iterations. OpenCV compares the largest centre shift with epsilon, so epsilon = √(tol · var).
+  double mean_var = 0;
+  for (int c = 0; c < 6; ++c) {
+    cv::Scalar m, sd;
+    cv::meanStdDev(data.col(c), m, sd);
+    mean_var += sd[0] * sd[0] / 6.0;
+  }
+  const double epsilon = std::sqrt(1e-4 * mean_var);
   cv::Mat labels, centers;
   // OpenCV's RNG is a multiply-with-carry generator that stays at 0 from state 0, so 0 is mapped the way
   // cv::RNG(0) maps it. The caller's RNG state is restored afterwards.
   const uint64_t saved = cv::theRNG().state;
   cv::theRNG().state = seed ? seed : 0xffffffffull;
-  cv::kmeans(data, k, labels, cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 300, 1e-4), attempts,
+  cv::kmeans(data, k, labels, cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 300, epsilon), attempts,
              cv::KMEANS_PP_CENTERS, centers);
   cv::theRNG().state = saved;
   return std::vector<int32_t>(labels.ptr<int32_t>(), labels.ptr<int32_t>() + n);

@@ -30,7 +30,9 @@ std::vector<int32_t> paint_masks(const MaskSet& masks);
 int32_t compact_ids(const std::vector<int64_t>& ids, std::vector<int32_t>& out);
 
 // k-means of the n points (xyz metres and rgb 0–255, unnormalised, as ESAM clusters them) with
-// cv::kmeans, k-means++ init, `attempts` restarts, cv::theRNG().state = seed. Returns a cluster id in
+// cv::kmeans, k-means++ init, `attempts` restarts (the most compact kept), cv::theRNG().state = seed, and
+// scikit-learn's stopping rule (centre shift² ≤ 1e-4 · mean feature variance, ≤ 300 iterations). The
+// result does not depend on OpenCV's thread count. Returns a cluster id in
 // [0, k) per point; k is clamped to n (ESAM's SAM variant would fail with fewer points than clusters).
 std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vector<float>& rgb, int k,
                                    int attempts, uint64_t seed);
