@@ -121,6 +121,15 @@ TEST(ProcessedLayout, PreparedFrameCompactsAndNormalises) {
   test::expect_equal(f.gt_instance, want.instance, "gt instance");
 }
 
+TEST(ProcessedLayout, PerSceneFoldersAreExplained) {
+  const fs::path d = test::fresh_dir("nested");
+  fs::create_directories(d / "points" / "scene0000_00");
+  fs::create_directories(d / "super_points" / "scene0000_00");
+  EXPECT_NE(error_of([&] { io::open_sequence(d.string()); }).find("holds per-scene folders"), std::string::npos);
+  fs::remove_all(d / "points" / "scene0000_00");
+  EXPECT_NE(error_of([&] { io::open_sequence(d.string()); }).find("no frames found (processed layout)"), std::string::npos);
+}
+
 TEST(ProcessedLayout, GroundTruthIsOptional) {
   const fs::path d = processed_layout("nogt", {0, 1}, false);
   const auto seq = io::open_sequence(d.string());

@@ -192,6 +192,11 @@ void open_tum(Sequence& s) {
 void open_processed(Sequence& s) {
   const fs::path root(s.dir);
   const auto points = numbered_files(root / "points", {".bin"});
+  if (points.empty())
+    for (const auto& e : fs::directory_iterator(root / "points"))
+      if (e.is_directory())
+        fail((root / "points").string(), "holds per-scene folders (ESAM's data/scannet200-mv layout); this reader wants "
+                                         "one scene: points/<i>.bin, super_points/<i>.bin, …");
   const auto supers = numbered_files(root / "super_points", {".bin"});
   std::map<long long, std::string> instance, semantic;
   if (fs::is_directory(root / "instance_mask")) instance = numbered_files(root / "instance_mask", {".bin"});
