@@ -1,0 +1,71 @@
+// `esam eval`: scores an `esam run` result directory against ground truth (a synthetic scene or the
+// ESAM processed ScanNet layout) with the ScanNet instance AP as ESAM computes it.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <optional>
+
+#include "cli/commands.h"
+#include "esam/error.h"
+#include "eval/evaluate_run.h"
+#include "eval/gt_loader.h"
+#include "eval/report.h"
+#include "eval/run_loader.h"
+
+namespace esam::cli {
+namespace {
+
+struct EvalCliOptions {
+  std::string pred, gt, scene, json_path, labels = "scannet200";
+  bool class_aware = false, no_mapping = false, no_smoothing = false;
+  std::vector<int64_t> stuff_ids;
+  bool stuff_given = false;
+};
+
+int run_eval(const EvalCliOptions& o) {
+  eval::GtOptions g;
+  g.scene = o.scene;
+  g.label_set = o.labels;
+  if (o.stuff_given) g.stuff_ids = o.stuff_ids;
+  const eval::GroundTruth gt = eval::load_ground_truth(o.gt, g);
+  const eval::RunResult run = eval::load_run(o.pred);
+  eval::EvalOptions e;
+  e.class_aware = o.class_aware;
+  e.nearest_neighbour = !o.no_mapping;
+  e.segment_smoothing = !o.no_smoothing;
+  const eval::EvalReport rep = eval::evaluate_run(run, gt, e);
+  std::fputs(eval::format_report_table(rep).c_str(), stdout);
+  if (!o.json_path.empty()) {
+    std::ofstream out(o.json_path);
+    require(bool(out), "esam eval", o.json_path + ": cannot open for writing");
+    out << eval::report_json(rep).dump(2) << "\n";
+    require(bool(out), "esam eval", o.json_path + ": write failed");
+    std::printf("wrote %s\n", o.json_path.c_str());
+  }
+  return 0;
+}
+
+const Command eval_command(50, [](CLI::App& app) -> Command::Run {
+  auto o = std::make_shared<EvalCliOptions>();
+  auto* sub = app.add_subcommand("eval", "Score an `esam run` result against ground truth (ScanNet instance AP, AP50, AP25)");
+  sub->add_option("--pred", o->pred, "Run directory written by `esam run --out`")->required();
+  sub->add_option("--gt", o->gt, "Synthetic scene directory (or its gt/ folder), or the ScanNet processed root with --scene")
+      ->required();
+  sub->add_option("--scene", o->scene, "ScanNet layout: the scene name (reads points/<scene>.bin, instance_mask/, semantic_mask/)");
+  sub->add_option("--labels", o->labels, "ScanNet layout: label set of semantic_mask, scannet200 (raw ids) or scannet20 (NYU40)")
+      ->check(CLI::IsMember({"scannet200", "scannet20"}));
+  sub->add_option("--json", o->json_path, "Also write the numbers (with per-threshold APs and counts) as JSON to this file");
+  sub->add_flag("--class-aware", o->class_aware, "One class per thing label (default: class-agnostic, all things one class)");
+  sub->add_flag("--no-mapping", o->no_mapping, "Predictions are already over the GT vertices: skip the 1-NN transfer");
+  sub->add_flag("--no-smoothing", o->no_smoothing, "Skip the segment smoothing (mean > 0.5 per mesh segment)");
+  auto* stuff = sub->add_option("--stuff-ids", o->stuff_ids,
+                                "Class ids treated as stuff (void), overriding the data's (ScanNet200 default 1 3 = wall, floor)")
+                    ->delimiter(',');
+  return [o, stuff] {
+    o->stuff_given = stuff->count() > 0;
+    return run_eval(*o);
+  };
+});
+
+}  // namespace
+}  // namespace esam::cli

@@ -1,0 +1,32 @@
+#pragma once
+// Reader of an `esam run --out DIR` result directory (formats fixed in the project README):
+//   points.bin           float32 P×6 (x, y, z, r, g, b): the scene map points
+//   instance_points.bin  uint32: each instance's point indices, sorted ascending, instance j at
+//                        [offset_j, offset_j + num_points_j)
+//   instances.json       {"format": "esam-vk-instances", "version": 1, "num_points": P, "points_file",
+//                         "instance_points_file", "instances": [{"id", "score", "label", "num_points",
+//                         "offset", "aabb": [6], "first_frame", "last_frame"}]}, descending score
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "eval/instance_ap.h"
+
+namespace esam::eval {
+
+struct RunResult {
+  std::string dir;
+  std::vector<float> points_xyz;         // P×3, xyz of points.bin (colour dropped)
+  std::vector<Prediction> predictions;   // masks as point-index lists into points_xyz, JSON order
+  std::vector<int64_t> instance_ids;     // the "id" of each prediction
+  size_t num_points() const { return points_xyz.size() / 3; }
+};
+
+// Throws esam::Error naming the file on: a missing file, a .bin whose length is not a whole number of
+// rows, bad JSON or a wrong format tag / version, a missing or mistyped key (naming the instance),
+// num_points differing from points.bin, an instance range outside instance_points.bin or ranges that
+// do not account for the whole file, point indices out of range or not strictly ascending, a
+// non-finite score, scores not in descending order, repeated instance ids.
+RunResult load_run(const std::string& dir);
+
+}  // namespace esam::eval
