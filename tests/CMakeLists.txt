@@ -26,3 +26,6 @@ set_tests_properties(cli_info cli_bench_smoke PROPERTIES ENVIRONMENT "${ESAM_TES
 add_test(NAME cli_profile COMMAND esam bench dispatch --quick)
 set_tests_properties(cli_profile PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_PROFILE=1"
                      PASS_REGULAR_EXPRESSION "esam profile \\(GPU time per dispatch label\\).*noop")
+# `esam eval` with a --gt folder that holds no ground truth must stop with a clear error naming it.
+add_test(NAME cli_eval_bad_input COMMAND esam eval --pred ${CMAKE_CURRENT_BINARY_DIR}/no_such_run --gt ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli_eval_bad_input PROPERTIES PASS_REGULAR_EXPRESSION "esam: error: .*tests: no ground truth found")

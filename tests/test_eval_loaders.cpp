@@ -110,6 +110,10 @@ TEST(EvalLoadRun, BadInputsNameTheFile) {
   expect_error_with(load, {json_file, "instance 1", "outside", "instance_points.bin"});
   edit_json([](nlohmann::json& j) { j["instances"][0]["aabb"] = {1, 2, 3}; });
   expect_error_with(load, {json_file, "instance 0", "aabb"});
+  edit_json([](nlohmann::json& j) { j["instances"][0]["aabb"][2] = nullptr; });  // a non-finite float, as writers emit it
+  EXPECT_NO_THROW(load());
+  edit_json([](nlohmann::json& j) { j["instances"][0]["aabb"][2] = "x"; });
+  expect_error_with(load, {json_file, "instance 0", "aabb"});
   edit_json([](nlohmann::json& j) { j["instances"][0]["label"] = 1.5; });
   expect_error_with(load, {json_file, "instance 0", "label", "not an integer"});
   edit_json([](nlohmann::json& j) { j["instances"][0]["first_frame"] = 7; });

@@ -165,6 +165,14 @@ TEST(EvalRun, ClassAwareMatchesOnlyWithinAClass) {
   EXPECT_NEAR(j["classes"][1]["ap"].get<double>(), 0.25, 1e-12);
 
   expect_every_threshold(evaluate_dirs(root / "run", root / "scene"), 1.0);
+
+  // A class-agnostic run (all labels 0) scored class-aware: everything is dropped, and a note says why.
+  write_run(root / "run0", line_vertices(700), {{0.9, 0, iota(0, 200)}});
+  const EvalReport r0 = evaluate_dirs(root / "run0", root / "scene", aware);
+  EXPECT_EQ(r0.ap.predictions_bad_label, 1u);
+  EXPECT_EQ(r0.ap.ap, 0.0);
+  ASSERT_EQ(r0.notes.size(), 1u);
+  EXPECT_NE(r0.notes[0].find("every predicted label is 0"), std::string::npos);
 }
 
 TEST(EvalRun, NearestNeighbourAndSmoothingAsComputedByHand) {

@@ -1,6 +1,7 @@
 // Run vs ground truth (see evaluate_run.h).
 #include "eval/evaluate_run.h"
 
+#include <algorithm>
 #include <map>
 #include <unordered_set>
 
@@ -36,6 +37,10 @@ EvalReport evaluate_run(const RunResult& run, const GroundTruth& gt, const EvalO
   if (options.segment_smoothing && gt.segments.empty())
     rep.notes.push_back("ground truth has no segments: segment smoothing skipped");
   if (!gt.segments.empty()) rep.num_segments = std::unordered_set<uint32_t>(gt.segments.begin(), gt.segments.end()).size();
+
+  if (options.class_aware && !run.predictions.empty() &&
+      std::all_of(run.predictions.begin(), run.predictions.end(), [](const Prediction& p) { return p.label == 0; }))
+    rep.notes.push_back("every predicted label is 0 (a class-agnostic run): class-aware scoring drops them all");
 
   Scene scene;
   scene.gt_ids = gt.gt_ids;

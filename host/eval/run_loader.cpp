@@ -83,8 +83,10 @@ RunResult load_run(const std::string& dir) {
             what + ": range [" + std::to_string(offset) + ", " + std::to_string(offset + count) + ") lies outside " +
                 index_path + " (" + std::to_string(indices.size()) + " indices)");
     const nlohmann::json& aabb = key(inst, "aabb", what);
+    // null entries are accepted: JSON writers turn a non-finite float (the box of an empty instance) into null.
     require(aabb.is_array() && aabb.size() == 6, kWhere, what + " \"aabb\" is not an array of 6 numbers");
-    for (const nlohmann::json& v : aabb) require(v.is_number(), kWhere, what + " \"aabb\" is not an array of 6 numbers");
+    for (const nlohmann::json& v : aabb)
+      require(v.is_number() || v.is_null(), kWhere, what + " \"aabb\" is not an array of 6 numbers");
     const int64_t first = json_integer(key(inst, "first_frame", what), 0, INT64_MAX, what + " \"first_frame\"");
     const int64_t last = json_integer(key(inst, "last_frame", what), 0, INT64_MAX, what + " \"last_frame\"");
     require(first <= last, kWhere, what + ": first_frame after last_frame");
