@@ -314,3 +314,43 @@ TEST(EvalRun, SameInputSameReport) {
 
 }  // namespace
 }  // namespace esam::eval
+
+namespace esam::eval {
+namespace {
+
+using namespace esam::test::eval_fixture;
+
+TEST(EvalRun, EmptyRunAndThinglessGt) {
+  // A run without points or instances scores 0 against a scene with objects.
+  const fs::path root = fresh_dir("empty_run");
+  SyntheticGt g;
+  g.vertices = line_vertices(300);
+  g.instance.assign(300, 0);
+  g.semantic.assign(300, 1);
+  paint(g, 0, 150, 4001, 4);
+  write_synthetic_gt(root / "scene", g);
+  write_run(root / "run", {}, {});
+  const EvalReport r = evaluate_run(load_run((root / "run").string()), load_ground_truth((root / "scene").string()));
+  EXPECT_EQ(r.ap.ap, 0.0);
+  EXPECT_EQ(r.ap.ap25, 0.0);
+  EXPECT_EQ(r.ap.classes[0].counts[0].hard_fn, 1u);
+  EXPECT_TRUE(std::isnan(r.ap.diagnostics.fragmentation));
+  EXPECT_TRUE(report_json(r)["fragmentation"].is_null());
+
+  // A scene whose objects are all below 100 vertices has no GT to score: AP is undefined (NaN), shown
+  // as "-" in the table and null in the JSON.
+  SyntheticGt tiny = g;
+  std::fill(tiny.instance.begin(), tiny.instance.end(), 0);
+  std::fill(tiny.semantic.begin(), tiny.semantic.end(), 1);
+  paint(tiny, 0, 60, 4001, 4);
+  write_synthetic_gt(root / "tiny", tiny);
+  write_run(root / "run2", line_vertices(300), {{0.9, 0, iota(0, 150)}});
+  const EvalReport t = evaluate_run(load_run((root / "run2").string()), load_ground_truth((root / "tiny").string()));
+  EXPECT_TRUE(std::isnan(t.ap.ap));
+  EXPECT_EQ(t.gt_instances_small, 1u);
+  EXPECT_TRUE(report_json(t)["ap"].is_null());
+  EXPECT_NE(format_report_table(t).find("all                        -"), std::string::npos) << format_report_table(t);
+}
+
+}  // namespace
+}  // namespace esam::eval
