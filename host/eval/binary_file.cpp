@@ -2,9 +2,7 @@
 #include "eval/binary_file.h"
 
 #include <bit>
-#include <cstring>
 #include <fstream>
-#include <iterator>
 
 #include "esam/error.h"
 
@@ -18,15 +16,17 @@ std::vector<T> read_binary_rows(const std::string& path, size_t row_elems) {
   constexpr const char* where = "eval::read_binary_rows";
   std::ifstream in(path, std::ios::binary);
   require(bool(in), where, path + ": cannot open (missing or unreadable)");
-  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  require(!in.bad(), where, path + ": read error");
-  const size_t row_bytes = row_elems * sizeof(T);
-  require(bytes.size() % row_bytes == 0, where,
-          path + ": " + std::to_string(bytes.size()) + " bytes is not a multiple of the row size " +
-              std::to_string(row_bytes) + " (" + std::to_string(row_elems) + " × " + std::to_string(sizeof(T)) +
-              "-byte values)");
-  std::vector<T> out(bytes.size() / sizeof(T));
-  if (!bytes.empty()) std::memcpy(out.data(), bytes.data(), bytes.size());
+  in.seekg(0, std::ios::end);
+  const std::streamoff length = in.tellg();
+  require(length >= 0, where, path + ": cannot determine the file size");
+  in.seekg(0, std::ios::beg);
+  const size_t size = size_t(length), row_bytes = row_elems * sizeof(T);
+  require(size % row_bytes == 0, where,
+          path + ": " + std::to_string(size) + " bytes is not a multiple of the row size " + std::to_string(row_bytes) +
+              " (" + std::to_string(row_elems) + " × " + std::to_string(sizeof(T)) + "-byte values)");
+  std::vector<T> out(size / sizeof(T));
+  in.read(reinterpret_cast<char*>(out.data()), std::streamsize(size));
+  require(size_t(in.gcount()) == size, where, path + ": read error");
   return out;
 }
 
