@@ -60,7 +60,7 @@ esam_host_library(esam_eval eval esam_core esam_io nlohmann_json::nlohmann_json)
 # Online merging on the host: exact assignment, merger state (spec §7).
 esam_host_library(esam_merge merge esam_core)
 # Procedural RGB-D scenes with ground truth and fake-SAM masks (`esam synth`).
-esam_host_library(esam_synth synth esam_core esam_io esam_opencv nlohmann_json::nlohmann_json)
+esam_host_library(esam_synth synth esam_core esam_io esam_opencv nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # Per-frame pipeline pieces: 2D mask sources, superpoints.
 esam_host_library(esam_pipeline pipeline esam_core esam_io esam_opencv)
 # Result writers: PLY, JSON, render.
