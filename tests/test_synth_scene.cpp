@@ -303,10 +303,12 @@ TEST_F(SynthScene, SceneHasTheRequiredObjectKinds) {
 }
 
 TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
+  for (const uint64_t seed : {kSeed, uint64_t(1), uint64_t(2)})
   for (bool fast : {false, true}) {
-    const Scene scene = build_scene(kSeed);
+    SCOPED_TRACE("seed " + std::to_string(seed) + (fast ? " fast" : " default"));
+    const Scene scene = build_scene(seed);
     const int frames = 60, w = 80, h = 60;
-    const auto poses = make_trajectory(scene, frames, fast, kSeed);
+    const auto poses = make_trajectory(scene, frames, fast, seed);
     ASSERT_EQ(poses.size(), size_t(frames));
     const io::Intrinsics K = scaled_intrinsics(w, h);
     const Object* table = nullptr, *sofa = nullptr;
@@ -316,13 +318,14 @@ TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
     }
     ASSERT_TRUE(table && sofa);
     std::vector<bool> table_seen;
-    double max_step = 0;
+    double max_step = 0, max_turn = 0;
     int sofa_seen = 0;
     for (int f = 0; f < frames; ++f) {
       const CameraPose& c = poses[f];
       EXPECT_GE(c.centre.z, 1.2 - 1e-9);
       EXPECT_LE(c.centre.z, 1.6 + 1e-9);
       if (f) max_step = std::max(max_step, length(c.centre - poses[f - 1].centre));
+      if (f) max_turn = std::max(max_turn, std::acos(std::min(1.0, dot(c.forward, poses[f - 1].forward))) * 180 / M_PI);
       const RenderedFrame r = render(scene, c, K, w, h);
       bool seen = false, sofa_here = false;
       for (int p : r.part) {
@@ -355,7 +358,10 @@ TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
       }
     }
     EXPECT_GE(longest_gap, 10) << (fast ? "fast" : "default");
-    if (!fast) EXPECT_LT(max_step, 0.35);
+    if (!fast) {  // ESAM's processed-frame baseline is ~10–25 cm and 5–15°; the path keeps near it
+      EXPECT_LT(max_step, 0.35);
+      EXPECT_LT(max_turn, 30.0);
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 // on the order, or the number of threads, in which pixels are processed.
 #include <cmath>
 #include <cstdint>
+#include <utility>
 
 namespace esam::synth {
 
@@ -32,10 +33,13 @@ class Rng {
   int integer(int lo, int hi) { return lo + int(next() % uint64_t(hi - lo + 1)); }
   bool chance(double p) { return uniform() < p; }
   // Standard normal by Box–Muller (one value per call; the second is discarded for simplicity).
-  double normal() {
+  double normal() { return normal_pair().first; }
+  // Two independent standard normals (both Box–Muller outputs: half the log / trig calls).
+  std::pair<double, double> normal_pair() {
     const double u1 = 1.0 - uniform();  // (0, 1]: log is finite
     const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    const double r = std::sqrt(-2.0 * std::log(u1)), a = 6.283185307179586 * u2;
+    return {r * std::cos(a), r * std::sin(a)};
   }
 
  private:

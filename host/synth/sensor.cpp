@@ -41,12 +41,15 @@ SensorFrame apply_sensor(const RenderedFrame& f, const SensorModel& m, uint64_t 
     for (int u = 0; u < f.width; ++u) {
       const size_t i = size_t(v) * f.width + u;
       Rng rng(hash_combine(frame_seed, i));
+      const auto [n0, n1] = rng.normal_pair();
+      const auto [n2, n3] = rng.normal_pair();
+      const double colour_noise[3] = {n0, n1, n2};
       for (int c = 0; c < 3; ++c) {
-        const double val = 255 * out.exposure * f.rgb[3 * i + c] + m.color_sigma * rng.normal();
+        const double val = 255 * out.exposure * f.rgb[3 * i + c] + m.color_sigma * colour_noise[c];
         out.rgb[3 * i + c] = uint8_t(std::clamp(std::lround(val), 0l, 255l));
       }
       const double z = f.depth[i];
-      const double noise = std::clamp(rng.normal(), -3.0, 3.0) * m.noise_scale * depth_sigma(z);
+      const double noise = std::clamp(n3, -3.0, 3.0) * m.noise_scale * depth_sigma(z);
       const bool drop = rng.chance(m.dropout);
       const bool outer_rim_drop = rng.chance(0.5);
       if (z <= 0 || drop || f.cos_incidence[i] < cos_grazing) continue;

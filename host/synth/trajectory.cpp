@@ -25,20 +25,19 @@ const Object& find(const Scene& s, const std::string& name) {
 
 Vec3 centre_of(const Aabb& b) { return (b.lo + b.hi) * 0.5; }
 
-// Keeps the eye inside the room and outside the tall objects (shelf, lamp) by a 0.4 m margin.
+// Keeps the eye inside the room and away from tall objects (top above 1 m: the lamp, the shelf) by a
+// radial push out of a circle around them. Both steps are continuous in the eye position, so a
+// smooth path stays continuous.
 Vec3 keep_clear(const Scene& s, Vec3 eye) {
   eye.x = std::clamp(eye.x, 0.7, s.room.x - 0.7);
   eye.y = std::clamp(eye.y, 0.7, s.room.y - 0.7);
   for (const auto& o : s.objects) {
     if (o.aabb.hi.z < 1.0) continue;
-    const double pad = 0.4, lx = o.aabb.lo.x - pad, hx = o.aabb.hi.x + pad, ly = o.aabb.lo.y - pad, hy = o.aabb.hi.y + pad;
-    if (eye.x <= lx || eye.x >= hx || eye.y <= ly || eye.y >= hy) continue;
-    const double dl = eye.x - lx, dr = hx - eye.x, dd = eye.y - ly, du = hy - eye.y;
-    const double m = std::min(std::min(dl, dr), std::min(dd, du));
-    if (m == dl) eye.x = lx;
-    else if (m == dr) eye.x = hx;
-    else if (m == dd) eye.y = ly;
-    else eye.y = hy;
+    const Vec3 c = (o.aabb.lo + o.aabb.hi) * 0.5;
+    const double radius = 0.5 * std::hypot(o.aabb.hi.x - o.aabb.lo.x, o.aabb.hi.y - o.aabb.lo.y) + 0.3;
+    const double dx = eye.x - c.x, dy = eye.y - c.y, r = std::hypot(dx, dy);
+    if (r >= radius || r == 0) continue;
+    eye.x = c.x + dx * radius / r, eye.y = c.y + dy * radius / r;
   }
   return eye;
 }
@@ -64,17 +63,21 @@ std::vector<Waypoint> waypoints(const Scene& s) {
 
 std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fast, uint64_t seed) {
   const auto wp = waypoints(scene);
-  const int segs = int(wp.size()) - 1, dense = 64;
-  // Dense samples of the spline (eye and target) with their cumulative eye-path length.
+  const int segs = int(wp.size()) - 1, dense = 128;
+  // Dense samples of the spline (eye kept clear of obstacles, and target) with a cumulative length
+  // that counts eye travel plus view rotation (1 rad ≙ 1 m), so that frames are spaced evenly in both.
   std::vector<Waypoint> path;
   std::vector<double> arc{0};
   for (int s = 0; s < segs; ++s)
     for (int k = 0; k < dense + (s == segs - 1); ++k) {
       const auto at = [&](int i) { return wp[std::clamp(i, 0, int(wp.size()) - 1)]; };
       const double t = double(k) / dense;
-      path.push_back({catmull_rom(at(s - 1).eye, at(s).eye, at(s + 1).eye, at(s + 2).eye, t),
-                      catmull_rom(at(s - 1).target, at(s).target, at(s + 1).target, at(s + 2).target, t)});
-      if (path.size() > 1) arc.push_back(arc.back() + length(path.back().eye - path[path.size() - 2].eye));
+      const Vec3 eye = catmull_rom(at(s - 1).eye, at(s).eye, at(s + 1).eye, at(s + 2).eye, t);
+      path.push_back({keep_clear(scene, eye), catmull_rom(at(s - 1).target, at(s).target, at(s + 1).target, at(s + 2).target, t)});
+      if (path.size() < 2) continue;
+      const Waypoint &a = path[path.size() - 2], &b = path.back();
+      const double turn = std::acos(std::clamp(dot(normalize(a.target - a.eye), normalize(b.target - b.eye)), -1.0, 1.0));
+      arc.push_back(arc.back() + length(b.eye - a.eye) + turn);
     }
   Rng rng(hash_combine(seed, 0x7A7EC7));
   std::vector<CameraPose> poses;
@@ -89,7 +92,7 @@ std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fas
     eye.z = 1.4 + 0.2 * std::sin(2 * 3.14159265358979323846 * 1.5 * s);  // 1.2–1.6 m
     const double jitter = fast ? 0.15 : 0.05;
     target = target + Vec3{rng.uniform(-jitter, jitter), rng.uniform(-jitter, jitter), rng.uniform(-jitter, jitter)};
-    poses.push_back(look_at(keep_clear(scene, eye), target));
+    poses.push_back(look_at(eye, target));
   }
   return poses;
 }

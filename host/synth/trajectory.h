@@ -2,8 +2,8 @@
 // Camera trajectories through a scene (evaluation notes §5.2): a smooth Catmull-Rom path through
 // viewpoints of the scene's objects at 1.2–1.6 m height — table seen past the lamp (occlusion), the shelf,
 // a sweep along the sofa (never whole), the poster, the desk, and the table again (a revisit after the
-// table has been out of view for most of the sequence). Frames are spaced evenly by arc length; the
-// fast preset samples the path unevenly with look-at jitter (larger, jerkier jumps).
+// table has been out of view for most of the sequence). Frames are spaced evenly in eye travel plus
+// view rotation; the fast preset samples the path unevenly with look-at jitter (larger, jerkier jumps).
 #include <cstdint>
 #include <vector>
 

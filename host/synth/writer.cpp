@@ -39,7 +39,7 @@ void prepare_out(const SynthOptions& o) {
 }
 
 void write_png(const fs::path& path, const cv::Mat& image) {
-  if (!cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 3})) fail(path.string(), "cannot write PNG");
+  if (!cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1})) fail(path.string(), "cannot write PNG");
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -121,6 +121,57 @@ void write_scene_gt(const fs::path& gt, const Scene& scene, const SynthOptions& 
                    {"stuff_parts", stuff_parts}, {"mask_presets", presets}}));
 }
 
+struct FrameContext {
+  const SynthOptions& o;
+  const Scene& scene;
+  const io::Intrinsics& K;
+  const fs::path& root;
+  const std::vector<MaskPreset>& presets;
+};
+
+struct FrameResult {
+  std::string visibility;  // this frame's rows of gt/visibility.csv
+  size_t masks[3] = {0, 0, 0};
+};
+
+// Renders frame f and writes all its files: images, poses, ground-truth images and the masks.
+FrameResult write_frame(const FrameContext& c, int f, const CameraPose& camera, const io::Pose& input_pose,
+                        const io::Pose& true_pose) {
+  const SynthOptions& o = c.o;
+  const fs::path& root = c.root;
+  const fs::path gt = root / "gt";
+  const std::string i = std::to_string(f);
+  const uint64_t frame_seed = hash_combine(hash_combine(o.seed, 0xF4A3E), uint64_t(f));
+  const RenderedFrame r = render(c.scene, camera, c.K, o.width, o.height);
+  const GtFrame g = ground_truth_frame(c.scene, r);
+  SensorFrame s = apply_sensor(r, o.sensor, frame_seed);
+
+  cv::Mat rgb(o.height, o.width, CV_8UC3, s.rgb.data()), bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  write_png(root / "color" / (i + ".png"), bgr);
+  write_png(root / "depth" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, s.depth_mm.data()));
+  write_text(root / "pose" / (i + ".txt"), pose_text(input_pose));
+  write_text(gt / "pose" / (i + ".txt"), pose_text(true_pose));
+  write_png(gt / "frames" / "instance" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.instance.data())));
+  write_png(gt / "frames" / "part" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.part.data())));
+  write_png(gt / "frames" / "semantic" / (i + ".png"), cv::Mat(o.height, o.width, CV_8UC1, const_cast<uint8_t*>(g.semantic.data())));
+
+  FrameResult res;
+  std::vector<size_t> pixels(c.scene.objects.size() + 1, 0);
+  for (uint16_t v : g.instance) ++pixels[v];
+  for (const auto& ob : c.scene.objects)
+    res.visibility += i + "," + std::to_string(ob.instance) + "," + std::to_string(pixels[ob.instance]) + "\n";
+
+  for (size_t p = 0; p < c.presets.size(); ++p) {
+    const fs::path dir = root / "masks" / c.presets[p].name / i;
+    fs::create_directories(dir);
+    const auto masks = fake_sam_masks(g, c.presets[p], hash_combine(frame_seed, 0x5A30 + p));
+    for (size_t k = 0; k < masks.size(); ++k) write_png(dir / (std::to_string(k) + ".png"), masks[k]);
+    res.masks[p] = masks.size();
+  }
+  return res;
+}
+
 }  // namespace
 
 SynthSummary write_scene(const SynthOptions& o, const std::function<void(const std::string&)>& progress) {
@@ -145,38 +196,34 @@ SynthSummary write_scene(const SynthOptions& o, const std::function<void(const s
   std::snprintf(buf, sizeof buf, "%.9g 0 %.9g\n0 %.9g %.9g\n0 0 1\n", K.fx, K.cx, K.fy, K.cy);
   write_text(root / "intrinsic.txt", buf);
 
-  std::string visibility = "frame,instance,visible_pixels\n";
   std::vector<MaskPreset> presets;
   for (const auto& name : mask_preset_names()) presets.push_back(mask_preset(name));
+  const FrameContext ctx{o, scene, K, root, presets};
+  // Frames are independent (each has its own noise streams and files), so they are written in
+  // parallel; the per-frame renderer then runs single-threaded (no nested parallelism). Results are
+  // collected by frame index, so the files do not depend on the thread count or completion order.
+  std::vector<FrameResult> results(size_t(o.frames));
+  std::string error;
+  int done = 0;
+#pragma omp parallel for schedule(dynamic, 1)
   for (int f = 0; f < o.frames; ++f) {
-    const std::string i = std::to_string(f);
-    const uint64_t frame_seed = hash_combine(hash_combine(o.seed, 0xF4A3E), uint64_t(f));
-    const RenderedFrame r = render(scene, cameras[f], K, o.width, o.height);
-    const GtFrame g = ground_truth_frame(scene, r);
-    SensorFrame s = apply_sensor(r, o.sensor, frame_seed);
-
-    cv::Mat rgb(o.height, o.width, CV_8UC3, s.rgb.data()), bgr;
-    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-    write_png(root / "color" / (i + ".png"), bgr);
-    write_png(root / "depth" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, s.depth_mm.data()));
-    write_text(root / "pose" / (i + ".txt"), pose_text(input_poses[f]));
-    write_text(gt / "pose" / (i + ".txt"), pose_text(true_poses[f]));
-    write_png(gt / "frames" / "instance" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.instance.data())));
-    write_png(gt / "frames" / "part" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.part.data())));
-    write_png(gt / "frames" / "semantic" / (i + ".png"), cv::Mat(o.height, o.width, CV_8UC1, const_cast<uint8_t*>(g.semantic.data())));
-
-    std::vector<size_t> pixels(scene.objects.size() + 1, 0);
-    for (uint16_t v : g.instance) ++pixels[v];
-    for (const auto& ob : scene.objects) visibility += i + "," + std::to_string(ob.instance) + "," + std::to_string(pixels[ob.instance]) + "\n";
-
-    for (size_t p = 0; p < presets.size(); ++p) {
-      const fs::path dir = root / "masks" / presets[p].name / i;
-      fs::create_directories(dir);
-      const auto masks = fake_sam_masks(g, presets[p], hash_combine(frame_seed, 0x5A30 + p));
-      for (size_t k = 0; k < masks.size(); ++k) write_png(dir / (std::to_string(k) + ".png"), masks[k]);
-      sum.masks[p] += masks.size();
+    try {
+      results[f] = write_frame(ctx, f, cameras[f], input_poses[f], true_poses[f]);
+    } catch (const std::exception& e) {
+#pragma omp critical(synth_error)
+      if (error.empty()) error = e.what();
     }
-    if (progress) progress("esam synth: frame " + std::to_string(f + 1) + "/" + std::to_string(o.frames) + " written");
+#pragma omp critical(synth_progress)
+    {
+      ++done;
+      if (progress) progress("esam synth: frame " + std::to_string(f) + " written (" + std::to_string(done) + "/" + std::to_string(o.frames) + ")");
+    }
+  }
+  if (!error.empty()) throw Error(error);
+  std::string visibility = "frame,instance,visible_pixels\n";
+  for (const auto& r : results) {
+    visibility += r.visibility;
+    for (size_t p = 0; p < 3; ++p) sum.masks[p] += r.masks[p];
   }
   write_text(gt / "visibility.csv", visibility);
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

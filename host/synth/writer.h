@@ -16,7 +16,8 @@ struct SynthSummary {
 
 // Throws esam::Error when o.out exists and is not empty (unless o.force: then the generator's own
 // entries — color, depth, pose, masks, gt, intrinsic.txt — are replaced) or on any failed write.
-// `progress` gets one line per written frame.
+// `progress` gets one line per written frame; frames are written in parallel, so the lines come in
+// completion order (one call at a time).
 SynthSummary write_scene(const SynthOptions& o, const std::function<void(const std::string&)>& progress = {});
 
 }  // namespace esam::synth
