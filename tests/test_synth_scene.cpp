@@ -444,3 +444,39 @@ TEST(SynthErrors, BadOptionsAndOutputFolders) {
   o.out = (out / "file").string();
   EXPECT_NE(error_of([&] { write_scene(o); }).find("not a folder"), std::string::npos);
 }
+
+TEST(SynthTrajectory, PoseNoiseDriftsOnlyTheInputPoses) {
+  const Scene scene = build_scene(kSeed);
+  std::vector<io::Pose> truth;
+  for (const auto& c : make_trajectory(scene, 60, false, kSeed)) truth.push_back(c.matrix());
+  EXPECT_EQ(add_pose_noise(truth, 0, kSeed), truth);
+  const auto noisy = add_pose_noise(truth, 0.02, kSeed);
+  ASSERT_EQ(noisy.size(), truth.size());
+  double max_shift = 0;
+  for (size_t f = 0; f < truth.size(); ++f) {
+    const io::Pose& p = noisy[f];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {  // the rotation stays orthonormal
+        double d = 0;
+        for (int k = 0; k < 3; ++k) d += p[a * 4 + k] * p[b * 4 + k];
+        ASSERT_NEAR(d, a == b ? 1 : 0, 1e-12);
+      }
+    EXPECT_EQ(p[12], 0);
+    EXPECT_EQ(p[15], 1);
+    max_shift = std::max(max_shift, std::hypot(p[3] - truth[f][3], p[7] - truth[f][7], p[11] - truth[f][11]));
+  }
+  EXPECT_GT(max_shift, 0.004);  // a drift of about 2 cm, not a jump of metres
+  EXPECT_LT(max_shift, 0.1);
+}
+
+TEST_F(SynthScene, InputPosesAreNoisedAndTruePosesKept) {
+  const Scene scene = build_scene(kSeed);
+  const auto cams = make_trajectory(scene, kFrames, false, kSeed);
+  size_t differ = 0;
+  for (int f = 0; f < kFrames; ++f) {
+    const io::Pose t = read_pose(dir_ / "gt/pose" / (std::to_string(f) + ".txt"));
+    EXPECT_EQ(t, cams[f].matrix()) << "gt pose round-trips exactly (%.17g)";
+    differ += read_pose(dir_ / "pose" / (std::to_string(f) + ".txt")) != t;
+  }
+  EXPECT_EQ(differ, size_t(kFrames));  // written with --pose-noise 0.01
+}
