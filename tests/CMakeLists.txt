@@ -26,3 +26,5 @@ set_tests_properties(cli_info cli_bench_smoke PROPERTIES ENVIRONMENT "${ESAM_TES
 add_test(NAME cli_profile COMMAND esam bench dispatch --quick)
 set_tests_properties(cli_profile PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_PROFILE=1"
                      PASS_REGULAR_EXPRESSION "esam profile \\(GPU time per dispatch label\\).*noop")
+# `esam synth` writes a small scene (the library itself is covered by the Synth* suites).
+add_test(NAME cli_synth_smoke COMMAND esam synth --out ${CMAKE_CURRENT_BINARY_DIR}/synth_smoke --seed 1 --preset small --frames 2 --force)

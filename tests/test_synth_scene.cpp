@@ -302,7 +302,7 @@ TEST_F(SynthScene, SceneHasTheRequiredObjectKinds) {
   ASSERT_EQ(by_role["large"].size(), 1u);
 }
 
-TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
+TEST(SynthTrajectory, RevisitsOcclusionPartialViewsAndTheLargeObjectIsNeverWhole) {
   for (const uint64_t seed : {kSeed, uint64_t(1), uint64_t(2)})
   for (bool fast : {false, true}) {
     SCOPED_TRACE("seed " + std::to_string(seed) + (fast ? " fast" : " default"));
@@ -317,7 +317,8 @@ TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
       if (o.role == "large") sofa = &o;
     }
     ASSERT_TRUE(table && sofa);
-    std::vector<bool> table_seen;
+    std::vector<bool> table_seen, cut(scene.objects.size()), whole(scene.objects.size());
+    bool occluded = false;
     double max_step = 0, max_turn = 0;
     int sofa_seen = 0;
     for (int f = 0; f < frames; ++f) {
@@ -334,6 +335,29 @@ TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
       }
       table_seen.push_back(seen);
       sofa_seen += sofa_here;
+      // Per object: cut by the image border (visible and touching it) or whole (visible, not touching).
+      std::vector<bool> visible(scene.objects.size()), at_border(scene.objects.size());
+      int table_u0 = w, table_u1 = -1, table_v0 = h, table_v1 = -1;
+      for (int v = 0; v < h; ++v)
+        for (int u = 0; u < w; ++u) {
+          const int p = r.part[size_t(v) * w + u];
+          const int o = p >= 0 ? scene.parts[p].object : -1;
+          if (o < 0) continue;
+          visible[o] = true;
+          if (u == 0 || v == 0 || u == w - 1 || v == h - 1) at_border[o] = true;
+          if (&scene.objects[o] == table)
+            table_u0 = std::min(table_u0, u), table_u1 = std::max(table_u1, u), table_v0 = std::min(table_v0, v), table_v1 = std::max(table_v1, v);
+        }
+      for (size_t o = 0; o < scene.objects.size(); ++o) {
+        if (visible[o] && at_border[o]) cut[o] = true;
+        if (visible[o] && !at_border[o]) whole[o] = true;
+      }
+      // Occlusion: lamp pixels inside the table's image extent.
+      for (int v = table_v0; v <= table_v1; ++v)
+        for (int u = table_u0; u <= table_u1; ++u) {
+          const int p = r.part[size_t(v) * w + u];
+          occluded |= p >= 0 && scene.objects[size_t(std::max(scene.parts[p].object, 0))].role == "occluder" && scene.parts[p].object >= 0;
+        }
       // Never whole: some corner of the sofa's box is behind the camera or outside the image.
       bool outside = false;
       for (int k = 0; k < 8; ++k) {
@@ -346,6 +370,10 @@ TEST(SynthTrajectory, RevisitsHeightsStepsAndTheLargeObjectIsNeverWhole) {
       EXPECT_TRUE(outside) << "frame " << f << " sees the whole sofa";
     }
     EXPECT_GT(sofa_seen, 5);
+    EXPECT_TRUE(occluded) << "the lamp never hides part of the table";
+    size_t partial_then_whole = 0;
+    for (size_t o = 0; o < scene.objects.size(); ++o) partial_then_whole += cut[o] && whole[o];
+    EXPECT_GE(partial_then_whole, 3u) << "objects cut by the border in some frames and whole in others";
     // The table is seen, leaves the view for ≥ 10 frames, and is seen again.
     int first = -1, last = -1, longest_gap = 0, gap = 0;
     for (int f = 0; f < frames; ++f) {

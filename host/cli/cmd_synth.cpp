@@ -26,6 +26,7 @@ int run_synth(const SynthArgs& a) {
   o.out = a.out, o.seed = a.seed, o.force = a.force;
   std::printf("esam synth: seed %llu, preset %s, %d frames at %dx%d, pose noise %.3g m → %s\n",
               (unsigned long long)o.seed, o.preset.c_str(), o.frames, o.width, o.height, o.pose_noise, o.out.c_str());
+  std::fflush(stdout);
   const auto sum = synth::write_scene(o, [](const std::string& line) {
     std::printf("%s\n", line.c_str());
     std::fflush(stdout);
