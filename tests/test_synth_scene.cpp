@@ -67,9 +67,10 @@ class SynthScene : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = temp("scene");
     fs::remove_all(dir_);
+    const int threads = omp_get_max_threads();
     omp_set_num_threads(1);
     summary_ = write_scene(small_options(dir_));
-    omp_set_num_threads(omp_get_num_procs());
+    omp_set_num_threads(threads);
   }
   static fs::path dir_;
   static SynthSummary summary_;
@@ -82,8 +83,10 @@ SynthSummary SynthScene::summary_;
 TEST_F(SynthScene, SameSeedGivesIdenticalBytesAtAnyThreadCount) {
   const fs::path again = temp("scene_again");
   fs::remove_all(again);
+  const int threads = omp_get_max_threads();
   omp_set_num_threads(2);
   write_scene(small_options(again));
+  omp_set_num_threads(threads);
   const auto a = all_files(dir_), b = all_files(again);
   ASSERT_EQ(a.size(), b.size());
   for (const auto& [name, bytes] : a) {
