@@ -329,6 +329,8 @@ TEST(SynthTrajectory, RevisitsOcclusionPartialViewsAndTheLargeObjectIsNeverWhole
       EXPECT_GE(c.centre.z, 1.2 - 1e-9);
       EXPECT_LE(c.centre.z, 1.6 + 1e-9);
       if (f) max_step = std::max(max_step, length(c.centre - poses[f - 1].centre));
+      for (const auto& part : scene.parts)  // the camera is never inside or grazing a solid
+        ASSERT_FALSE(inside(part.prim, c.centre, 0) || surface_distance(part.prim, c.centre) < 0.15) << "frame " << f << ": " << part.name;
       if (f) max_turn = std::max(max_turn, std::acos(std::min(1.0, dot(c.forward, poses[f - 1].forward))) * 180 / M_PI);
       const RenderedFrame r = render(scene, c, K, w, h);
       bool seen = false, sofa_here = false;
