@@ -31,3 +31,5 @@ set_tests_properties(cli_profile PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_P
 # `esam eval` with a --gt folder that holds no ground truth must stop with a clear error naming it.
 add_test(NAME cli_eval_bad_input COMMAND esam eval --pred ${CMAKE_CURRENT_BINARY_DIR}/no_such_run --gt ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(cli_eval_bad_input PROPERTIES PASS_REGULAR_EXPRESSION "esam: error: .*tests: no ground truth found")
+# `esam synth` writes a small scene (the library itself is covered by the Synth* suites).
+add_test(NAME cli_synth_smoke COMMAND esam synth --out ${CMAKE_CURRENT_BINARY_DIR}/synth_smoke --seed 1 --preset small --frames 2 --force)
