@@ -110,7 +110,7 @@ TEST(ModelDecoderKernels, MaskedAttention) {
     bool mask, packed;
   };
   for (const Case c : {Case{1, 1, 1, 4, true, false}, Case{7, 5, 4, 8, true, false}, Case{67, 130, 8, 32, true, false},
-                       Case{33, 33, 4, 8, false, true}, Case{65, 1, 2, 16, false, false}, Case{3, 17, 1, 64, true, true}}) {
+                       Case{33, 33, 4, 8, false, true}, Case{65, 1, 2, 16, false, false}, Case{17, 17, 1, 64, true, true}}) {
     const uint32_t D = c.heads * c.hd, R = c.rows, K = c.keys;
     const std::string what = "rows=" + std::to_string(R) + " keys=" + std::to_string(K) + " heads=" +
                              std::to_string(c.heads) + " hd=" + std::to_string(c.hd);
