@@ -55,10 +55,12 @@ TEST(ModelDecoderKernels, PoolBlockMask) {
   for (auto [Q, N, M] : {std::tuple{5u, 40u, 1u}, {9u, 9u, 9u}, {67u, 500u, 37u}}) {
     const auto ids = random_ids(N, int32_t(M), Q + N + M);
     auto wv = test::random_floats(N, 3 + N, 0.01f, 1.99f);
-    auto bits = test::random_uints(size_t(Q) * N, 5 + Q, 0, 1);
-    for (uint32_t j = 0; j < N; ++j) bits[j] = 1;  // row 0: every point blocked
-    // Row 1 blocked exactly on superpoint 0: its score w-mean may be > 0.5 there, 0 elsewhere.
-    for (uint32_t j = 0; j < N && Q > 1; ++j) bits[N + j] = ids[j] == 0;
+    auto logits = test::random_floats(size_t(Q) * N, 5 + Q, -2.f, 2.f);
+    for (uint32_t j = 0; j < N; ++j) logits[j] = -0.1f - std::abs(logits[j]);  // row 0: every point blocked
+    // Row 1 blocked exactly on superpoint 0: its score is the w-mean there, 0 elsewhere.
+    for (uint32_t j = 0; j < N && Q > 1; ++j) logits[N + j] = ids[j] == 0 ? -1.f : 1.f;
+    std::vector<float> row_max(Q);
+    for (uint32_t q = 0; q < Q; ++q) row_max[q] = *std::max_element(logits.begin() + q * N, logits.begin() + (q + 1) * N);
     std::vector<int32_t> order(N), start(M + 1);
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return ids[size_t(a)] < ids[size_t(b)]; });
@@ -66,18 +68,19 @@ TEST(ModelDecoderKernels, PoolBlockMask) {
       while (i < N && uint32_t(ids[size_t(order[i])]) < s) ++i;
       start[s] = int32_t(i);
     }
-    auto Bt = test::upload(DType::u32, {Q, N}, bits);
+    auto L = test::upload(DType::f32, {Q, N}, logits);
+    auto RM = test::upload(DType::f32, {Q}, row_max);
     auto W = test::upload(DType::f32, {N}, wv);
     auto O = test::upload(DType::i32, {N}, order);
     auto S = test::upload(DType::i32, {M + 1}, start);
     auto score = test::arena().tensor(DType::f32, {Q, M});
     auto blocked = test::arena().tensor(DType::u32, {Q, M});
     gpu::Recorder rec(test::ctx());
-    k::pool_block_score(rec, Bt, W, O, S, score);
+    k::pool_block_score(rec, L, RM, W, O, S, score);
     k::pool_block_mask(rec, score, blocked);
     rec.run();
     const std::string what = "Q=" + std::to_string(Q) + " N=" + std::to_string(N) + " M=" + std::to_string(M);
-    const auto want_score = ref::pool_block_score(to_u8(bits), Q, N, to_double(wv), ids, M);
+    const auto want_score = ref::pool_block_score(ref::block_mask(to_double(logits), Q, N), Q, N, to_double(wv), ids, M);
     test::expect_close(test::download<float>(score), want_score, 1e-6, what);
     // The mask from the kernel's own scores (thresholds on fp32 sums), and checked against the double one.
     const auto got = to_u8(test::download<uint32_t>(blocked));

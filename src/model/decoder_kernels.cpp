@@ -63,17 +63,21 @@ void gap_normalize(gpu::Recorder& rec, const Tensor& xyz, const Tensor& ids, con
                 uint64_t(N), where);
 }
 
-void gap_weights(gpu::Recorder& rec, const Tensor& logit, const Tensor& feats, const Tensor& w, const Tensor& weighted) {
+void gap_weights(gpu::Recorder& rec, const Tensor& hidden, const Tensor& v, const Tensor& feats, const Tensor& w,
+                 const Tensor& weighted) {
   const char* where = "gap_weights";
   require(feats.dtype == DType::f32 && feats.shape.size() == 2, where, "feats must be f32 [N, C], got " + feats.describe());
   const int64_t N = feats.shape[0], C = feats.shape[1];
-  require(logit.dtype == DType::f32 && logit.numel() == N, where, "logit must be f32 [N], got " + logit.describe());
+  require(hidden.dtype == DType::f32 && hidden.shape.size() == 2 && hidden.shape[0] == N, where,
+          "hidden must be f32 [" + std::to_string(N) + ", Ch], got " + hidden.describe());
+  const int64_t Ch = hidden.shape[1];
+  require(v.dtype == DType::f32 && v.numel() == Ch, where, "v must be f32 [" + std::to_string(Ch) + "], got " + v.describe());
   require(w.dtype == DType::f32 && w.numel() == N, where, "w must be f32 [N], got " + w.describe());
   expect(weighted, DType::f32, {N, C}, where, "weighted");
-  require_loop_budget(rec, uint64_t(C), where, "a point row of " + std::to_string(C) + " channels");
-  struct { uint32_t N, C; } push{uint32_t(N), uint32_t(C)};
-  flat_dispatch(rec, "gap_weights", {}, {gpu::in(logit), gpu::in(feats), gpu::out(w), gpu::out(weighted)}, push,
-                uint64_t(N), where);
+  require_loop_budget(rec, uint64_t(C + Ch), where, "a point row of " + std::to_string(C + Ch) + " channels");
+  struct { uint32_t N, C, Ch; } push{uint32_t(N), uint32_t(C), uint32_t(Ch)};
+  flat_dispatch(rec, "gap_weights", {}, {gpu::in(hidden), gpu::in(v), gpu::in(feats), gpu::out(w), gpu::out(weighted)},
+                push, uint64_t(N), where);
 }
 
 void attention_block_mask(gpu::Recorder& rec, const Tensor& logits, const Tensor& blocked) {
@@ -96,24 +100,25 @@ void segment_starts(gpu::Recorder& rec, const Tensor& sorted, uint32_t S, const 
   flat_dispatch(rec, "segment_starts", {}, {gpu::in(sorted), gpu::out(start)}, push, uint64_t(sorted.numel()) + 1, where);
 }
 
-void pool_block_score(gpu::Recorder& rec, const Tensor& blocked, const Tensor& w, const Tensor& order,
-                      const Tensor& start, const Tensor& score) {
+void pool_block_score(gpu::Recorder& rec, const Tensor& logits, const Tensor& row_max, const Tensor& w,
+                      const Tensor& order, const Tensor& start, const Tensor& score) {
   const char* where = "pool_block_score";
-  require(blocked.dtype == DType::u32 && blocked.shape.size() == 2, where,
-          "blocked must be u32 [Q, N], got " + blocked.describe());
-  const int64_t Q = blocked.shape[0], N = blocked.shape[1];
+  require(logits.dtype == DType::f32 && logits.shape.size() == 2, where,
+          "logits must be f32 [Q, N], got " + logits.describe());
+  const int64_t Q = logits.shape[0], N = logits.shape[1];
+  require(row_max.dtype == DType::f32 && row_max.numel() == Q, where, "row_max must be f32 [Q], got " + row_max.describe());
   require(w.dtype == DType::f32 && w.numel() == N, where, "w must be f32 [N], got " + w.describe());
   require(order.dtype == DType::i32 && order.numel() == N, where, "order must be i32 [N], got " + order.describe());
   require(start.dtype == DType::i32 && start.shape.size() == 1 && start.shape[0] >= 1, where,
           "start must be i32 [M + 1], got " + start.describe());
   const int64_t M = start.shape[0] - 1;
   expect(score, DType::f32, {Q, M}, where, "score");
-  ops::detail::require_u32_elements(uint64_t(Q) * uint64_t(N), where, "blocked " + blocked.describe());
+  ops::detail::require_u32_elements(uint64_t(Q) * uint64_t(N), where, "logits " + logits.describe());
   // One invocation walks one superpoint's points; a superpoint has at most N points.
   require_loop_budget(rec, uint64_t(N), where, "a superpoint of up to " + std::to_string(N) + " points");
   struct { uint32_t Q, M, N; } push{uint32_t(Q), uint32_t(M), uint32_t(N)};
   flat_dispatch(rec, "pool_block_score", {},
-                {gpu::in(blocked), gpu::in(w), gpu::in(order), gpu::in(start), gpu::out(score)}, push,
+                {gpu::in(logits), gpu::in(row_max), gpu::in(w), gpu::in(order), gpu::in(start), gpu::out(score)}, push,
                 uint64_t(Q) * uint64_t(M), where);
 }
 

@@ -13,10 +13,10 @@ namespace esam::model::kernels {
 void gap_normalize(gpu::Recorder& rec, const gpu::Tensor& xyz, const gpu::Tensor& ids, const gpu::Tensor& mean,
                    const gpu::Tensor& max, const gpu::Tensor& negmin, const gpu::Tensor& out);
 
-// w_j = 2·sigmoid(logit_j), weighted[j, :] = w_j · feats[j, :] (spec §4 steps 6–7).
-// logit f32 [N] or [N, 1], feats f32 [N, C], w f32 [N], weighted f32 [N, C].
-void gap_weights(gpu::Recorder& rec, const gpu::Tensor& logit, const gpu::Tensor& feats, const gpu::Tensor& w,
-                 const gpu::Tensor& weighted);
+// w_j = 2·sigmoid(v · hidden_j), weighted[j, :] = w_j · feats[j, :] (spec §4 steps 6–7).
+// hidden f32 [N, Ch], v f32 [Ch] (or [1, Ch]), feats f32 [N, C], w f32 [N], weighted f32 [N, C].
+void gap_weights(gpu::Recorder& rec, const gpu::Tensor& hidden, const gpu::Tensor& v, const gpu::Tensor& feats,
+                 const gpu::Tensor& w, const gpu::Tensor& weighted);
 
 // blocked[r, c] = sigmoid(logits[r, c]) < 0.5 as u32 0/1, a fully blocked row unblocked entirely (spec §5.2).
 void attention_block_mask(gpu::Recorder& rec, const gpu::Tensor& logits, const gpu::Tensor& blocked);
@@ -25,10 +25,12 @@ void attention_block_mask(gpu::Recorder& rec, const gpu::Tensor& logits, const g
 // Every id 0..S−1 must occur (the caller guarantees contiguous superpoint ids).
 void segment_starts(gpu::Recorder& rec, const gpu::Tensor& sorted, uint32_t S, const gpu::Tensor& start);
 
-// score[q, s] = mean over the points j of superpoint s of blocked[q, j] · w[j] (spec §5.4).
-// blocked u32 [Q, N], w f32 [N], order i32 [N] (points sorted by superpoint), start i32 [M + 1], score f32 [Q, M].
-void pool_block_score(gpu::Recorder& rec, const gpu::Tensor& blocked, const gpu::Tensor& w, const gpu::Tensor& order,
-                      const gpu::Tensor& start, const gpu::Tensor& score);
+// score[q, s] = mean over the points j of superpoint s of B[q, j] · w[j] (spec §5.4), with B the point-level
+// attention mask of logits f32 [Q, N] (sigmoid < 0.5, fully blocked rows unblocked — detected from
+// row_max f32 [Q], the rows' maxima). w f32 [N], order i32 [N] (points sorted by superpoint), start i32 [M + 1],
+// score f32 [Q, M].
+void pool_block_score(gpu::Recorder& rec, const gpu::Tensor& logits, const gpu::Tensor& row_max, const gpu::Tensor& w,
+                      const gpu::Tensor& order, const gpu::Tensor& start, const gpu::Tensor& score);
 
 // blocked[q, s] = score[q, s] > 0.5 except entries equal to their row minimum (spec §5.4); u32 [Q, M].
 void pool_block_mask(gpu::Recorder& rec, const gpu::Tensor& score, const gpu::Tensor& blocked);

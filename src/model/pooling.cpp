@@ -110,12 +110,10 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   ops::binary(rec, ops::Binary::add, h, hg_points, h);
   ops::layer_norm(rec, h, &W("pts_proj2.1.weight", {C}), &W("pts_proj2.1.bias", {C}), h);
   ops::unary(rec, ops::Unary::relu, h, h);
-  Tensor logit = rec.scratch(DType::f32, {N, 1});
-  ops::gemm(rec, h, W("pts_proj2.3.weight", {1, C}), nullptr, logit);
 
-  // Steps 6–7: w = 2·sigmoid, F_S = mean(w·F_P) + g.
+  // Steps 6–7: w = 2·sigmoid(v · h), F_S = mean(w·F_P) + g.
   Tensor weighted = rec.scratch(DType::f32, {N, C});
-  kernels::gap_weights(rec, logit, point_feats, r.weights, weighted);
+  kernels::gap_weights(rec, h, W("pts_proj2.3.weight", {1, C}), point_feats, r.weights, weighted);
   ops::segment_reduce(rec, weighted, superpoints, r.sp_feats, ops::SegmentOp::mean);
   ops::binary(rec, ops::Binary::add, r.sp_feats, g, r.sp_feats);
   return r;

@@ -8,6 +8,7 @@
 #include "esam/ops/elementwise.h"
 #include "esam/ops/gemm.h"
 #include "esam/ops/layernorm.h"
+#include "esam/ops/row_reduce.h"
 #include "esam/sparse/sparse_ops.h"
 #include "model/decoder_kernels.h"
 
@@ -146,9 +147,9 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     // §5.3 layer l: attention mask, then CA → SA → FFN.
     Tensor blocked = rec.scratch(DType::u32, {M, M});
     if (point_level) {  // §5.4: pool the point-level blocked mask to superpoints
-      Tensor blocked_p = rec.scratch(DType::u32, {M, N}), score = c.scratch(M, M);
-      kernels::attention_block_mask(rec, logits, blocked_p);
-      kernels::pool_block_score(rec, blocked_p, pool.weights, pool.point_order, pool.sp_start, score);
+      Tensor row_max = rec.scratch(DType::f32, {M}), score = c.scratch(M, M);
+      ops::reduce_rows(rec, ops::RowReduce::max, logits, row_max);
+      kernels::pool_block_score(rec, logits, row_max, pool.weights, pool.point_order, pool.sp_start, score);
       kernels::pool_block_mask(rec, score, blocked);
     } else {
       kernels::attention_block_mask(rec, logits, blocked);
