@@ -108,15 +108,17 @@ TEST(ModelDecoderKernels, SegmentStarts) {
 }
 
 TEST(ModelDecoderKernels, MaskedAttention) {
+ for (uint32_t qb : {1u, 2u, 3u, 4u}) {
   struct Case {
     uint32_t rows, keys, heads, hd;
     bool mask, packed;
   };
   for (const Case c : {Case{1, 1, 1, 4, true, false}, Case{7, 5, 4, 8, true, false}, Case{67, 130, 8, 32, true, false},
                        Case{33, 33, 4, 8, false, true}, Case{65, 1, 2, 16, false, false}, Case{17, 17, 1, 64, true, true}}) {
+    if (qb != 4 && c.hd != 8) continue;  // the other blockings on the hd = 8 cases only (fewer pipelines to JIT)
     const uint32_t D = c.heads * c.hd, R = c.rows, K = c.keys;
     const std::string what = "rows=" + std::to_string(R) + " keys=" + std::to_string(K) + " heads=" +
-                             std::to_string(c.heads) + " hd=" + std::to_string(c.hd);
+                             std::to_string(c.heads) + " hd=" + std::to_string(c.hd) + " qb=" + std::to_string(qb);
     auto q = test::random_floats(size_t(R) * D, R * 7 + D, -1.5f, 1.5f);
     auto kk = test::random_floats(size_t(K) * D, K * 5 + D, -1.5f, 1.5f);
     auto v = test::random_floats(size_t(K) * D, K * 3 + D, -1.f, 1.f);
@@ -140,12 +142,12 @@ TEST(ModelDecoderKernels, MaskedAttention) {
         }
       packed = test::upload(DType::f32, {R, 3 * D}, p);
       k::masked_attention(rec, {&packed, 0, 3 * D}, {&packed, D, 3 * D}, {&packed, 2 * D, 3 * D}, R, K, c.heads, c.hd,
-                          c.mask ? &Mt : nullptr, out);
+                          c.mask ? &Mt : nullptr, out, qb);
     } else {
       Q = test::upload(DType::f32, {R, D}, q);
       Kt = test::upload(DType::f32, {K, D}, kk);
       V = test::upload(DType::f32, {K, D}, v);
-      k::masked_attention(rec, {&Q, 0, D}, {&Kt, 0, D}, {&V, 0, D}, R, K, c.heads, c.hd, c.mask ? &Mt : nullptr, out);
+      k::masked_attention(rec, {&Q, 0, D}, {&Kt, 0, D}, {&V, 0, D}, R, K, c.heads, c.hd, c.mask ? &Mt : nullptr, out, qb);
     }
     rec.run();
     const auto m8 = to_u8(mask);
@@ -156,6 +158,7 @@ TEST(ModelDecoderKernels, MaskedAttention) {
     if (c.mask)
       for (uint32_t e = 0; e < D; ++e) EXPECT_EQ(got[e], 0.f) << what << ": fully blocked row must be zero";
   }
+ }
 }
 
 TEST(ModelDecoderKernels, MaskedAttentionRejectsBadViews) {

@@ -2,6 +2,7 @@
 #include "model/decoder_kernels.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 #include "esam/error.h"
@@ -40,6 +41,17 @@ void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants sp
   auto& p = rec.context().pipeline(shader, spec);
   const auto g = ops::detail::flat_grid(ops::detail::ceil_div(invocations, kWorkgroup), where);
   rec.dispatch(p, args, push, g.x, g.y, 1, where);
+}
+
+// Query rows per attention invocation: each key/value texel fetched then serves that many queries
+// (ESAM_ATTENTION_QB overrides it for tuning sweeps; 1..4).
+uint32_t attention_query_block() {
+  static const uint32_t qb = [] {
+    const char* v = std::getenv("ESAM_ATTENTION_QB");
+    const unsigned long n = v ? std::strtoul(v, nullptr, 10) : 4;
+    return uint32_t(n >= 1 && n <= 4 ? n : 4);
+  }();
+  return qb;
 }
 
 }  // namespace
@@ -133,8 +145,9 @@ void pool_block_mask(gpu::Recorder& rec, const Tensor& score, const Tensor& bloc
 }
 
 void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, uint32_t rows, uint32_t keys,
-                      uint32_t heads, uint32_t head_dim, const Tensor* mask, const Tensor& out) {
+                      uint32_t heads, uint32_t head_dim, const Tensor* mask, const Tensor& out, uint32_t query_block) {
   const char* where = "masked_attention";
+  require(query_block <= 4, where, "query_block must be 0 (default) or 1..4, got " + std::to_string(query_block));
   require(head_dim % 4 == 0 && head_dim >= 4 && head_dim <= 64 && heads >= 1, where,
           "head dim must be a multiple of 4 in [4, 64] and heads >= 1, got " + std::to_string(heads) + " heads of " +
               std::to_string(head_dim));
@@ -153,6 +166,7 @@ void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, ui
   if (mask) expect(*mask, DType::u32, {int64_t(rows), int64_t(keys)}, where, "mask");
   expect(out, DType::f32, {int64_t(rows), int64_t(D)}, where, "out");
   if (rows == 0) return;
+  const uint32_t qb = query_block ? query_block : attention_query_block();
   require_loop_budget(rec, 2ull * keys * (1 + 2ull * head_dim / 4) + 2ull * head_dim / 4, where,
                       std::to_string(keys) + " keys");
   struct {
@@ -160,10 +174,10 @@ void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, ui
     float scale_div;
   } push{rows,         keys,         heads,        q.offset / 4, q.stride / 4, k.offset / 4,
          k.stride / 4, v.offset / 4, v.stride / 4, D / 4,        float(std::sqrt(double(head_dim)))};
-  flat_dispatch(rec, "masked_attention", {{1, head_dim / 4}, {2, mask ? 1u : 0u}},
+  flat_dispatch(rec, "masked_attention", {{1, head_dim / 4}, {2, mask ? 1u : 0u}, {3, qb}},
                 {gpu::in(*q.tensor, 4), gpu::in(*k.tensor, 4), gpu::in(*v.tensor, 4), gpu::in(mask ? *mask : *q.tensor),
                  gpu::out(out)},
-                push, uint64_t(rows) * heads, where);
+                push, ops::detail::ceil_div(rows, qb) * heads, where);
 }
 
 void topk_rank(gpu::Recorder& rec, const Tensor& probs, uint32_t classes, uint32_t k, const Tensor& pair,

@@ -44,9 +44,11 @@ struct RowsView {
 // Multi-head attention core (spec §5.3): out[i, h·d + c] = Σ_k softmax_k(q_ih · k_kh / √d, blocked → −∞) v_kh[c]
 // for `rows` queries and `keys` keys; q, k, v hold heads·d columns each. mask: u32 [rows, keys] (nonzero =
 // blocked) or null. A fully blocked row gives zeros. d must be a multiple of 4 and at most 64, and the
-// views' offsets and strides multiples of 4. out f32 [rows, heads·d].
+// views' offsets and strides multiples of 4. out f32 [rows, heads·d]. query_block: query rows per invocation
+// (1..4; 0 = the default, 4, or ESAM_ATTENTION_QB) — the results do not depend on it.
 void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, uint32_t rows, uint32_t keys,
-                      uint32_t heads, uint32_t head_dim, const gpu::Tensor* mask, const gpu::Tensor& out);
+                      uint32_t heads, uint32_t head_dim, const gpu::Tensor* mask, const gpu::Tensor& out,
+                      uint32_t query_block = 0);
 
 // The k best candidates (flattened (query, class) pairs over the first `classes` columns of probs f32 [Q, C]),
 // sorted by descending score, ties by ascending index. Outputs pair, query (i32 [k]) and score (f32 [k]);
