@@ -217,3 +217,29 @@ TEST(ModelDecoder, BadInputIsAClearError) {
                      "decoder.out_norm.weight");
   rec.run();
 }
+
+TEST(ModelDecoder, BitIdenticalRunToRun) {
+  auto cfg = ref::tiny_decoder_config();
+  cfg.inst_score_thr = 0.05f;
+  cfg.npoint_thr = 20;
+  const auto w = make_weights(cfg, 21);
+  const Frame f = random_frame(500, 23, cfg.point_dim(), 21);
+  auto run = [&] {
+    const auto u = upload(f, cfg.point_dim());
+    gpu::Recorder rec(test::ctx());
+    const auto pool = model::geo_pool(rec, test::arena(), w, u.feats, u.xyz, u.ids, f.M);
+    const auto dec = model::query_decoder(rec, test::arena(), w, cfg, pool, u.feats, u.xyz);
+    auto inst = model::postprocess(rec, w, cfg, dec, pool);
+    std::vector<float> all = test::download<float>(pool.sp_feats);
+    for (const auto& t : {dec.mask_logits.back(), dec.cls, dec.boxes, dec.queries}) {
+      const auto v = test::download<float>(t);
+      all.insert(all.end(), v.begin(), v.end());
+    }
+    all.insert(all.end(), inst.scores.begin(), inst.scores.end());
+    all.insert(all.end(), inst.merge_features.begin(), inst.merge_features.end());
+    return std::pair{all, inst.masks};
+  };
+  const auto a = run(), b = run();
+  test::expect_equal(a.first, b.first, "features");
+  test::expect_equal(a.second, b.second, "masks");
+}
