@@ -134,9 +134,10 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   Tensor q = c.mlp2(sp, "query_proj.0", "query_proj.2", C, d, d);
 
   DecoderResult r;
-  Tensor qn = arena.tensor(DType::f32, {M, d});  // the last level's is kept as the object queries
+  Tensor qn;
   for (int64_t l = 0; l <= L; ++l) {
-    // §5.2 head at level l.
+    // §5.2 head at level l; the last level's normalised queries are kept as the object queries.
+    qn = l == L ? arena.tensor(DType::f32, {M, d}) : c.scratch(M, d);
     c.layer_norm(q, "out_norm", qn);
     const bool point_level = cfg.mask_pred_mode[size_t(l)] == "P";
     Tensor logits = arena.tensor(DType::f32, {M, point_level ? N : M});
@@ -163,7 +164,6 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     c.linear(q, "ffn_layers." + li + ".net.0", d, F, h, ops::Epilogue::gelu);
     c.linear(h, "ffn_layers." + li + ".net.3", F, d, o);
     c.add_norm(q, o, "ffn_layers." + li + ".norm");
-    qn = arena.tensor(DType::f32, {M, d});
   }
   r.queries = qn;
 
