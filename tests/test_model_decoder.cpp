@@ -85,8 +85,9 @@ TEST(ModelDecoder, GeoPoolMatchesReference) {
 }
 
 TEST(ModelDecoder, QueryDecoderMatchesReference) {
-  for (auto [N, M, heads] : {std::tuple{150u, 1, 4}, {400u, 37, 4}, {300u, 70, 8}}) {
-    const auto cfg = ref::tiny_decoder_config(16, 32, heads);
+  // C = 18: point features that are not whole RGBA texels take the concat path of the point-mask input.
+  for (auto [N, M, heads, C] : {std::tuple{150u, 1, 4, 16}, {400u, 37, 4, 16}, {300u, 70, 8, 16}, {200u, 11, 4, 18}}) {
+    const auto cfg = ref::tiny_decoder_config(C, 32, heads);
     const auto w = make_weights(cfg, 7 + uint64_t(M));
     const Frame f = random_frame(N, M, cfg.point_dim(), N + uint64_t(M) * 3);
     const auto u = upload(f, cfg.point_dim());
@@ -99,15 +100,19 @@ TEST(ModelDecoder, QueryDecoderMatchesReference) {
     const auto sp = to_double(test::download<float>(pool.sp_feats));
     const auto gw = to_double(test::download<float>(pool.weights));
     const auto want = ref::query_decoder(w, cfg, sp, gw, f.feats, f.xyz, f.ids, f.M);
-    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M);
+    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " C=" + std::to_string(C);
+    // Each output here is ~10-40 fp32 ops deep (projections, LayerNorms that divide by small deviations,
+    // softmaxes, and mask logits that are cancelling 32-term dot products), so the single-op bound of 1e-6
+    // is doubled: the worst case measured is 1.07e-6 (mask_logits_1, C = 18); a wrong operation gives > 1e-4.
+    const double tol = 2e-6;
     ASSERT_EQ(dec.mask_logits.size(), want.mask_logits.size());
     for (size_t l = 0; l < want.mask_logits.size(); ++l)
-      test::expect_close(test::download<float>(dec.mask_logits[l]), want.mask_logits[l], 1e-6,
+      test::expect_close(test::download<float>(dec.mask_logits[l]), want.mask_logits[l], tol,
                          what + " mask_logits_" + std::to_string(l));
-    test::expect_close(test::download<float>(dec.cls), want.cls, 1e-6, what + " cls");
-    test::expect_close(test::download<float>(dec.boxes), want.boxes, 1e-6, what + " boxes");
-    test::expect_close(test::download<float>(dec.sem), want.sem, 1e-6, what + " sem");
-    test::expect_close(test::download<float>(dec.queries), want.queries, 1e-6, what + " queries");
+    test::expect_close(test::download<float>(dec.cls), want.cls, tol, what + " cls");
+    test::expect_close(test::download<float>(dec.boxes), want.boxes, tol, what + " boxes");
+    test::expect_close(test::download<float>(dec.sem), want.sem, tol, what + " sem");
+    test::expect_close(test::download<float>(dec.queries), want.queries, tol, what + " queries");
   }
 }
 

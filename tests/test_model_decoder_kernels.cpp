@@ -238,3 +238,27 @@ TEST(ModelDecoderKernels, L2NormalizeRows) {
   }
   test::expect_close(test::download<float>(Y), want);
 }
+
+TEST(ModelDecoderKernels, PointMaskInputPadsCoordinates) {
+  for (auto [N, C] : {std::pair{1u, 4u}, {67u, 16u}, {130u, 96u}}) {
+    auto xyz = test::random_floats(size_t(N) * 3, N, -3.f, 3.f);
+    auto f = test::random_floats(size_t(N) * C, N + C);
+    auto X = test::upload(DType::f32, {N, 3}, xyz);
+    auto F = test::upload(DType::f32, {N, C}, f);
+    auto out = test::arena().tensor(DType::f32, {N, C + 4});
+    gpu::Recorder rec(test::ctx());
+    k::point_mask_input(rec, X, F, out);
+    rec.run();
+    std::vector<float> want;
+    for (size_t j = 0; j < N; ++j) {
+      want.insert(want.end(), {xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2], 0.f});
+      want.insert(want.end(), f.begin() + long(j * C), f.begin() + long((j + 1) * C));
+    }
+    test::expect_equal(test::download<float>(out), want);
+  }
+  auto bad = test::arena().tensor(DType::f32, {2, 6});
+  auto X = test::arena().tensor(DType::f32, {2, 3});
+  auto out = test::arena().tensor(DType::f32, {2, 10});
+  gpu::Recorder rec(test::ctx());
+  test::expect_error([&] { k::point_mask_input(rec, X, bad, out); }, "multiple of 4");
+}

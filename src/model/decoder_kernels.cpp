@@ -92,6 +92,19 @@ void gap_weights(gpu::Recorder& rec, const Tensor& hidden, const Tensor& v, cons
                 push, uint64_t(N), where);
 }
 
+void point_mask_input(gpu::Recorder& rec, const Tensor& xyz, const Tensor& feats, const Tensor& out) {
+  const char* where = "point_mask_input";
+  require(feats.dtype == DType::f32 && feats.shape.size() == 2 && feats.shape[1] % 4 == 0, where,
+          "feats must be f32 [N, C] with C a multiple of 4, got " + feats.describe());
+  const int64_t N = feats.shape[0], C = feats.shape[1];
+  expect(xyz, DType::f32, {N, 3}, where, "xyz");
+  expect(out, DType::f32, {N, C + 4}, where, "out");
+  require(feats.view.offset % 16 == 0 && out.view.offset % 16 == 0, where, "feats and out must be 16-byte aligned");
+  ops::detail::require_u32_elements(uint64_t(N) * uint64_t(C + 4), where, "out " + out.describe());
+  struct { uint32_t N, C4; } push{uint32_t(N), uint32_t(C / 4)};
+  flat_dispatch(rec, "point_mask_input", {}, {gpu::in(xyz), gpu::in(feats, 4), gpu::out(out)}, push, uint64_t(N), where);
+}
+
 void attention_block_mask(gpu::Recorder& rec, const Tensor& logits, const Tensor& blocked) {
   const char* where = "attention_block_mask";
   require(logits.dtype == DType::f32 && logits.shape.size() == 2, where,

@@ -2,6 +2,7 @@
 #include "esam/model/query_decoder.h"
 
 #include <string>
+#include <vector>
 
 #include "esam/error.h"
 #include "esam/gpu/context.h"
@@ -127,7 +128,18 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   Tensor mf_p;
   bool any_point_level = false;
   for (const auto& m : cfg.mask_pred_mode) any_point_level |= m == "P";
-  if (any_point_level) {
+  if (any_point_level && C % 4 == 0) {  // [x, y, z, 0, F_P] and the weight with a zero column: RGBA GEMM path
+    const auto& w0 = weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
+    std::vector<float> padded(size_t(d * (C + 4)), 0.f);
+    for (int64_t o = 0; o < d; ++o)
+      for (int64_t i = 0; i < C + 3; ++i) padded[size_t(o * (C + 4) + (i < 3 ? i : i + 1))] = w0.data[size_t(o * (C + 3) + i)];
+    const Tensor& w_pad = weights.device_derived(rec.context(), "decoder.x_pts_mask.0.weight#padded", {d, C + 4}, padded);
+    Tensor p_feat = rec.scratch(DType::f32, {N, C + 4}), h = c.scratch(N, d);
+    kernels::point_mask_input(rec, xyz, point_feats, p_feat);
+    ops::gemm(rec, p_feat, w_pad, &c.w("x_pts_mask.0.bias", {d}), h, ops::Epilogue::relu);
+    mf_p = c.scratch(N, d);
+    c.linear(h, "x_pts_mask.2", d, d, mf_p);
+  } else if (any_point_level) {
     const Tensor p_feat = sparse::concat_channels(rec, rec.scratch_arena(), xyz, point_feats);  // [x, y, z, F_P]
     mf_p = c.mlp2(p_feat, "x_pts_mask.0", "x_pts_mask.2", C + 3, d, d);
   }
