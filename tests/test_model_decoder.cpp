@@ -198,6 +198,16 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
     test::expect_close(got.boxes, wb, 1e-6, what + " boxes");
     test::expect_close(got.merge_features, wm, 1e-6, what + " merge features");
     if (M > 1) EXPECT_GT(got.size(), 0u) << what << ": the test should keep some instances";
+
+    // Without the full last level, post-processing computes the kept rows itself: the same result, bit for bit.
+    model::DecoderOptions lean;
+    lean.last_level_logits = false;
+    const auto dec2 = model::query_decoder(rec, test::arena(), w, cfg, pool, u.feats, u.xyz, lean);
+    EXPECT_FALSE(dec2.mask_logits.back().view.valid());
+    const auto got2 = model::postprocess(rec, w, cfg, dec2, pool);
+    test::expect_equal(got2.masks, got.masks, what + " lean masks");
+    test::expect_equal(got2.scores, got.scores, what + " lean scores");
+    test::expect_equal(got2.merge_features, got.merge_features, what + " lean merge features");
   }
 }
 

@@ -96,7 +96,8 @@ Tensor attention(const Ctx& c, const std::string& prefix, const Tensor& x, const
 }  // namespace
 
 DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights& weights, const ModelConfig& cfg,
-                            const PoolingResult& pool, const Tensor& point_feats, const Tensor& xyz) {
+                            const PoolingResult& pool, const Tensor& point_feats, const Tensor& xyz,
+                            const DecoderOptions& options) {
   const char* where = "query_decoder";
   const int64_t C = cfg.point_dim(), d = cfg.d_model, F = cfg.ffn_dim, L = cfg.num_decoder_layers;
   require(d > 0 && cfg.num_heads > 0 && d % cfg.num_heads == 0, where,
@@ -137,11 +138,12 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     Tensor p_feat = rec.scratch(DType::f32, {N, C + 4}), h = c.scratch(N, d);
     kernels::point_mask_input(rec, xyz, point_feats, p_feat);
     ops::gemm(rec, p_feat, w_pad, &c.w("x_pts_mask.0.bias", {d}), h, ops::Epilogue::relu);
-    mf_p = c.scratch(N, d);
+    mf_p = arena.tensor(DType::f32, {N, d});
     c.linear(h, "x_pts_mask.2", d, d, mf_p);
   } else if (any_point_level) {
     const Tensor p_feat = sparse::concat_channels(rec, rec.scratch_arena(), xyz, point_feats);  // [x, y, z, F_P]
-    mf_p = c.mlp2(p_feat, "x_pts_mask.0", "x_pts_mask.2", C + 3, d, d);
+    mf_p = arena.tensor(DType::f32, {N, d});
+    c.mlp2(p_feat, "x_pts_mask.0", "x_pts_mask.2", C + 3, d, d, &mf_p);
   }
   Tensor q = c.mlp2(sp, "query_proj.0", "query_proj.2", C, d, d);
 
@@ -152,6 +154,10 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     qn = l == L ? arena.tensor(DType::f32, {M, d}) : c.scratch(M, d);
     c.layer_norm(q, "out_norm", qn);
     const bool point_level = cfg.mask_pred_mode[size_t(l)] == "P";
+    if (l == L && point_level && !options.last_level_logits) {
+      r.mask_logits.emplace_back();  // post-processing computes the rows it keeps
+      break;
+    }
     Tensor logits = arena.tensor(DType::f32, {M, point_level ? N : M});
     ops::gemm(rec, qn, point_level ? mf_p : mf_sp, nullptr, logits);
     r.mask_logits.push_back(logits);
@@ -178,6 +184,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     c.add_norm(q, o, "ffn_layers." + li + ".norm");
   }
   r.queries = qn;
+  if (cfg.mask_pred_mode.back() == "P") r.point_mask_feats = mf_p;
 
   // Heads of the last level (§5.2).
   const int64_t ncls = cfg.num_classes + 1, nsem = cfg.num_sem_classes + 1;
