@@ -15,9 +15,11 @@ layout(push_constant) uniform Push {
   uint Q, C, classes, k;  // classes: the first `classes` columns of each row are candidates
 } p;
 
+// A NaN score (from non-finite logits) ranks as −∞, so that the order stays total and every slot is written.
 float score_of(uint i) {
   const uint q = i / p.classes, c = i - q * p.classes;
-  return texelFetch(Probs, int(q * p.C + c)).x;
+  const float s = texelFetch(Probs, int(q * p.C + c)).x;
+  return isnan(s) ? uintBitsToFloat(0xff800000u) : s;
 }
 
 void main() {

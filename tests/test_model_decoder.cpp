@@ -258,3 +258,21 @@ TEST(ModelDecoder, BitIdenticalRunToRun) {
   test::expect_equal(a.first, b.first, "features");
   test::expect_equal(a.second, b.second, "masks");
 }
+
+TEST(ModelDecoder, NonFiniteScoresKeepNothing) {
+  // NaN class logits (e.g. from non-finite features) must give a defined, empty result, not garbage.
+  auto cfg = ref::tiny_decoder_config();
+  cfg.inst_score_thr = 0.0f;
+  cfg.npoint_thr = 0;
+  auto tensors = ref::random_decoder_tensors(cfg, 5);
+  for (auto& v : tensors["decoder.out_cls.2.bias"].data) v = NAN;
+  const auto w = model::Weights::from_tensors(cfg, tensors);
+  const Frame f = random_frame(300, 25, cfg.point_dim(), 5);
+  const auto u = upload(f, cfg.point_dim());
+  gpu::Recorder rec(test::ctx());
+  const auto pool = model::geo_pool(rec, test::arena(), w, u.feats, u.xyz, u.ids, f.M);
+  const auto dec = model::query_decoder(rec, test::arena(), w, cfg, pool, u.feats, u.xyz);
+  const auto inst = model::postprocess(rec, w, cfg, dec, pool);
+  EXPECT_EQ(inst.size(), 0u);
+  EXPECT_EQ(inst.masks.size(), 0u);
+}

@@ -175,6 +175,7 @@ TEST(ModelDecoderKernels, TopkRankWithTies) {
   for (auto [Q, C, classes, kk] : {std::tuple{1u, 2u, 1u, 1u}, {37u, 2u, 1u, 20u}, {70u, 19u, 18u, 20u}, {5u, 2u, 1u, 5u}}) {
     auto p = test::random_floats(size_t(Q) * C, Q * C, 0.f, 1.f);
     for (uint32_t i = 0; i + 3 < Q * C; i += 4) p[i + 3] = p[i];  // exact ties
+    if (Q * C > 6) p[5] = NAN;                                   // ranks as −∞
     auto P = test::upload(DType::f32, {Q, C}, p);
     auto pair = test::arena().tensor(DType::i32, {kk}), query = test::arena().tensor(DType::i32, {kk});
     auto score = test::arena().tensor(DType::f32, {kk});
@@ -183,7 +184,10 @@ TEST(ModelDecoderKernels, TopkRankWithTies) {
     rec.run();
     std::vector<int32_t> idx(Q * classes);
     std::iota(idx.begin(), idx.end(), 0);
-    auto sc = [&](int32_t i) { return p[size_t(i / classes) * C + size_t(i % classes)]; };
+    auto sc = [&](int32_t i) {
+      const float v = p[size_t(i / classes) * C + size_t(i % classes)];
+      return std::isnan(v) ? -INFINITY : v;
+    };
     std::stable_sort(idx.begin(), idx.end(), [&](int32_t a, int32_t b) { return sc(a) > sc(b); });
     idx.resize(kk);
     std::vector<int32_t> want_q;

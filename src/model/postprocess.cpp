@@ -21,11 +21,13 @@ using gpu::Tensor;
 
 namespace {
 
-// Indices sorted by descending value, ties by ascending index.
+// Indices sorted by descending value, ties by ascending index; NaN sorts as −∞ (a strict weak order even
+// for non-finite inputs).
 std::vector<int32_t> sort_descending(const std::vector<float>& v) {
+  auto key = [&](int32_t i) { return std::isnan(v[size_t(i)]) ? -INFINITY : v[size_t(i)]; };
   std::vector<int32_t> idx(v.size());
   std::iota(idx.begin(), idx.end(), 0);
-  std::stable_sort(idx.begin(), idx.end(), [&](int32_t a, int32_t b) { return v[size_t(a)] > v[size_t(b)]; });
+  std::stable_sort(idx.begin(), idx.end(), [&](int32_t a, int32_t b) { return key(a) > key(b); });
   return idx;
 }
 
