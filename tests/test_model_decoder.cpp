@@ -164,8 +164,10 @@ TEST(ModelDecoder, MatrixNmsMatchesMatrixForm) {
 
 TEST(ModelDecoder, PostprocessMatchesReference) {
   // Low thresholds so that several instances survive with random weights.
-  for (auto [N, M, seed] : {std::tuple{600u, 30, 11u}, {500u, 1, 12u}, {700u, 45, 13u}}) {
+  // The last case is class-aware (3 classes): top-k over (query, class) pairs, NMS within a label.
+  for (auto [N, M, seed, classes] : {std::tuple{600u, 30, 11u, 1}, {500u, 1, 12u, 1}, {700u, 45, 13u, 1}, {400u, 17, 14u, 3}}) {
     auto cfg = ref::tiny_decoder_config();
+    cfg.num_classes = classes;
     cfg.inst_score_thr = 0.05f;
     cfg.npoint_thr = 20;
     const auto w = make_weights(cfg, seed);
@@ -181,18 +183,21 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
                                        to_double(test::download<float>(dec.boxes)),
                                        to_double(test::download<float>(pool.sp_xyz)),
                                        to_double(test::download<float>(dec.queries)), size_t(M), N);
-    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M);
+    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " classes=" + std::to_string(classes);
     ASSERT_EQ(got.size(), want.size()) << what;
     EXPECT_EQ(got.num_points, int32_t(N));
     std::vector<double> ws, wb, wm;
     std::vector<uint8_t> wmask;
+    std::vector<int32_t> wl;
     for (const auto& r : want) {
       ws.push_back(r.score);
       wb.insert(wb.end(), r.box.begin(), r.box.end());
       wm.insert(wm.end(), r.merge.begin(), r.merge.end());
       wmask.insert(wmask.end(), r.mask.begin(), r.mask.end());
-      EXPECT_EQ(r.label, 0);
+      wl.push_back(r.label);
     }
+    test::expect_equal(got.labels, wl, what + " labels");
+    if (classes > 1) EXPECT_GT(*std::max_element(wl.begin(), wl.end()), 0) << what << ": expected several labels";
     test::expect_equal(got.masks, wmask, what + " masks");
     test::expect_close(got.scores, ws, 1e-6, what + " scores");
     test::expect_close(got.boxes, wb, 1e-6, what + " boxes");
