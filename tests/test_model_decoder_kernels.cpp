@@ -266,3 +266,20 @@ TEST(ModelDecoderKernels, PointMaskInputPadsCoordinates) {
   gpu::Recorder rec(test::ctx());
   test::expect_error([&] { k::point_mask_input(rec, X, bad, out); }, "multiple of 4");
 }
+
+TEST(ModelDecoderKernels, SoftIntersectionsCompensated) {
+  for (auto [K, N] : {std::pair{1u, 1u}, {20u, 20000u}, {7u, 1001u}}) {  // both paths, a long row
+    auto p = test::random_floats(size_t(K) * N, K * N, 0.f, 1.f);
+    auto P = test::upload(DType::f32, {K, N}, p);
+    auto I = test::arena().tensor(DType::f32, {K, K});
+    gpu::Recorder rec(test::ctx());
+    k::soft_intersections(rec, P, I);
+    rec.run();
+    std::vector<double> want(size_t(K) * K, 0.0);
+    for (size_t a = 0; a < K; ++a)
+      for (size_t b = 0; b < K; ++b)
+        for (size_t j = 0; j < N; ++j) want[a * K + b] += double(p[a * N + j]) * p[b * N + j];
+    // Compensated: close to the exactly rounded sums, far below a plain fp32 sum's drift.
+    test::expect_close(test::download<float>(I), want, 1e-7, "K=" + std::to_string(K) + " N=" + std::to_string(N));
+  }
+}

@@ -109,6 +109,26 @@ TEST(ModelDecoderParity, FixtureFramesMatchReference) {
       const auto mf = f32(dir, "inst_merge_feats");
       test::expect_close(inst.merge_features, std::vector<double>(mf.begin(), mf.end()), kTol, at + "inst_merge_feats");
     }
+
+    // Post-processing alone, on the reference's own decoder outputs: isolates it from upstream rounding,
+    // which matrix NMS amplifies ((1 − IoU) / (1 − comp) near comp → 1).
+    model::DecoderResult ref_dec;
+    const int64_t L = int64_t(dec.mask_logits.size()) - 1;
+    auto up = [&](const std::string& dump) { return test::upload(DType::f32, shape(dir, dump), f32(dir, dump)); };
+    ref_dec.mask_logits.push_back(up("mask_logits_" + std::to_string(L)));
+    ref_dec.cls = up("cls_logits");
+    if (cfg.box_head) ref_dec.boxes = up("boxes");
+    ref_dec.queries = up("queries");
+    model::PoolingResult ref_pool = pool;
+    ref_pool.sp_xyz = up("sp_xyz");
+    const auto alone = model::postprocess(rec, w, cfg, ref_dec, ref_pool);
+    ASSERT_EQ(alone.size(), want_scores.size()) << at << "instance count (post-processing alone)";
+    test::expect_equal(alone.masks, want_masks.bytes, at + "inst_masks (post-processing alone)");
+    const double e_alone = test::normalised_error(alone.scores, want_scores);
+    std::printf("  %s: inst_scores normalised error %.2e chained, %.2e post-processing alone\n", name,
+                test::normalised_error(inst.scores, want_scores), e_alone);
+    test::expect_close(alone.scores, std::vector<double>(want_scores.begin(), want_scores.end()), kTol,
+                       at + "inst_scores (post-processing alone)");
   }
   EXPECT_GE(frames, 2) << "the fixture should hold several frames";
 }

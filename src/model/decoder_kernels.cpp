@@ -225,6 +225,19 @@ void instance_mask_stats(gpu::Recorder& rec, const Tensor& logits, float thr, co
                 push, uint64_t(K), where);
 }
 
+void soft_intersections(gpu::Recorder& rec, const Tensor& prob, const Tensor& inter) {
+  const char* where = "soft_intersections";
+  require(prob.dtype == DType::f32 && prob.shape.size() == 2, where, "prob must be f32 [K, N], got " + prob.describe());
+  const int64_t K = prob.shape[0], N = prob.shape[1];
+  expect(inter, DType::f32, {K, K}, where, "inter");
+  ops::detail::require_u32_elements(uint64_t(K) * uint64_t(N), where, "prob " + prob.describe());
+  const bool vec4 = N % 4 == 0 && prob.view.offset % 16 == 0;
+  require_loop_budget(rec, uint64_t(vec4 ? N / 4 : N), where, "masks of " + std::to_string(N) + " points");
+  struct { uint32_t K, N; } push{uint32_t(K), uint32_t(N)};
+  flat_dispatch(rec, "soft_intersections", {{1, vec4 ? 1u : 0u}}, {gpu::in(prob, vec4 ? 4 : 1), gpu::out(inter)}, push,
+                uint64_t(K) * uint64_t(K), where);
+}
+
 void l2_normalize_rows(gpu::Recorder& rec, const Tensor& x, const Tensor& out, float eps) {
   const char* where = "l2_normalize_rows";
   require(x.dtype == DType::f32 && x.shape.size() == 2, where, "x must be f32 [R, C], got " + x.describe());

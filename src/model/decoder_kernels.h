@@ -64,6 +64,9 @@ void topk_rank(gpu::Recorder& rec, const gpu::Tensor& probs, uint32_t classes, u
 void instance_mask_stats(gpu::Recorder& rec, const gpu::Tensor& logits, float thr, const gpu::Tensor& prob,
                          const gpu::Tensor& binary, const gpu::Tensor& stats);
 
+// inter[a, b] = Σ_j prob[a, j] · prob[b, j], Kahan-compensated; prob f32 [K, N], inter f32 [K, K] (spec §6).
+void soft_intersections(gpu::Recorder& rec, const gpu::Tensor& prob, const gpu::Tensor& inter);
+
 // out = x / max(‖x‖₂, eps) per row; f32 [R, C] both.
 void l2_normalize_rows(gpu::Recorder& rec, const gpu::Tensor& x, const gpu::Tensor& out, float eps = 1e-12f);
 

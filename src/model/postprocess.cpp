@@ -114,7 +114,7 @@ FrameInstances postprocess(gpu::Recorder& rec, const Weights& weights, const Mod
   Tensor prob = scratch.tensor(DType::f32, {K0, N}), binary = scratch.tensor(DType::u32, {K0, N});
   Tensor stats = scratch.tensor(DType::f32, {K0, 4}), inter = scratch.tensor(DType::f32, {K0, K0});
   kernels::instance_mask_stats(rec, kept_logits, cfg.sp_score_thr, prob, binary, stats);
-  ops::gemm(rec, prob, prob, nullptr, inter);
+  kernels::soft_intersections(rec, prob, inter);
   Tensor merge;
   if (cfg.merge_head) merge = merge_head(rec, scratch, weights, kept_queries);
   Tensor boxes;
