@@ -93,6 +93,28 @@ Tensor attention(const Ctx& c, const std::string& prefix, const Tensor& x, const
   return o;
 }
 
+// MF_P = Lin(ReLU(Lin([x, y, z, F_P]))) (x_pts_mask), in `arena`: post-processing may need it. With C % 4 == 0
+// the input is laid out [x, y, z, 0, F_P] against a weight with a zero column, for the RGBA GEMM path.
+Tensor point_mask_features(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Tensor& point_feats) {
+  const int64_t N = point_feats.shape[0], C = point_feats.shape[1], d = c.d;
+  Tensor mf_p = arena.tensor(DType::f32, {N, d});
+  if (C % 4 != 0) {
+    const Tensor p_feat = sparse::concat_channels(c.rec, c.rec.scratch_arena(), xyz, point_feats);
+    c.mlp2(p_feat, "x_pts_mask.0", "x_pts_mask.2", C + 3, d, d, &mf_p);
+    return mf_p;
+  }
+  const auto& w0 = c.weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
+  std::vector<float> padded(size_t(d * (C + 4)), 0.f);
+  for (int64_t o = 0; o < d; ++o)
+    for (int64_t i = 0; i < C + 3; ++i) padded[size_t(o * (C + 4) + (i < 3 ? i : i + 1))] = w0.data[size_t(o * (C + 3) + i)];
+  const Tensor& w_pad = c.weights.device_derived(c.rec.context(), "decoder.x_pts_mask.0.weight#padded", {d, C + 4}, padded);
+  Tensor p_feat = c.rec.scratch(DType::f32, {N, C + 4}), h = c.scratch(N, d);
+  kernels::point_mask_input(c.rec, xyz, point_feats, p_feat);
+  ops::gemm(c.rec, p_feat, w_pad, &c.w("x_pts_mask.0.bias", {d}), h, ops::Epilogue::relu);
+  c.linear(h, "x_pts_mask.2", d, d, mf_p);
+  return mf_p;
+}
+
 }  // namespace
 
 DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights& weights, const ModelConfig& cfg,
@@ -126,25 +148,9 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   c.layer_norm(kv, "input_proj.1", kv);
   ops::unary(rec, ops::Unary::relu, kv, kv);
   const Tensor mf_sp = c.mlp2(sp, "x_mask.0", "x_mask.2", C, d, d);
-  Tensor mf_p;
   bool any_point_level = false;
   for (const auto& m : cfg.mask_pred_mode) any_point_level |= m == "P";
-  if (any_point_level && C % 4 == 0) {  // [x, y, z, 0, F_P] and the weight with a zero column: RGBA GEMM path
-    const auto& w0 = weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
-    std::vector<float> padded(size_t(d * (C + 4)), 0.f);
-    for (int64_t o = 0; o < d; ++o)
-      for (int64_t i = 0; i < C + 3; ++i) padded[size_t(o * (C + 4) + (i < 3 ? i : i + 1))] = w0.data[size_t(o * (C + 3) + i)];
-    const Tensor& w_pad = weights.device_derived(rec.context(), "decoder.x_pts_mask.0.weight#padded", {d, C + 4}, padded);
-    Tensor p_feat = rec.scratch(DType::f32, {N, C + 4}), h = c.scratch(N, d);
-    kernels::point_mask_input(rec, xyz, point_feats, p_feat);
-    ops::gemm(rec, p_feat, w_pad, &c.w("x_pts_mask.0.bias", {d}), h, ops::Epilogue::relu);
-    mf_p = arena.tensor(DType::f32, {N, d});
-    c.linear(h, "x_pts_mask.2", d, d, mf_p);
-  } else if (any_point_level) {
-    const Tensor p_feat = sparse::concat_channels(rec, rec.scratch_arena(), xyz, point_feats);  // [x, y, z, F_P]
-    mf_p = arena.tensor(DType::f32, {N, d});
-    c.mlp2(p_feat, "x_pts_mask.0", "x_pts_mask.2", C + 3, d, d, &mf_p);
-  }
+  const Tensor mf_p = any_point_level ? point_mask_features(c, arena, xyz, point_feats) : Tensor{};
   Tensor q = c.mlp2(sp, "query_proj.0", "query_proj.2", C, d, d);
 
   DecoderResult r;
