@@ -1,0 +1,138 @@
+#include "merge/online_merger.h"
+
+#include <algorithm>
+#include <numeric>
+#include <string>
+
+#include "esam/error.h"
+#include "merge/assignment.h"
+
+namespace esam::merge {
+
+OnlineMerger::OnlineMerger(const MergerOptions& options, gpu::Context* ctx) : options_(options), ctx_(ctx) {
+  require(options.rule != MergeRule::learned || ctx, "OnlineMerger", "the learned rule needs a GPU context");
+  require(options.view_cap > 0, "OnlineMerger", "view cap must be positive");
+}
+
+void OnlineMerger::clear() {
+  state_.clear();
+  frames_ = 0;
+}
+
+std::vector<FrameObservation> OnlineMerger::observe(const model::FrameInstances& fi,
+                                                    const std::vector<uint32_t>& point_voxels) const {
+  const size_t K = fi.size(), N = size_t(fi.num_points);
+  const char* where = "OnlineMerger::merge";
+  require(point_voxels.size() == N, where,
+          "the frame has " + std::to_string(point_voxels.size()) + " mapped points but masks of width " + std::to_string(N));
+  require(fi.masks.size() == K * N, where, "masks are not K × N");
+  require(fi.labels.size() == K && fi.boxes.size() == K * 6, where, "labels or boxes do not match the instance count");
+  require(fi.merge_features.size() == K * size_t(fi.merge_dim), where, "merge features are not K × merge_dim");
+  require(fi.queries.size() == K * size_t(fi.query_dim), where, "queries are not K × query_dim");
+  if (options_.rule == MergeRule::learned)
+    require(K == 0 || fi.merge_dim > 0, where, "the learned rule needs merge features");
+  std::vector<FrameObservation> obs(K);
+  for (size_t k = 0; k < K; ++k) {
+    auto& o = obs[k];
+    const uint8_t* mask = &fi.masks[k * N];
+    for (size_t i = 0; i < N; ++i)
+      if (mask[i]) o.voxels.push_back(point_voxels[i]);
+    std::sort(o.voxels.begin(), o.voxels.end());
+    o.voxels.erase(std::unique(o.voxels.begin(), o.voxels.end()), o.voxels.end());
+    o.score = fi.scores[k];
+    o.label = fi.labels[k];
+    std::copy_n(&fi.boxes[k * 6], 6, o.box.begin());
+    o.feature.assign(fi.merge_features.begin() + k * fi.merge_dim, fi.merge_features.begin() + (k + 1) * fi.merge_dim);
+    o.query.assign(fi.queries.begin() + k * fi.query_dim, fi.queries.begin() + (k + 1) * fi.query_dim);
+  }
+  return obs;
+}
+
+namespace {
+
+MergedInstance registered(FrameObservation&& o, uint32_t frame) {
+  MergedInstance m;
+  m.voxels = std::move(o.voxels);
+  m.score = o.score;
+  m.label = o.label;
+  m.box = o.box;
+  m.feature = std::move(o.feature);
+  m.query = std::move(o.query);
+  m.count = 0;
+  m.first_frame = m.last_frame = frame;
+  return m;
+}
+
+void absorb(MergedInstance& m, const FrameObservation& o, uint32_t frame) {
+  const uint32_t n = ++m.count;  // count first, then X ← (X·n + x)/(n+1)
+  m.score = running_mean(m.score, o.score, n);
+  for (int a = 0; a < 6; ++a) m.box[a] = running_mean(m.box[a], o.box[a], n);
+  for (size_t d = 0; d < m.feature.size() && d < o.feature.size(); ++d) m.feature[d] = running_mean(m.feature[d], o.feature[d], n);
+  for (size_t d = 0; d < m.query.size() && d < o.query.size(); ++d) m.query[d] = running_mean(m.query[d], o.query[d], n);
+  std::vector<uint32_t> merged;
+  merged.reserve(m.voxels.size() + o.voxels.size());
+  std::set_union(m.voxels.begin(), m.voxels.end(), o.voxels.begin(), o.voxels.end(), std::back_inserter(merged));
+  m.voxels.swap(merged);
+  m.last_frame = frame;
+}
+
+}  // namespace
+
+MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vector<uint32_t>& point_voxels, uint32_t frame) {
+  auto obs = observe(fi, point_voxels);
+  MergeStats stats;
+  stats.frame_instances = obs.size();
+  const size_t M = state_.size(), K = obs.size();
+  if (frames_++ == 0 || M == 0 || K == 0) {  // first frame (§7.3), or nothing to match against
+    for (auto& o : obs) state_.push_back(registered(std::move(o), frame));
+    stats.added = K;
+    stats.total = state_.size();
+    return stats;
+  }
+  if (options_.rule == MergeRule::learned && !state_.empty())
+    require(state_[0].feature.size() == obs[0].feature.size(), "OnlineMerger::merge",
+            "merge feature length changed from " + std::to_string(state_[0].feature.size()) + " to " +
+                std::to_string(obs[0].feature.size()));
+  const std::vector<float> C = options_.rule == MergeRule::learned
+                                   ? learned_similarity(*ctx_, state_, obs, options_.class_aware)
+                                   : geometric_similarity(state_, obs, options_.min_overlap);
+  // Spec §7.4 step 5: zero rows up to K_cur when K_prev < K_cur, so every column gets a row.
+  const size_t rows = std::max(M, K);
+  std::vector<double> W(rows * K, 0.0);
+  for (size_t m = 0; m < M; ++m)
+    for (size_t k = 0; k < K; ++k) W[m * K + k] = C[m * K + k];
+  const auto row_to_col = max_weight_assignment(W, uint32_t(rows), uint32_t(K));
+  std::vector<char> matched(K, 0);
+  for (size_t m = 0; m < M; ++m) {
+    const int32_t k = row_to_col[m];
+    if (k < 0 || !(W[m * K + size_t(k)] > 0)) continue;  // only pairs with C > 0 (padded rows never)
+    absorb(state_[m], obs[size_t(k)], frame);
+    matched[size_t(k)] = 1;
+    ++stats.matched;
+  }
+  for (size_t k = 0; k < K; ++k)
+    if (!matched[k]) {
+      state_.push_back(registered(std::move(obs[k]), frame));
+      ++stats.added;
+    }
+  stats.total = state_.size();
+  return stats;
+}
+
+std::vector<uint32_t> OnlineMerger::view() const {
+  std::vector<uint32_t> idx(state_.size());
+  std::iota(idx.begin(), idx.end(), 0u);
+  if (idx.size() <= options_.view_cap) return idx;
+  std::stable_sort(idx.begin(), idx.end(), [&](uint32_t a, uint32_t b) { return state_[a].score > state_[b].score; });
+  idx.resize(options_.view_cap);
+  return idx;
+}
+
+size_t OnlineMerger::memory_bytes() const {
+  size_t bytes = state_.capacity() * sizeof(MergedInstance);
+  for (const auto& m : state_)
+    bytes += m.voxels.capacity() * sizeof(uint32_t) + (m.feature.capacity() + m.query.capacity()) * sizeof(float);
+  return bytes;
+}
+
+}  // namespace esam::merge

@@ -1,0 +1,67 @@
+#pragma once
+// ESAM's online merger (spec §7.2–7.5, merge_type "count") with masks on the global voxel map:
+// per frame, the similarity of every stored instance with every new one (learned or geometric rule,
+// similarity_rules.h), an exact maximum-weight assignment, pairs kept when C > 0, running means for
+// matched pairs (count incremented first), unmatched new instances registered, nothing ever deleted.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "esam/model/frame_io.h"
+#include "merge/merged_instance.h"
+#include "merge/similarity_rules.h"
+
+namespace esam::gpu {
+class Context;
+}
+
+namespace esam::merge {
+
+enum class MergeRule { learned, geometric };
+
+struct MergerOptions {
+  MergeRule rule = MergeRule::learned;
+  bool class_aware = false;     // label gating (learned rule)
+  size_t view_cap = 100;        // inscat_topk_insts (200 in the stream config)
+  double min_overlap = 0.25;    // geometric rule: voxel overlap needed before two masks can merge
+};
+
+struct MergeStats {
+  size_t frame_instances = 0, matched = 0, added = 0, total = 0;
+};
+
+class OnlineMerger {
+ public:
+  // ctx is needed by the learned rule only (may be null for the geometric one).
+  OnlineMerger(const MergerOptions& options, gpu::Context* ctx);
+
+  // Merges one frame. point_voxels[i] is the map voxel of frame point i (VoxelMap::insert of the same
+  // points), instances.masks is K × N over those points. frame is recorded as first/last frame.
+  MergeStats merge(const model::FrameInstances& instances, const std::vector<uint32_t>& point_voxels, uint32_t frame);
+
+  // All stored instances, in registration order.
+  const std::vector<MergedInstance>& instances() const { return state_; }
+  // The returned view (spec §7.4 step 10): storage order when ≤ view_cap instances, otherwise the
+  // view_cap best by score, descending (ties: earlier registration first).
+  std::vector<uint32_t> view() const;
+
+  size_t frames_merged() const { return frames_; }
+  // Bytes held by the state (voxel lists and attribute vectors, by capacity).
+  size_t memory_bytes() const;
+  void clear();
+
+ private:
+  std::vector<FrameObservation> observe(const model::FrameInstances& instances,
+                                        const std::vector<uint32_t>& point_voxels) const;
+
+  MergerOptions options_;
+  gpu::Context* ctx_;
+  std::vector<MergedInstance> state_;
+  size_t frames_ = 0;
+};
+
+// The exact running mean of spec §7.4 step 8 with the already incremented count n:
+// X ← (X · n + x) / (n + 1), in float32 as the official tensors are.
+inline float running_mean(float X, float x, uint32_t n) { return (X * float(n) + x) / float(n + 1); }
+
+}  // namespace esam::merge

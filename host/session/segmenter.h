@@ -1,0 +1,22 @@
+#pragma once
+// What turns one frame's points into 3-D instances for the online merger: the learned ESAM network
+// (to be implemented by the model, spec §3–§6 and §7.1) or the training-free geometric baseline.
+#include <string>
+
+#include "esam/model/frame_io.h"
+
+namespace esam::session {
+
+class FrameSegmenter {
+ public:
+  virtual ~FrameSegmenter() = default;
+  virtual std::string name() const = 0;
+  // The frame's kept instances (spec §6 step 8): masks over the frame's N points, scores, labels,
+  // corner boxes, and merge features / queries where the segmenter has them (merge_dim > 0 is required
+  // by the learned merging rule).
+  virtual model::FrameInstances segment(const model::FrameInput& frame) = 0;
+  // Starts a new sequence (the model clears its adapter memory, spec §3.4).
+  virtual void reset() {}
+};
+
+}  // namespace esam::session
