@@ -54,6 +54,7 @@ void Session::reset() {
   last_camera_.reset();
   up_sum_ = position_sum_ = {0, 0, 0};
   cameras_ = pushed_ = merged_ = 0;
+  last_instances_ = {};
 }
 
 void Session::set_camera(const output::Camera& camera) { pending_camera_ = camera; }
@@ -68,6 +69,7 @@ FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<Stag
   const std::optional<output::Camera> camera = std::move(pending_camera_);
   pending_camera_.reset();
   if (frame.skipped) {
+    last_instances_ = {};
     r.skipped = true;
     r.skip_reason = frame.skip_reason;
     r.merge.total = merger_.instances().size();
@@ -81,11 +83,11 @@ FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<Stag
   require(frame.rgb255.size() == in.xyz.size(), "Session::push", "frame colours do not match its points");
 
   StageClock clock(r.stages);
-  const model::FrameInstances instances = segmenter_->segment(in);
+  last_instances_ = segmenter_->segment(in);
   clock.lap("segment");
   const std::vector<uint32_t> voxels = map_.insert(in.xyz.data(), frame.rgb255.data(), in.num_points());
   clock.lap("map");
-  r.merge = merger_.merge(instances, voxels, uint32_t(frame.index));
+  r.merge = merger_.merge(last_instances_, voxels, uint32_t(frame.index));
   clock.lap("merge");
   ++merged_;
   r.map_points = map_.size();

@@ -77,6 +77,8 @@ class Session {
   const merge::VoxelMap& map() const { return map_; }
   const merge::OnlineMerger& merger() const { return merger_; }
   const session::FrameSegmenter& segmenter() const { return *segmenter_; }
+  // The segmenter's output for the last merged frame (for --dump).
+  const model::FrameInstances& last_instances() const { return last_instances_; }
   size_t frames_pushed() const { return pushed_; }
   size_t frames_merged() const { return merged_; }
   // Bytes of the map and the merger state (what grows with the scene).
@@ -98,6 +100,7 @@ class Session {
   std::array<double, 3> up_sum_{0, 0, 0}, position_sum_{0, 0, 0};
   size_t cameras_ = 0;
   size_t pushed_ = 0, merged_ = 0;
+  model::FrameInstances last_instances_;
 };
 
 }  // namespace esam

@@ -1,0 +1,45 @@
+// esam run: online 3D instance segmentation of a posed RGB-D recording (host/session/run_recording.h).
+#include <memory>
+
+#include "cli/commands.h"
+#include "session/run_recording.h"
+
+namespace esam::cli {
+
+namespace {
+
+struct RunArgs {
+  session::RunOptions o;
+  std::string intrinsics;
+  double depth_scale = 0, max_depth = 0;
+};
+
+const Command run_command(20, [](CLI::App& app) -> Command::Run {
+  auto a = std::make_shared<RunArgs>();
+  auto* sub = app.add_subcommand("run", "Segment a posed RGB-D recording into 3D instances, frame by frame");
+  sub->add_option("input", a->o.input, "Recording folder (esam, redwood, tum or processed layout)")->required();
+  sub->add_option("--out", a->o.out_dir, "Output folder (created if needed)")->required();
+  sub->add_option("--weights", a->o.weights, "Learned model weights (not available yet)");
+  sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else segmenter), segmenter, or a mask folder");
+  sub->add_option("--format", a->o.format, "Recording layout: esam, redwood, tum, processed (default: detect)");
+  sub->add_option("--merge", a->o.merge, "Merging: learned (needs --weights) or geometric (default without weights)");
+  sub->add_option("--device", a->o.device, "Vulkan device index or name (learned path)");
+  sub->add_option("--seed", a->o.seed, "Run seed (point sampling, k-means)");
+  sub->add_option("--every", a->o.every, "Use every N-th frame");
+  sub->add_option("--max-frames", a->o.max_frames, "Use at most N frames (0 = all)");
+  auto* ds = sub->add_option("--depth-scale", a->depth_scale, "Metres per depth unit (default 0.001; TUM 0.0002)");
+  sub->add_option("--intrinsics", a->intrinsics, "fx,fy,cx,cy (overrides the recording's)");
+  auto* md = sub->add_option("--max-depth", a->max_depth, "Drop depth beyond M metres");
+  sub->add_option("--points", a->o.points, "Points sampled per frame (ESAM: 20000)");
+  sub->add_option("--dump", a->o.dump_dir, "Write each frame's points, superpoints and instances under DIR/frame_NNNN/");
+  return [a, ds, md] {
+    if (ds->count()) a->o.depth_scale = a->depth_scale;
+    if (md->count()) a->o.max_depth = a->max_depth;
+    if (!a->intrinsics.empty()) a->o.intrinsics = session::parse_intrinsics(a->intrinsics);
+    return session::run_recording(a->o);
+  };
+});
+
+}  // namespace
+
+}  // namespace esam::cli

@@ -1,0 +1,159 @@
+#include "session/run_recording.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "esam/error.h"
+#include "esam/gpu/context.h"
+#include "esam/session.h"
+#include "io/sequence.h"
+#include "output/atomic_file.h"
+#include "output/ply_writer.h"
+#include "output/render.h"
+#include "output/run_files.h"
+#include "session/frame_dump.h"
+#include "session/geometric_segmenter.h"
+#include "session/progress.h"
+#include "session/run_summary.h"
+#include "session/sequence_frames.h"
+
+namespace esam::session {
+
+io::Intrinsics parse_intrinsics(const std::string& text) {
+  std::stringstream ss(text);
+  std::string tok;
+  std::vector<double> v;
+  while (std::getline(ss, tok, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(tok, &used));
+      if (used != tok.size()) throw std::invalid_argument(tok);
+    } catch (const std::exception&) {
+      fail("--intrinsics", "'" + text + "' is not fx,fy,cx,cy (four numbers)");
+    }
+  }
+  require(v.size() == 4, "--intrinsics", "'" + text + "' is not fx,fy,cx,cy (four numbers)");
+  for (double x : v) require(std::isfinite(x), "--intrinsics", "values must be finite");
+  require(v[0] > 0 && v[1] > 0, "--intrinsics", "focal lengths must be positive");
+  return {v[0], v[1], v[2], v[3]};
+}
+
+namespace {
+
+merge::MergeRule choose_rule(const RunOptions& o) {
+  if (!o.weights.empty())
+    fail(o.weights, "--weights: the learned ESAM model is not built into this esam yet (the network is work in "
+                    "progress); run without --weights for the training-free geometric baseline (--merge geometric)");
+  if (o.merge == "learned")
+    fail("--merge learned", "needs the learned model and its --weights, which this esam does not have yet; use --merge geometric");
+  require(o.merge.empty() || o.merge == "geometric", "--merge", "unknown rule '" + o.merge + "' (learned, geometric)");
+  if (o.merge.empty())
+    std::fprintf(stderr, "esam run: no weights given: running the training-free geometric baseline (--merge geometric: "
+                         "superpoints as instances, merged by voxel overlap and box IoU)\n");
+  return merge::MergeRule::geometric;
+}
+
+std::string frame_line(const FrameResult& r) {
+  char buf[256];
+  if (r.skipped) {
+    std::snprintf(buf, sizeof buf, "%s: skipped (%s)", r.name.c_str(), r.skip_reason.c_str());
+    return buf;
+  }
+  std::snprintf(buf, sizeof buf, "%s: %zu points, %zu masks, %zu superpoints, %zu instances (%zu matched, %zu new), %zu stored, %.0f ms",
+                r.name.c_str(), r.points, r.masks, r.superpoints, r.merge.frame_instances, r.merge.matched, r.merge.added,
+                r.merge.total, r.total_ms);
+  return buf;
+}
+
+}  // namespace
+
+int run_recording(const RunOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  require(!o.out_dir.empty(), "esam run", "--out DIR is required");
+  require(o.every >= 1, "--every", "must be at least 1");
+  require(o.points >= 1, "--points", "must be at least 1");
+  const merge::MergeRule rule = choose_rule(o);
+
+  io::SequenceOptions so;
+  so.format = o.format;
+  so.intrinsics = o.intrinsics;
+  so.depth_scale = o.depth_scale;
+  so.every = o.every;
+  so.max_frames = o.max_frames;
+  if (o.max_depth) so.max_depth = *o.max_depth;
+  const io::Sequence seq = io::open_sequence(o.input, so);
+  for (const auto& w : seq.warnings) std::fprintf(stderr, "esam run: warning: %s\n", w.c_str());
+
+  std::unique_ptr<pipeline::MaskSource> masks;
+  if (seq.format != "processed") masks = pipeline::open_mask_source(o.masks, seq);
+  SequenceFeeder feeder(seq, std::move(masks));
+
+  // The geometric baseline runs on the CPU; a device is opened only for the learned path.
+  std::unique_ptr<gpu::Context> ctx;
+  std::string device = "none (the geometric baseline runs on the CPU)";
+  if (rule == merge::MergeRule::learned) {
+    gpu::ContextOptions co = gpu::ContextOptions::from_env();
+    if (!o.device.empty()) co.device = o.device;
+    ctx = std::make_unique<gpu::Context>(co);
+    device = ctx->caps().name;
+  } else if (!o.device.empty()) {
+    std::fprintf(stderr, "esam run: warning: --device %s is not used by the geometric baseline\n", o.device.c_str());
+  }
+
+  SessionOptions opt;
+  opt.merge = rule;
+  opt.frame.num_points = o.points;
+  opt.frame.seed = o.seed;
+  Session session(ctx.get(), opt, std::make_unique<GeometricSegmenter>());
+  output::ensure_directory(o.out_dir);
+  if (!o.dump_dir.empty()) output::ensure_directory(o.dump_dir);
+  std::fprintf(stderr, "esam run: %s (%s layout, %zu frames), masks: %s, segmenter: %s\n", seq.dir.c_str(),
+               seq.format.c_str(), feeder.size(), feeder.mask_source_name().c_str(), session.segmenter().name().c_str());
+
+  std::vector<FrameResult> results;
+  Progress progress(feeder.size());
+  for (size_t i = 0; i < feeder.size(); ++i) {
+    FrameResult r = feeder.push(session, i);
+    if (r.skipped) progress.message("esam run: warning: frame " + r.name + " skipped: " + r.skip_reason);
+    if (!o.dump_dir.empty()) dump_frame(o.dump_dir, feeder.last_frame(), session.last_instances());
+    progress.update(i + 1, frame_line(r));
+    results.push_back(std::move(r));
+  }
+  progress.finish();
+  if (session.frames_merged() == 0)
+    fail(seq.dir, "no frame could be processed: all " + std::to_string(results.size()) + " frames were skipped (first: " +
+                      (results.empty() ? std::string("none") : results[0].skip_reason) + ")");
+
+  const auto t_write = std::chrono::steady_clock::now();
+  const output::Scene scene = session.scene();
+  output::write_points_bin(o.out_dir + "/points.bin", scene);
+  output::write_instances(o.out_dir, scene);
+  output::write_instances_ply(o.out_dir + "/instances.ply", scene);
+  output::write_render_png(o.out_dir + "/render.png", scene);
+  const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_write).count();
+
+  RunInfo info;
+  info.input = seq.dir;
+  info.layout = seq.format;
+  info.mask_source = feeder.mask_source_name();
+  info.segmenter = session.segmenter().name();
+  info.merge = rule == merge::MergeRule::learned ? "learned" : "geometric";
+  info.device = device;
+  info.seed = o.seed;
+  info.sequence_frames = feeder.size();
+  info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json summary = summary_json(info, results, session);
+  summary["write_outputs_ms"] = write_ms;
+  output::write_file_atomic(o.out_dir + "/summary.json", summary.dump(1) + "\n");
+
+  std::fprintf(stderr, "\n%s", stage_table(results).c_str());
+  std::fprintf(stderr, "writing outputs  %.1f ms\n", write_ms);
+  std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
+               session.frames_merged(), results.size(), session.merger().instances().size(), scene.instances.size(),
+               scene.num_points(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
+  return 0;
+}
+
+}  // namespace esam::session

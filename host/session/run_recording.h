@@ -1,0 +1,32 @@
+#pragma once
+// `esam run`: a recording on disk → a run directory (README "A run directory" plus instances.ply,
+// render.png, summary.json), with progress and a per-stage time table on stderr.
+#include <optional>
+#include <string>
+
+#include "io/rgbd.h"
+
+namespace esam::session {
+
+struct RunOptions {
+  std::string input, out_dir;
+  std::string weights;            // learned model weights; "" = the geometric baseline
+  std::string masks = "auto";     // auto | segmenter | a mask folder (pipeline/mask_source.h)
+  std::string format;             // "" = detect
+  std::string merge;              // "" = learned with weights, geometric without
+  std::string device;             // Vulkan device index or name ("" = ESAM_DEVICE or the best)
+  uint64_t seed = 0;
+  size_t every = 1, max_frames = 0, points = 20000;
+  std::optional<double> depth_scale, max_depth;
+  std::optional<io::Intrinsics> intrinsics;
+  std::string dump_dir;
+};
+
+// Runs the whole recording; returns the exit code (0). Bad input throws esam::Error naming the file
+// (the tool prints it and exits non-zero); a recording whose every frame had to be skipped is an error.
+int run_recording(const RunOptions& options);
+
+// "fx,fy,cx,cy" → intrinsics; throws esam::Error naming --intrinsics on anything else.
+io::Intrinsics parse_intrinsics(const std::string& text);
+
+}  // namespace esam::session

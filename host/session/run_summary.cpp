@@ -1,0 +1,81 @@
+#include "session/run_summary.h"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace esam::session {
+
+std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames) {
+  std::vector<StageTotal> totals;
+  for (const auto& f : frames)
+    for (const auto& s : f.stages) {
+      auto it = std::find_if(totals.begin(), totals.end(), [&](const StageTotal& t) { return t.stage == s.stage; });
+      if (it == totals.end()) it = totals.insert(totals.end(), StageTotal{s.stage, 0, 0});
+      ++it->calls;
+      it->total_ms += s.ms;
+    }
+  return totals;
+}
+
+nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const Session& session) {
+  size_t skipped = 0;
+  nlohmann::json per_frame = nlohmann::json::array();
+  for (const auto& f : frames) {
+    skipped += f.skipped;
+    nlohmann::json ms = nlohmann::json::object();
+    for (const auto& s : f.stages) ms[s.stage] = s.ms;
+    nlohmann::json j = {{"index", f.index}, {"name", f.name}, {"skipped", f.skipped}};
+    if (f.skipped) j["reason"] = f.skip_reason;
+    j.update({{"points", f.points},
+              {"masks", f.masks},
+              {"superpoints", f.superpoints},
+              {"instances", f.merge.frame_instances},
+              {"matched", f.merge.matched},
+              {"added", f.merge.added},
+              {"stored", f.merge.total},
+              {"map_points", f.map_points},
+              {"total_ms", f.total_ms},
+              {"stage_ms", ms}});
+    per_frame.push_back(std::move(j));
+  }
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& t : stage_totals(frames))
+    stages.push_back({{"stage", t.stage}, {"calls", t.calls}, {"total_ms", t.total_ms},
+                      {"mean_ms", t.calls ? t.total_ms / double(t.calls) : 0.0}});
+  const size_t processed = frames.size() - skipped;
+  return {{"format", "esam-vk-run-summary"},
+          {"version", 1},
+          {"input", info.input},
+          {"layout", info.layout},
+          {"mask_source", info.mask_source},
+          {"segmenter", info.segmenter},
+          {"merge", info.merge},
+          {"device", info.device},
+          {"seed", info.seed},
+          {"points_per_frame", session.options().frame.num_points},
+          {"frames", {{"sequence", info.sequence_frames}, {"processed", processed}, {"skipped", skipped}}},
+          {"instances", {{"stored", session.merger().instances().size()}, {"returned", session.merger().view().size()}}},
+          {"map_points", session.map().size()},
+          {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
+          {"wall_s", info.wall_s},
+          {"frames_per_s", info.wall_s > 0 ? double(frames.size()) / info.wall_s : 0.0},
+          {"stages", stages},
+          {"per_frame", per_frame}};
+}
+
+std::string stage_table(const std::vector<FrameResult>& frames) {
+  const auto totals = stage_totals(frames);
+  double all = 0;
+  for (const auto& t : totals) all += t.total_ms;
+  std::string out = "stage            calls    total ms     mean ms   share\n";
+  char line[160];
+  for (const auto& t : totals) {
+    std::snprintf(line, sizeof line, "%-15s %6zu %11.1f %11.2f %6.1f %%\n", t.stage.c_str(), t.calls, t.total_ms,
+                  t.calls ? t.total_ms / double(t.calls) : 0.0, all > 0 ? 100.0 * t.total_ms / all : 0.0);
+    out += line;
+  }
+  std::snprintf(line, sizeof line, "%-15s %6s %11.1f\n", "all", "", all);
+  return out + line;
+}
+
+}  // namespace esam::session
