@@ -71,10 +71,11 @@ std::vector<uint32_t> VoxelMap::insert(const float* xyz, const float* rgb, size_
     int64_t c[3];
     for (int a = 0; a < 3; ++a) {
       const float x = xyz[3 * i + a];
-      require(std::isfinite(x), "VoxelMap::insert", "point " + std::to_string(i) + " has a non-finite coordinate");
+      // (explicit ifs: the messages are built only on failure, this loop runs per point)
+      if (!std::isfinite(x)) fail("VoxelMap::insert", "point " + std::to_string(i) + " has a non-finite coordinate");
       const double q = std::floor(double(x * inv_voxel_size_));
-      require(q >= -double(kLimit) && q < double(kLimit), "VoxelMap::insert",
-              "point " + std::to_string(i) + " lies beyond ±2^20 voxels (" + std::to_string(x) + " m)");
+      if (!(q >= -double(kLimit) && q < double(kLimit)))
+        fail("VoxelMap::insert", "point " + std::to_string(i) + " lies beyond ±2^20 voxels (" + std::to_string(x) + " m)");
       c[a] = int64_t(q);
     }
     const uint32_t v = find_or_add(pack(c[0], c[1], c[2]));

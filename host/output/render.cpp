@@ -72,7 +72,7 @@ cv::Mat render_top_down(const Scene& scene, const std::vector<int32_t>& owner, c
   const double margin = 12;
   const double scale = std::min((o.panel_width - 2 * margin) / std::max(hi1 - lo1, 1e-3),
                                 (o.panel_height - 2 * margin) / std::max(hi2 - lo2, 1e-3));
-  const int r = std::max(0, int(std::ceil(o.voxel_size * scale / 2)) - 1);
+  const int r = std::max(0, int(std::ceil(o.voxel_size * scale / 2)));
   cv::Mat depth(img.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
   const double ox = (o.panel_width - scale * (hi1 - lo1)) / 2, oy = (o.panel_height - scale * (hi2 - lo2)) / 2;
   for (size_t p = 0; p < P; ++p) {
@@ -103,7 +103,7 @@ cv::Mat render_from_camera(const Scene& scene, const std::vector<int32_t>& owner
     if (c[2] < 0.05) continue;
     const double u = fx * c[0] / c[2] + cx, v = fy * c[1] / c[2] + cy;
     if (u < -50 || v < -50 || u > o.panel_width + 50 || v > o.panel_height + 50) continue;
-    const int r = std::max(0, int(std::ceil(o.voxel_size * fx / c[2] / 2)) - 1);
+    const int r = std::max(0, int(std::ceil(o.voxel_size * fx / c[2] / 2)));
     splat(img, depth, int(u), int(v), std::min(r, 12), float(c[2]), bgr(display_color(scene, p, owner[p]), 1.0));
   }
   return img;

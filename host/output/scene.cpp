@@ -10,8 +10,9 @@ std::vector<int32_t> point_owner(const Scene& scene) {
   std::vector<int32_t> owner(scene.num_points(), -1);
   for (size_t j = 0; j < scene.instances.size(); ++j)
     for (uint32_t p : scene.instances[j].points) {
-      require(p < owner.size(), "point_owner", "instance " + std::to_string(scene.instances[j].id) + " has point " +
-                                                   std::to_string(p) + " beyond the " + std::to_string(owner.size()) + " map points");
+      if (p >= owner.size())
+        fail("point_owner", "instance " + std::to_string(scene.instances[j].id) + " has point " + std::to_string(p) +
+                                " beyond the " + std::to_string(owner.size()) + " map points");
       if (owner[p] < 0) owner[p] = int32_t(j);
     }
   return owner;
