@@ -340,6 +340,12 @@ TEST(MergeOnline, MatchesBruteForceReferenceOnRandomStreams) {
 // ---- geometric rule ---------------------------------------------------------------------------------
 
 namespace {
+// Every voxel its own coarse cell, so the hand-built overlaps are exact voxel overlaps.
+merge::MergeStats merge_cells(merge::OnlineMerger& m, const model::FrameInstances& fi, const std::vector<uint32_t>& vox,
+                              uint32_t frame) {
+  return m.merge(fi, vox, frame, std::vector<uint64_t>(vox.begin(), vox.end()));
+}
+
 merge::OnlineMerger geometric_merger() {
   merge::MergerOptions o;
   o.rule = MergeRule::geometric;
@@ -352,8 +358,8 @@ TEST(MergeGeometric, OverlappingObservationsMerge) {
   FrameBuilder a(20, 0), b(20, 0);
   a.add(0.5f, {0, 0, 0, 1, 1, 1}, {}, iota(0, 20));
   b.add(0.5f, {0.2f, 0, 0, 1.2f, 1, 1}, {}, iota(0, 20));
-  m.merge(a.fi, identity_voxels(20), 0);
-  auto s = m.merge(b.fi, identity_voxels(20, 10), 1);  // half of the new voxels already belong to it
+  merge_cells(m, a.fi, identity_voxels(20), 0);
+  auto s = merge_cells(m, b.fi, identity_voxels(20, 10), 1);  // half of the new voxels already belong to it
   EXPECT_EQ(s.matched, 1u);
   EXPECT_EQ(m.instances()[0].voxels, iota(0, 30));
 }
@@ -363,8 +369,8 @@ TEST(MergeGeometric, IdenticalObjectsFarApartStayTwo) {
   FrameBuilder a(20, 0), b(20, 0);
   a.add(0.5f, {0, 0, 0, 1, 1, 1}, {}, iota(0, 20));
   b.add(0.5f, {5, 0, 0, 6, 1, 1}, {}, iota(0, 20));
-  m.merge(a.fi, identity_voxels(20), 0);
-  EXPECT_EQ(m.merge(b.fi, identity_voxels(20, 20), 1).added, 1u);
+  merge_cells(m, a.fi, identity_voxels(20), 0);
+  EXPECT_EQ(merge_cells(m, b.fi, identity_voxels(20, 20), 1).added, 1u);
 }
 
 TEST(MergeGeometric, SmallOverlapOrDisjointVoxelsDoNotMerge) {
@@ -372,8 +378,8 @@ TEST(MergeGeometric, SmallOverlapOrDisjointVoxelsDoNotMerge) {
   FrameBuilder a(20, 0), b(20, 0);
   a.add(0.5f, {0, 0, 0, 1, 1, 1}, {}, iota(0, 20));
   b.add(0.5f, {0, 0, 0, 1, 1, 1}, {}, iota(0, 20));  // the same box, but only 4 of 20 voxels shared
-  m.merge(a.fi, identity_voxels(20), 0);
-  EXPECT_EQ(m.merge(b.fi, identity_voxels(20, 16), 1).added, 1u);
+  merge_cells(m, a.fi, identity_voxels(20), 0);
+  EXPECT_EQ(merge_cells(m, b.fi, identity_voxels(20, 16), 1).added, 1u);
 }
 
 TEST(MergeGeometric, FragmentPrefersTheStoredInstanceOfItsSize) {
@@ -382,11 +388,18 @@ TEST(MergeGeometric, FragmentPrefersTheStoredInstanceOfItsSize) {
   a.add(0.5f, {0, 0, 0, 4, 4, 4}, {}, iota(0, 30));     // large instance, voxels 0..29
   a.add(0.5f, {1, 1, 1, 2, 2, 2}, {}, iota(30, 40));    // small one, voxels 30..39
   b.add(0.5f, {1, 1, 1, 2.1f, 2, 2}, {}, {0, 1, 2, 3, 30, 31, 32, 33, 34, 35});  // mostly the small one
-  m.merge(a.fi, identity_voxels(40), 0);
-  m.merge(b.fi, identity_voxels(40), 1);
+  merge_cells(m, a.fi, identity_voxels(40), 0);
+  merge_cells(m, b.fi, identity_voxels(40), 1);
   ASSERT_EQ(m.instances().size(), 2u);
   EXPECT_EQ(m.instances()[1].count, 1u);
   EXPECT_EQ(m.instances()[0].count, 0u);
+}
+
+TEST(MergeGeometric, NeedsCells) {
+  auto m = geometric_merger();
+  FrameBuilder a(4, 0);
+  a.add(0.5f, {0, 0, 0, 1, 1, 1}, {}, iota(0, 4));
+  test::expect_error([&] { m.merge(a.fi, identity_voxels(4), 0); }, "coarse cell");
 }
 
 TEST(MergeGeometric, SortedIntersectionMatchesSetReference) {
@@ -398,7 +411,8 @@ TEST(MergeGeometric, SortedIntersectionMatchesSetReference) {
     while (b.size() < nb) b.insert(uint32_t(rng.next() % 100));
     size_t want = 0;
     for (auto x : a) want += b.count(x);
-    EXPECT_EQ(merge::sorted_intersection_size({a.begin(), a.end()}, {b.begin(), b.end()}), want);
+    EXPECT_EQ(merge::sorted_intersection_size(std::vector<uint32_t>(a.begin(), a.end()), std::vector<uint32_t>(b.begin(), b.end())), want);
+    EXPECT_EQ(merge::sorted_intersection_size(std::vector<uint64_t>(a.begin(), a.end()), std::vector<uint64_t>(b.begin(), b.end())), want);
   }
 }
 
@@ -439,7 +453,24 @@ TEST(MergeVoxelMap, FirstOccurrenceIndicesAndMeansMatchReference) {
     EXPECT_EQ(map.count(v), uint32_t(ref_sum[v][6]));
   }
   test::expect_close(got_p, want_p, 1e-6, "voxel means");
-  EXPECT_GT(map.memory_bytes(), map.size() * 52);
+  EXPECT_GT(map.memory_bytes(), map.size() * 64);
+  // Coordinates and coarse cells (floor division, also for negative coordinates).
+  for (uint32_t v = 0; v < map.size(); ++v) {
+    const auto c = map.coord(v);
+    const auto p = map.position(v);
+    for (int a = 0; a < 3; ++a) EXPECT_EQ(c[size_t(a)], int32_t(std::floor(p[size_t(a)] * 50.0f))) << "voxel " << v;
+  }
+  std::map<std::array<int32_t, 3>, uint64_t> cell_of;
+  for (uint32_t v = 0; v < map.size(); ++v) {
+    auto c = map.coord(v);
+    std::array<int32_t, 3> q;
+    for (int a = 0; a < 3; ++a) q[size_t(a)] = int32_t(std::floor(double(c[size_t(a)]) / 4.0));
+    auto [it, fresh] = cell_of.emplace(q, map.cell_key(v, 4));
+    if (!fresh) EXPECT_EQ(it->second, map.cell_key(v, 4));
+  }
+  std::set<uint64_t> distinct;
+  for (auto& [q, key] : cell_of) distinct.insert(key);
+  EXPECT_EQ(distinct.size(), cell_of.size()) << "different cells must have different keys";
 }
 
 TEST(MergeVoxelMap, BadPointsAreErrors) {

@@ -9,6 +9,7 @@ namespace esam::merge {
 
 struct MergedInstance {
   std::vector<uint32_t> voxels;   // map voxel indices, sorted ascending, unique
+  std::vector<uint64_t> cells;    // coarse cells it touches, sorted unique (geometric rule only)
   float score = 0;
   int32_t label = 0;               // never changed after registration
   std::array<float, 6> box{};      // corners x1, y1, z1, x2, y2, z2 (running mean of corners)

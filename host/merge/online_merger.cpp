@@ -12,6 +12,7 @@ namespace esam::merge {
 OnlineMerger::OnlineMerger(const MergerOptions& options, gpu::Context* ctx) : options_(options), ctx_(ctx) {
   require(options.rule != MergeRule::learned || ctx, "OnlineMerger", "the learned rule needs a GPU context");
   require(options.view_cap > 0, "OnlineMerger", "view cap must be positive");
+  require(options.overlap_cell >= 1, "OnlineMerger", "overlap cell must be at least one voxel");
 }
 
 void OnlineMerger::clear() {
@@ -20,7 +21,8 @@ void OnlineMerger::clear() {
 }
 
 std::vector<FrameObservation> OnlineMerger::observe(const model::FrameInstances& fi,
-                                                    const std::vector<uint32_t>& point_voxels) const {
+                                                    const std::vector<uint32_t>& point_voxels,
+                                                    const std::vector<uint64_t>& point_cells) const {
   const size_t K = fi.size(), N = size_t(fi.num_points);
   const char* where = "OnlineMerger::merge";
   require(point_voxels.size() == N, where,
@@ -31,6 +33,8 @@ std::vector<FrameObservation> OnlineMerger::observe(const model::FrameInstances&
   require(fi.queries.size() == K * size_t(fi.query_dim), where, "queries are not K × query_dim");
   if (options_.rule == MergeRule::learned)
     require(K == 0 || fi.merge_dim > 0, where, "the learned rule needs merge features");
+  const bool cells = options_.rule == MergeRule::geometric;
+  if (cells) require(point_cells.size() == N, where, "the geometric rule needs the coarse cell of every point");
   std::vector<FrameObservation> obs(K);
   for (size_t k = 0; k < K; ++k) {
     auto& o = obs[k];
@@ -39,6 +43,12 @@ std::vector<FrameObservation> OnlineMerger::observe(const model::FrameInstances&
       if (mask[i]) o.voxels.push_back(point_voxels[i]);
     std::sort(o.voxels.begin(), o.voxels.end());
     o.voxels.erase(std::unique(o.voxels.begin(), o.voxels.end()), o.voxels.end());
+    if (cells) {
+      for (size_t i = 0; i < N; ++i)
+        if (mask[i]) o.cells.push_back(point_cells[i]);
+      std::sort(o.cells.begin(), o.cells.end());
+      o.cells.erase(std::unique(o.cells.begin(), o.cells.end()), o.cells.end());
+    }
     o.score = fi.scores[k];
     o.label = fi.labels[k];
     std::copy_n(&fi.boxes[k * 6], 6, o.box.begin());
@@ -53,6 +63,7 @@ namespace {
 MergedInstance registered(FrameObservation&& o, uint32_t frame) {
   MergedInstance m;
   m.voxels = std::move(o.voxels);
+  m.cells = std::move(o.cells);
   m.score = o.score;
   m.label = o.label;
   m.box = o.box;
@@ -73,13 +84,20 @@ void absorb(MergedInstance& m, const FrameObservation& o, uint32_t frame) {
   merged.reserve(m.voxels.size() + o.voxels.size());
   std::set_union(m.voxels.begin(), m.voxels.end(), o.voxels.begin(), o.voxels.end(), std::back_inserter(merged));
   m.voxels.swap(merged);
+  if (!o.cells.empty()) {
+    std::vector<uint64_t> cells;
+    cells.reserve(m.cells.size() + o.cells.size());
+    std::set_union(m.cells.begin(), m.cells.end(), o.cells.begin(), o.cells.end(), std::back_inserter(cells));
+    m.cells.swap(cells);
+  }
   m.last_frame = frame;
 }
 
 }  // namespace
 
-MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vector<uint32_t>& point_voxels, uint32_t frame) {
-  auto obs = observe(fi, point_voxels);
+MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vector<uint32_t>& point_voxels, uint32_t frame,
+                               const std::vector<uint64_t>& point_cells) {
+  auto obs = observe(fi, point_voxels, point_cells);
   MergeStats stats;
   stats.frame_instances = obs.size();
   const size_t M = state_.size(), K = obs.size();
@@ -95,7 +113,7 @@ MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vecto
                 std::to_string(obs[0].feature.size()));
   const std::vector<float> C = options_.rule == MergeRule::learned
                                    ? learned_similarity(*ctx_, state_, obs, options_.class_aware)
-                                   : geometric_similarity(state_, obs, options_.min_overlap);
+                                   : geometric_similarity(state_, obs, options_.min_overlap, options_.box_margin);
   // Spec §7.4 step 5: zero rows up to K_cur when K_prev < K_cur, so every column gets a row.
   const size_t rows = std::max(M, K);
   std::vector<double> W(rows * K, 0.0);
@@ -131,7 +149,8 @@ std::vector<uint32_t> OnlineMerger::view() const {
 size_t OnlineMerger::memory_bytes() const {
   size_t bytes = state_.capacity() * sizeof(MergedInstance);
   for (const auto& m : state_)
-    bytes += m.voxels.capacity() * sizeof(uint32_t) + (m.feature.capacity() + m.query.capacity()) * sizeof(float);
+    bytes += m.voxels.capacity() * sizeof(uint32_t) + m.cells.capacity() * sizeof(uint64_t) +
+             (m.feature.capacity() + m.query.capacity()) * sizeof(float);
   return bytes;
 }
 

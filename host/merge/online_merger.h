@@ -23,7 +23,9 @@ struct MergerOptions {
   MergeRule rule = MergeRule::learned;
   bool class_aware = false;     // label gating (learned rule)
   size_t view_cap = 100;        // inscat_topk_insts (200 in the stream config)
-  double min_overlap = 0.25;    // geometric rule: voxel overlap needed before two masks can merge
+  double min_overlap = 0.25;    // geometric rule: cell overlap needed before two masks can merge
+  int overlap_cell = 4;         // geometric rule: coarse cell edge in map voxels (4 × 2 cm = 8 cm)
+  double box_margin = 0.05;     // geometric rule: metres added to every side of both boxes before the IoU
 };
 
 struct MergeStats {
@@ -36,8 +38,12 @@ class OnlineMerger {
   OnlineMerger(const MergerOptions& options, gpu::Context* ctx);
 
   // Merges one frame. point_voxels[i] is the map voxel of frame point i (VoxelMap::insert of the same
-  // points), instances.masks is K × N over those points. frame is recorded as first/last frame.
-  MergeStats merge(const model::FrameInstances& instances, const std::vector<uint32_t>& point_voxels, uint32_t frame);
+  // points), instances.masks is K × N over those points. frame is recorded as first/last frame. The
+  // geometric rule also needs point_cells[i], the coarse cell key of that voxel
+  // (VoxelMap::cell_key(v, overlap_cell)).
+  MergeStats merge(const model::FrameInstances& instances, const std::vector<uint32_t>& point_voxels, uint32_t frame,
+                   const std::vector<uint64_t>& point_cells = {});
+  const MergerOptions& options() const { return options_; }
 
   // All stored instances, in registration order.
   const std::vector<MergedInstance>& instances() const { return state_; }
@@ -51,8 +57,8 @@ class OnlineMerger {
   void clear();
 
  private:
-  std::vector<FrameObservation> observe(const model::FrameInstances& instances,
-                                        const std::vector<uint32_t>& point_voxels) const;
+  std::vector<FrameObservation> observe(const model::FrameInstances& instances, const std::vector<uint32_t>& point_voxels,
+                                        const std::vector<uint64_t>& point_cells) const;
 
   MergerOptions options_;
   gpu::Context* ctx_;

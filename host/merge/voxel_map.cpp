@@ -61,6 +61,7 @@ uint32_t VoxelMap::find_or_add(uint64_t key) {
   slot_values_[h] = v;
   counts_.push_back(0);
   sums_.insert(sums_.end(), 6, 0.0);
+  for (int a = 2; a >= 0; --a) coords_.push_back(int32_t(int64_t((key >> (21 * a)) & ((1u << 21) - 1)) - kLimit));
   if (2 * counts_.size() > slot_keys_.size()) grow();
   return v;
 }
@@ -101,9 +102,18 @@ std::array<float, 3> VoxelMap::color(uint32_t v) const {
   return {float(s[3] / n), float(s[4] / n), float(s[5] / n)};
 }
 
+uint64_t VoxelMap::cell_key(uint32_t v, int factor) const {
+  int64_t c[3];
+  for (int a = 0; a < 3; ++a) {
+    const int64_t x = coords_[3 * size_t(v) + a];
+    c[a] = (x >= 0 ? x : x - factor + 1) / factor;  // floor division
+  }
+  return pack(c[0], c[1], c[2]);
+}
+
 size_t VoxelMap::memory_bytes() const {
   return slot_keys_.capacity() * sizeof(uint64_t) + slot_values_.capacity() * sizeof(uint32_t) +
-         sums_.capacity() * sizeof(double) + counts_.capacity() * sizeof(uint32_t);
+         sums_.capacity() * sizeof(double) + counts_.capacity() * sizeof(uint32_t) + coords_.capacity() * sizeof(int32_t);
 }
 
 }  // namespace esam::merge

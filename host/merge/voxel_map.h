@@ -26,6 +26,10 @@ class VoxelMap {
   std::array<float, 3> position(uint32_t v) const;
   std::array<float, 3> color(uint32_t v) const;
   uint32_t count(uint32_t v) const { return counts_[v]; }
+  // Integer grid coordinate of voxel v.
+  std::array<int32_t, 3> coord(uint32_t v) const { return {coords_[3 * size_t(v)], coords_[3 * size_t(v) + 1], coords_[3 * size_t(v) + 2]}; }
+  // Key of the coarse cell (factor × factor × factor voxels) containing voxel v; equal keys ⇔ same cell.
+  uint64_t cell_key(uint32_t v, int factor) const;
 
   // Bytes held by the map (hash table slots and per-voxel accumulators), exact.
   size_t memory_bytes() const;
@@ -39,6 +43,7 @@ class VoxelMap {
   std::vector<uint32_t> slot_values_;
   std::vector<double> sums_;  // per voxel x, y, z, r, g, b
   std::vector<uint32_t> counts_;
+  std::vector<int32_t> coords_;  // per voxel x, y, z
 };
 
 }  // namespace esam::merge

@@ -15,6 +15,7 @@ merge::MergerOptions merger_options(const SessionOptions& o) {
   m.rule = o.merge;
   m.view_cap = o.view_cap;
   m.min_overlap = o.min_overlap;
+  m.overlap_cell = o.overlap_cell;
   m.class_aware = o.class_aware;
   return m;
 }
@@ -87,7 +88,12 @@ FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<Stag
   clock.lap("segment");
   const std::vector<uint32_t> voxels = map_.insert(in.xyz.data(), frame.rgb255.data(), in.num_points());
   clock.lap("map");
-  r.merge = merger_.merge(last_instances_, voxels, uint32_t(frame.index));
+  std::vector<uint64_t> cells;
+  if (options_.merge == merge::MergeRule::geometric) {
+    cells.resize(voxels.size());
+    for (size_t i = 0; i < voxels.size(); ++i) cells[i] = map_.cell_key(voxels[i], options_.overlap_cell);
+  }
+  r.merge = merger_.merge(last_instances_, voxels, uint32_t(frame.index), cells);
   clock.lap("merge");
   ++merged_;
   r.map_points = map_.size();

@@ -30,6 +30,7 @@ struct SessionOptions {
   merge::MergeRule merge = merge::MergeRule::geometric;
   size_t view_cap = 100;             // inscat_topk_insts (spec §1; 200 in the stream config)
   double min_overlap = 0.25;         // geometric rule (merge/similarity_rules.h)
+  int overlap_cell = 4;              // geometric rule: overlap measured on cells of 4³ map voxels
   bool class_aware = false;          // label gating of the learned rule
   float voxel_size = 0.02f;          // scene map grid
   pipeline::FrameOptions frame;      // points per frame, run seed, superpoint settings
