@@ -26,3 +26,20 @@ set_tests_properties(cli_info cli_bench_smoke PROPERTIES ENVIRONMENT "${ESAM_TES
 add_test(NAME cli_profile COMMAND esam bench dispatch --quick)
 set_tests_properties(cli_profile PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_PROFILE=1"
                      PASS_REGULAR_EXPRESSION "esam profile \\(GPU time per dispatch label\\).*noop")
+
+# `esam run`: bad inputs (tiny recordings written by the test) and a short real run. The shared real data
+# sit at ../shared/data beside the checkout (../../shared/data from a worktree under wt/).
+set(ESAM_SHARED_DATA "")
+foreach(candidate "${PROJECT_SOURCE_DIR}/../shared/data" "${PROJECT_SOURCE_DIR}/../../shared/data")
+  if(NOT ESAM_SHARED_DATA AND EXISTS "${candidate}/livingroom1-micro")
+    get_filename_component(ESAM_SHARED_DATA "${candidate}" ABSOLUTE)
+  endif()
+endforeach()
+add_test(NAME cli_run COMMAND esam_tests --gtest_filter=CliRun*)
+set_tests_properties(cli_run PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_SHARED_DATA=${ESAM_SHARED_DATA}")
+if(ESAM_SHARED_DATA)
+  add_test(NAME cli_run_livingroom COMMAND esam run "${ESAM_SHARED_DATA}/livingroom1-micro" --out
+           "${CMAKE_BINARY_DIR}/cli_run_livingroom" --max-frames 2)
+  set_tests_properties(cli_run_livingroom PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}"
+                       PASS_REGULAR_EXPRESSION "2 of 2 frames merged.*render.png")
+endif()

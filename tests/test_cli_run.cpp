@@ -1,0 +1,219 @@
+// `esam run` as a user meets it: the built tool on tiny recordings written here (esam layout, 80×60,
+// three frames of a floor with a box), each bad input giving a clear message naming the file and a
+// non-zero exit code, and a good recording producing every output.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "harness.h"
+#include "output/run_files.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const int W = 80, H = 60;
+
+std::string esam_binary() { return (fs::read_symlink("/proc/self/exe").parent_path() / "esam").string(); }
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result run_esam(const std::string& args) {
+  Result r;
+  const std::string cmd = esam_binary() + " " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = ::pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << text;
+}
+
+// A camera 1.2 m above a floor (z = 0) looking down, moving 5 cm in x per frame; a 0.3 m box under it.
+struct TinyRecording {
+  fs::path dir;
+  explicit TinyRecording(const std::string& name, int frames = 3) {
+    dir = fs::temp_directory_path() / ("esam_cli_run_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    for (int t = 0; t < frames; ++t) {
+      cv::Mat depth(H, W, CV_16UC1), color(H, W, CV_8UC3);
+      for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+          const bool box = std::abs(u - W / 2 + 2 * t) < 15 && std::abs(v - H / 2) < 12;
+          depth.at<uint16_t>(v, u) = uint16_t(box ? 900 : 1200);
+          color.at<cv::Vec3b>(v, u) = box ? cv::Vec3b(30, 40, 200) : cv::Vec3b(uint8_t(120 + (u % 7)), 140, uint8_t(100 + (v % 5)));
+        }
+      fs::create_directories(dir / "depth"), fs::create_directories(dir / "color");
+      cv::imwrite((dir / "depth" / (std::to_string(t) + ".png")).string(), depth);
+      cv::imwrite((dir / "color" / (std::to_string(t) + ".png")).string(), color);
+      // Camera-to-world: camera z (forward) = world −z, camera y (down) = world −y; position (0.05 t, 0, 1.2).
+      char pose[256];
+      std::snprintf(pose, sizeof pose, "1 0 0 %.3f\n0 -1 0 0\n0 0 -1 1.2\n0 0 0 1\n", 0.05 * t);
+      write_text(dir / "pose" / (std::to_string(t) + ".txt"), pose);
+    }
+    write_text(dir / "intrinsic.txt", "60 0 40\n0 60 30\n0 0 1\n");
+  }
+  ~TinyRecording() { fs::remove_all(dir); }
+  std::string path() const { return dir.string(); }
+  std::string out() const { return (dir / "out").string(); }
+  std::string run_args(const std::string& extra = "") const {
+    return "run " + path() + " --out " + out() + " --points 800 " + extra;
+  }
+};
+
+void expect_failure(const Result& r, const std::string& names, const std::string& says) {
+  EXPECT_NE(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("esam: error: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(names), std::string::npos) << "message should name " << names << ":\n" << r.output;
+  EXPECT_NE(r.output.find(says), std::string::npos) << "message should say " << says << ":\n" << r.output;
+}
+
+}  // namespace
+
+TEST(CliRun, GoodRecordingWritesEveryOutput) {
+  TinyRecording rec("good");
+  const auto r = run_esam(rec.run_args());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("no weights given: running the training-free geometric baseline"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("frame 3/3"), std::string::npos) << "plain progress lines when not on a terminal:\n" << r.output;
+  EXPECT_NE(r.output.find("stage "), std::string::npos) << "stage table:\n" << r.output;
+  for (const char* f : {"points.bin", "instance_points.bin", "instances.json", "instances.ply", "summary.json", "render.png"})
+    EXPECT_TRUE(fs::is_regular_file(fs::path(rec.out()) / f)) << f;
+  const auto scene = esam::output::read_run_directory(rec.out());
+  EXPECT_GT(scene.num_points(), 100u);
+  EXPECT_FALSE(scene.instances.empty());
+  std::ifstream sj(fs::path(rec.out()) / "summary.json");
+  const auto summary = nlohmann::json::parse(sj);
+  EXPECT_EQ(summary["frames"]["processed"], 3);
+  EXPECT_EQ(summary["merge"], "geometric");
+  EXPECT_EQ(summary["per_frame"].size(), 3u);
+  const cv::Mat png = cv::imread((fs::path(rec.out()) / "render.png").string());
+  EXPECT_FALSE(png.empty());
+  // Same input and seed → bit-identical outputs.
+  const std::string first = rec.out() + "/../first";
+  fs::rename(rec.out(), first);
+  ASSERT_EQ(run_esam(rec.run_args()).code, 0);
+  for (const char* f : {"points.bin", "instance_points.bin", "instances.json", "instances.ply"}) {
+    std::ifstream a(fs::path(first) / f, std::ios::binary), b(fs::path(rec.out()) / f, std::ios::binary);
+    EXPECT_TRUE(std::equal(std::istreambuf_iterator<char>(a), {}, std::istreambuf_iterator<char>(b))) << f;
+  }
+}
+
+TEST(CliRun, MissingFolder) {
+  expect_failure(run_esam("run /nonexistent/recording --out /tmp/x"), "/nonexistent/recording", "no such folder");
+}
+
+TEST(CliRun, ColourDepthSizeMismatch) {
+  TinyRecording rec("size");
+  cv::imwrite((rec.dir / "color" / "1.png").string(), cv::Mat(H / 2, W / 2, CV_8UC3, cv::Scalar(1, 2, 3)));
+  expect_failure(run_esam(rec.run_args()), "color/1.png", "colour is 40x30");
+}
+
+TEST(CliRun, UnreadableImage) {
+  TinyRecording rec("unreadable");
+  write_text(rec.dir / "depth" / "2.png", "this is not a PNG");
+  expect_failure(run_esam(rec.run_args()), "depth/2.png", "cannot read");
+}
+
+TEST(CliRun, NanPoseIsSkippedWithAWarning) {
+  TinyRecording rec("nanpose");
+  write_text(rec.dir / "pose" / "1.txt", "nan 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  const auto r = run_esam(rec.run_args());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: frame 1 skipped"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("pose/1.txt"), std::string::npos) << r.output;
+  std::ifstream sj(fs::path(rec.out()) / "summary.json");
+  EXPECT_EQ(nlohmann::json::parse(sj)["frames"]["skipped"], 1);
+}
+
+TEST(CliRun, AllPosesNanIsAnError) {
+  TinyRecording rec("allnan");
+  for (int t = 0; t < 3; ++t) write_text(rec.dir / "pose" / (std::to_string(t) + ".txt"), "nan nan nan nan 0 1 0 0 0 0 1 0 0 0 0 1");
+  expect_failure(run_esam(rec.run_args()), rec.path(), "all 3 frames were skipped");
+}
+
+TEST(CliRun, EmptyDepth) {
+  TinyRecording rec("emptydepth");
+  cv::imwrite((rec.dir / "depth" / "0.png").string(), cv::Mat(H, W, CV_16UC1, cv::Scalar(0)));
+  expect_failure(run_esam(rec.run_args()), "depth/0.png", "empty depth");
+}
+
+TEST(CliRun, MissingIntrinsics) {
+  TinyRecording rec("nointrinsics");
+  fs::remove(rec.dir / "intrinsic.txt");
+  expect_failure(run_esam(rec.run_args()), "intrinsic.txt", "missing intrinsics");
+  // ... which --intrinsics supplies.
+  EXPECT_EQ(run_esam(rec.run_args("--intrinsics 60,60,40,30")).code, 0);
+  expect_failure(run_esam(rec.run_args("--intrinsics 60,60,40")), "--intrinsics", "fx,fy,cx,cy");
+}
+
+TEST(CliRun, MasksOfTheWrongSize) {
+  TinyRecording rec("masksize");
+  const fs::path masks = rec.dir / "my_masks";
+  for (int t = 0; t < 3; ++t) {
+    fs::create_directories(masks / std::to_string(t));
+    cv::Mat m(t == 1 ? H / 2 : H, t == 1 ? W / 2 : W, CV_8UC1, cv::Scalar(0));
+    m(cv::Rect(0, 0, m.cols / 2, m.rows / 2)) = 255;
+    cv::imwrite((masks / std::to_string(t) / "0.png").string(), m);
+  }
+  expect_failure(run_esam(rec.run_args("--masks " + masks.string())), "my_masks/1/0.png", "40");
+}
+
+TEST(CliRun, UnknownFormat) {
+  TinyRecording rec("format");
+  expect_failure(run_esam(rec.run_args("--format kinect")), "--format", "unknown format 'kinect'");
+}
+
+TEST(CliRun, WeightsAreNotAvailableYet) {
+  TinyRecording rec("weights");
+  expect_failure(run_esam(rec.run_args("--weights model.esamw")), "model.esamw", "not built");
+  expect_failure(run_esam(rec.run_args("--merge learned")), "--merge learned", "--weights");
+  expect_failure(run_esam(rec.run_args("--merge magic")), "--merge", "unknown rule 'magic'");
+}
+
+TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {
+  TinyRecording rec("rerun");
+  ASSERT_EQ(run_esam(rec.run_args()).code, 0);
+  const auto before = esam::output::read_run_directory(rec.out());
+  // A second run into the same folder that fails on frame 2 leaves the first run's files whole.
+  write_text(rec.dir / "depth" / "2.png", "garbage");
+  EXPECT_NE(run_esam(rec.run_args()).code, 0);
+  const auto after = esam::output::read_run_directory(rec.out());
+  EXPECT_EQ(after.points, before.points);
+  EXPECT_EQ(after.instances.size(), before.instances.size());
+  for (auto& e : fs::directory_iterator(rec.out())) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+// The shared real recording (../shared/data, passed by ctest as ESAM_SHARED_DATA): two frames with the
+// built-in segmenter and the geometric baseline. Skipped when the data are absent.
+TEST(CliRun, LivingroomMicroTwoFrames) {
+  const char* data = std::getenv("ESAM_SHARED_DATA");
+  const fs::path rec = data ? fs::path(data) / "livingroom1-micro" : fs::path();
+  if (!data || !fs::is_directory(rec)) GTEST_SKIP() << "ESAM_SHARED_DATA/livingroom1-micro not available";
+  const fs::path out = fs::temp_directory_path() / ("esam_cli_run_livingroom_" + std::to_string(::getpid()));
+  const auto r = run_esam("run " + rec.string() + " --out " + out.string() + " --max-frames 2 --masks segmenter --merge geometric");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto scene = esam::output::read_run_directory(out.string());
+  EXPECT_GT(scene.num_points(), 5000u);
+  EXPECT_GT(scene.instances.size(), 5u);
+  for (const char* f : {"instances.ply", "summary.json", "render.png"}) EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
+  fs::remove_all(out);
+}
