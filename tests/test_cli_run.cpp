@@ -117,6 +117,57 @@ TEST(CliRun, GoodRecordingWritesEveryOutput) {
   }
 }
 
+TEST(CliRun, DumpWritesEachFramesArrays) {
+  TinyRecording rec("dump");
+  const std::string dump = rec.path() + "/dump";
+  const auto r = run_esam(rec.run_args("--dump " + dump));
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (int t = 0; t < 3; ++t) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%04d", t);
+    const fs::path d = dump + name;
+    std::ifstream mj(d / "meta.json");
+    const auto meta = nlohmann::json::parse(mj);
+    const size_t K = meta["inst_scores"]["shape"][0];
+    EXPECT_EQ(fs::file_size(d / "points.bin"), 800u * 6 * 4);
+    EXPECT_EQ(fs::file_size(d / "superpoints.bin"), 800u * 4);
+    EXPECT_EQ(fs::file_size(d / "inst_masks.bin"), K * 800);
+    EXPECT_EQ(fs::file_size(d / "inst_boxes.bin"), K * 24);
+    EXPECT_GT(K, 0u);
+  }
+}
+
+TEST(CliRun, ProcessedLayoutUsesTheStoredSuperpoints) {
+  const fs::path dir = fs::temp_directory_path() / ("esam_cli_run_processed_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "points"), fs::create_directories(dir / "super_points");
+  for (int t = 0; t < 2; ++t) {
+    // Two 0.5 m squares 3 m apart on z = 0, 300 points each, superpoint ids 7 and 3 (not compact).
+    std::vector<float> pts;
+    std::vector<int64_t> sp;
+    for (int i = 0; i < 600; ++i) {
+      const bool b = i % 2;
+      const float u = float((i * 37 + t * 11) % 300) / 300.f, v = float((i * 91 + t * 5) % 300) / 300.f;
+      pts.insert(pts.end(), {(b ? 3.f : 0.f) + 0.5f * u, 0.5f * v, 0.f, 100, 150, 200});
+      sp.push_back(b ? 7 : 3);
+    }
+    std::ofstream(dir / "points" / (std::to_string(t) + ".bin"), std::ios::binary)
+        .write(reinterpret_cast<const char*>(pts.data()), std::streamsize(pts.size() * 4));
+    std::ofstream(dir / "super_points" / (std::to_string(t) + ".bin"), std::ios::binary)
+        .write(reinterpret_cast<const char*>(sp.data()), std::streamsize(sp.size() * 8));
+  }
+  const auto r = run_esam("run " + dir.string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto scene = esam::output::read_run_directory((dir / "out").string());
+  ASSERT_EQ(scene.instances.size(), 2u) << r.output;  // each square seen twice, merged
+  for (const auto& i : scene.instances) {
+    EXPECT_EQ(i.first_frame, 0u);
+    EXPECT_EQ(i.last_frame, 1u);
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir / "out" / "render.png"));
+  fs::remove_all(dir);
+}
+
 TEST(CliRun, MissingFolder) {
   expect_failure(run_esam("run /nonexistent/recording --out /tmp/x"), "/nonexistent/recording", "no such folder");
 }
