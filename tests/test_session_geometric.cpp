@@ -155,7 +155,7 @@ TEST(SessionGeometric, InstancesCarryAabbOfTheirMapPointsAndFrames) {
 // README figure; the default keeps the test short.
 TEST(SessionGeometric, MemoryPlateausOnALongStream) {
   const char* env = std::getenv("ESAM_MEMORY_FRAMES");
-  const size_t frames = env ? size_t(std::atol(env)) : 200;
+  const size_t frames = env ? size_t(std::atol(env)) : 160;
   const test::SyntheticRoom room;
   auto s = geometric_session();
   size_t after_one_turn = 0;

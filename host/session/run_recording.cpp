@@ -90,7 +90,8 @@ int run_recording(const RunOptions& o) {
   if (seq.format != "processed") masks = pipeline::open_mask_source(o.masks, seq);
   SequenceFeeder feeder(seq, std::move(masks));
 
-  // The geometric baseline runs on the CPU; a device is opened only for the learned path.
+  // The geometric baseline runs on the CPU; a device is opened only for the learned path (choose_rule
+  // refuses it until the model exists: its segmenter is to be constructed here from --weights).
   std::unique_ptr<gpu::Context> ctx;
   std::string device = "none (the geometric baseline runs on the CPU)";
   if (rule == merge::MergeRule::learned) {
