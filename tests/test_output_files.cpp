@@ -231,3 +231,28 @@ TEST(OutputAtomicFile, ReplacesWholeOrLeavesTheOldFile) {
   test::expect_error([&] { output::ensure_directory(dir + "/a.txt"); }, "a.txt");
   fs::remove_all(dir);
 }
+
+TEST(OutputAtomicFile, BatchReplacesAllOrNothing) {
+  const auto dir = temp_dir("batch");
+  output::write_file_atomic(dir + "/a", std::string("old a"));
+  output::write_file_atomic(dir + "/b", std::string("old b"));
+  {
+    output::FileBatch batch;
+    batch.stage(dir + "/a", "new a");
+    // A failure while producing the rest: the batch is dropped uncommitted.
+    test::expect_error([&] { batch.stage(dir + "/missing/b", "new b"); }, "missing/b");
+  }
+  EXPECT_EQ(slurp(dir + "/a"), "old a");
+  EXPECT_EQ(slurp(dir + "/b"), "old b");
+  size_t files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 2u) << "uncommitted temporaries must be removed";
+  output::FileBatch batch;
+  batch.stage(dir + "/a", "new a");
+  batch.stage(dir + "/b", "new b");
+  EXPECT_EQ(slurp(dir + "/a"), "old a");  // nothing replaced before commit
+  batch.commit();
+  EXPECT_EQ(slurp(dir + "/a"), "new a");
+  EXPECT_EQ(slurp(dir + "/b"), "new b");
+  fs::remove_all(dir);
+}

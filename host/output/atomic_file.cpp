@@ -11,7 +11,10 @@
 
 namespace esam::output {
 
-void write_file_atomic(const std::string& path, std::string_view bytes) {
+namespace {
+
+// Writes bytes to a temporary file beside `path` (flushed to disk) and returns its name.
+std::string write_temporary(const std::string& path, std::string_view bytes) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) fail(path, std::string("cannot create the file: ") + std::strerror(errno));
@@ -23,10 +26,37 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
     std::remove(tmp.c_str());
     fail(path, std::string("cannot write the file: ") + std::strerror(err));
   }
+  return tmp;
+}
+
+void replace_with(const std::string& tmp, const std::string& path) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int e = errno;
     std::remove(tmp.c_str());
     fail(path, std::string("cannot replace the file: ") + std::strerror(e));
+  }
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, std::string_view bytes) { replace_with(write_temporary(path, bytes), path); }
+
+FileBatch::~FileBatch() {
+  for (auto& [tmp, target] : staged_) std::remove(tmp.c_str());
+}
+
+void FileBatch::stage(const std::string& path, std::string_view bytes) { staged_.emplace_back(write_temporary(path, bytes), path); }
+
+void FileBatch::commit() {
+  auto staged = std::move(staged_);
+  staged_.clear();
+  for (size_t i = 0; i < staged.size(); ++i) {
+    try {
+      replace_with(staged[i].first, staged[i].second);
+    } catch (...) {
+      for (size_t j = i + 1; j < staged.size(); ++j) std::remove(staged[j].first.c_str());
+      throw;
+    }
   }
 }
 

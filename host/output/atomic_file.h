@@ -13,6 +13,22 @@ namespace esam::output {
 void write_file_atomic(const std::string& path, std::string_view bytes);
 void write_file_atomic(const std::string& path, const std::vector<uint8_t>& bytes);
 
+// Several files that belong together (a run directory): each is staged under a temporary name beside
+// its target, and commit() renames them all in staging order, so a failure while producing any of them
+// leaves every old file untouched. Uncommitted temporaries are removed on destruction.
+class FileBatch {
+ public:
+  FileBatch() = default;
+  FileBatch(const FileBatch&) = delete;
+  FileBatch& operator=(const FileBatch&) = delete;
+  ~FileBatch();
+  void stage(const std::string& path, std::string_view bytes);  // throws naming `path`
+  void commit();                                                // throws naming the file it could not replace
+
+ private:
+  std::vector<std::pair<std::string, std::string>> staged_;  // (temporary, target)
+};
+
 // Creates `dir` (and parents) if needed; throws naming it when that fails or it is not a folder.
 void ensure_directory(const std::string& dir);
 

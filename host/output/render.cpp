@@ -123,10 +123,14 @@ cv::Mat render_scene(const Scene& scene, const RenderOptions& o) {
   return out;
 }
 
-void write_render_png(const std::string& path, const Scene& scene, const RenderOptions& o) {
+std::vector<uint8_t> render_png(const Scene& scene, const RenderOptions& o) {
   std::vector<uint8_t> png;
-  if (!cv::imencode(".png", render_scene(scene, o), png)) fail(path, "PNG encoding failed");
-  write_file_atomic(path, png);
+  if (!cv::imencode(".png", render_scene(scene, o), png)) fail("render.png", "PNG encoding failed");
+  return png;
+}
+
+void write_render_png(const std::string& path, const Scene& scene, const RenderOptions& o) {
+  write_file_atomic(path, render_png(scene, o));
 }
 
 }  // namespace esam::output

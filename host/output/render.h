@@ -22,6 +22,7 @@ cv::Mat render_top_down(const Scene& scene, const std::vector<int32_t>& owner, c
 cv::Mat render_from_camera(const Scene& scene, const std::vector<int32_t>& owner, const Camera& cam, const RenderOptions& o);
 // Both panels side by side (BGR, 8-bit).
 cv::Mat render_scene(const Scene& scene, const RenderOptions& o = {});
+std::vector<uint8_t> render_png(const Scene& scene, const RenderOptions& o = {});
 void write_render_png(const std::string& path, const Scene& scene, const RenderOptions& o = {});
 
 }  // namespace esam::output

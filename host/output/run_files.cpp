@@ -29,12 +29,12 @@ std::string read_whole(const std::string& path) {
 
 }  // namespace
 
-void write_points_bin(const std::string& path, const Scene& scene) {
-  require(scene.points.size() % 6 == 0, "write_points_bin", "points are not P × 6");
-  write_file_atomic(path, as_bytes(scene.points));
+std::string points_bytes(const Scene& scene) {
+  require(scene.points.size() % 6 == 0, "points_bytes", "points are not P × 6");
+  return std::string(as_bytes(scene.points));
 }
 
-void write_instances(const std::string& dir, const Scene& scene) {
+InstanceFiles instances_bytes(const Scene& scene) {
   std::vector<uint32_t> flat;
   nlohmann::json list = nlohmann::json::array();
   for (const auto& inst : scene.instances) {
@@ -49,14 +49,21 @@ void write_instances(const std::string& dir, const Scene& scene) {
                     {"last_frame", inst.last_frame}});
     flat.insert(flat.end(), inst.points.begin(), inst.points.end());
   }
-  write_file_atomic(dir + "/instance_points.bin", as_bytes(flat));
   const nlohmann::json doc = {{"format", "esam-vk-instances"},
                               {"version", 1},
                               {"num_points", scene.num_points()},
                               {"points_file", "points.bin"},
                               {"instance_points_file", "instance_points.bin"},
                               {"instances", list}};
-  write_file_atomic(dir + "/instances.json", doc.dump(1) + "\n");
+  return {std::string(as_bytes(flat)), doc.dump(1) + "\n"};
+}
+
+void write_points_bin(const std::string& path, const Scene& scene) { write_file_atomic(path, points_bytes(scene)); }
+
+void write_instances(const std::string& dir, const Scene& scene) {
+  const InstanceFiles f = instances_bytes(scene);
+  write_file_atomic(dir + "/instance_points.bin", f.instance_points_bin);
+  write_file_atomic(dir + "/instances.json", f.instances_json);
 }
 
 Scene read_run_directory(const std::string& dir) {

@@ -8,6 +8,14 @@
 
 namespace esam::output {
 
+// The files' bytes (for a FileBatch) ...
+std::string points_bytes(const Scene& scene);
+struct InstanceFiles {
+  std::string instance_points_bin, instances_json;
+};
+InstanceFiles instances_bytes(const Scene& scene);
+
+// ... and single-file writers.
 void write_points_bin(const std::string& path, const Scene& scene);
 // Writes instance_points.bin and instances.json (in that order, so the JSON never names a file that is
 // not complete yet).

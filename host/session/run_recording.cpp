@@ -128,11 +128,16 @@ int run_recording(const RunOptions& o) {
                       (results.empty() ? std::string("none") : results[0].skip_reason) + ")");
 
   const auto t_write = std::chrono::steady_clock::now();
+  // All six files are staged first and renamed together at the end: a failure on the way leaves a
+  // previous run's files in DIR whole and consistent with each other.
   const output::Scene scene = session.scene();
-  output::write_points_bin(o.out_dir + "/points.bin", scene);
-  output::write_instances(o.out_dir, scene);
-  output::write_instances_ply(o.out_dir + "/instances.ply", scene);
-  output::write_render_png(o.out_dir + "/render.png", scene);
+  output::FileBatch batch;
+  const auto inst_files = output::instances_bytes(scene);
+  batch.stage(o.out_dir + "/points.bin", output::points_bytes(scene));
+  batch.stage(o.out_dir + "/instance_points.bin", inst_files.instance_points_bin);
+  batch.stage(o.out_dir + "/instances.ply", output::ply_bytes(scene));
+  const auto png = output::render_png(scene);
+  batch.stage(o.out_dir + "/render.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
   const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_write).count();
 
   RunInfo info;
@@ -147,7 +152,9 @@ int run_recording(const RunOptions& o) {
   info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json summary = summary_json(info, results, session);
   summary["write_outputs_ms"] = write_ms;
-  output::write_file_atomic(o.out_dir + "/summary.json", summary.dump(1) + "\n");
+  batch.stage(o.out_dir + "/summary.json", summary.dump(1) + "\n");
+  batch.stage(o.out_dir + "/instances.json", inst_files.instances_json);  // the index of the others: last
+  batch.commit();
 
   std::fprintf(stderr, "\n%s", stage_table(results).c_str());
   std::fprintf(stderr, "writing outputs  %.1f ms\n", write_ms);
