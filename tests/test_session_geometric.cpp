@@ -219,3 +219,48 @@ TEST(SessionGeometricSegmenter, BadSuperpointIdIsAnError) {
   in.num_superpoints = 2;
   test::expect_error([&] { session::GeometricSegmenter().segment(in); }, "superpoint id 3");
 }
+
+TEST(SessionGeometric, StreamPushOfRgbdImages) {
+  // A 64×48 depth image of a plane 1 m away with a nearer square, one 2D mask on the square.
+  io::RgbdImages img;
+  img.width = 64, img.height = 48;
+  img.depth.assign(64 * 48, 1000);
+  img.rgb.assign(64 * 48 * 3, 90);
+  pipeline::MaskSet masks;
+  masks.width = 64, masks.height = 48;
+  cv::Mat m(48, 64, CV_8UC1, cv::Scalar(0));
+  for (int v = 12; v < 36; ++v)
+    for (int u = 16; u < 48; ++u) img.depth[size_t(v) * 64 + size_t(u)] = 700, m.at<uint8_t>(v, u) = 255;
+  masks.masks.push_back(m);
+  const io::Intrinsics K{50, 50, 32, 24};
+  const io::Pose pose = {1, 0, 0, 0.1, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  SessionOptions o;
+  o.frame.num_points = 3000;
+  Session s(nullptr, o, std::make_unique<session::GeometricSegmenter>());
+  auto r = s.push_rgbd(img, K, pose, 1e-3, io::kNoMaxDepth, masks);
+  ASSERT_FALSE(r.skipped) << r.skip_reason;
+  EXPECT_EQ(r.points, 3000u);
+  EXPECT_EQ(r.masks, 1u);
+  EXPECT_GE(r.merge.frame_instances, 2u);  // the square and at least one k-means cluster of the plane
+  EXPECT_EQ(r.stages.front().stage, "prepare");
+  r = s.push_rgbd(img, K, pose, 1e-3, io::kNoMaxDepth, masks);
+  EXPECT_GE(r.merge.matched, 1u);  // (k-means clusters of the plane differ: each frame has its own seed)
+  io::Pose bad = pose;
+  bad[3] = NAN;
+  EXPECT_TRUE(s.push_rgbd(img, K, bad, 1e-3, io::kNoMaxDepth, masks).skipped);
+  const auto scene = s.scene();
+  ASSERT_TRUE(scene.last_camera.has_value());
+  EXPECT_EQ(scene.last_camera->pose, pose);  // the skipped frame's camera is not taken
+  ASSERT_TRUE(scene.up.has_value());
+  EXPECT_NEAR((*scene.up)[1], -1.0, 1e-12);  // image up (−y of the camera) is world −y for this pose
+  // The square (depth 0.7 m) is one instance whose points all lie at z = 0.7.
+  size_t squares = 0;
+  for (const auto& i : scene.instances)
+    if (std::abs(i.aabb[2] - 0.7f) < 0.02f && std::abs(i.aabb[5] - 0.7f) < 0.02f) {
+      ++squares;
+      EXPECT_EQ(s.merger().instances()[i.id].count, 1u) << "seen twice, merged once";
+      EXPECT_EQ(i.first_frame, 0u);
+      EXPECT_EQ(i.last_frame, 1u);
+    }
+  EXPECT_EQ(squares, 1u);
+}
