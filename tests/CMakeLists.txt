@@ -33,3 +33,20 @@ add_test(NAME cli_eval_bad_input COMMAND esam eval --pred ${CMAKE_CURRENT_BINARY
 set_tests_properties(cli_eval_bad_input PROPERTIES PASS_REGULAR_EXPRESSION "esam: error: .*tests: no ground truth found")
 # `esam synth` writes a small scene (the library itself is covered by the Synth* suites).
 add_test(NAME cli_synth_smoke COMMAND esam synth --out ${CMAKE_CURRENT_BINARY_DIR}/synth_smoke --seed 1 --preset small --frames 2 --force)
+
+# `esam run`: bad inputs (tiny recordings written by the test) and a short real run. The shared real data
+# sit at ../shared/data beside the checkout (../../shared/data from a worktree under wt/).
+set(ESAM_SHARED_DATA "")
+foreach(candidate "${PROJECT_SOURCE_DIR}/../shared/data" "${PROJECT_SOURCE_DIR}/../../shared/data")
+  if(NOT ESAM_SHARED_DATA AND EXISTS "${candidate}/livingroom1-micro")
+    get_filename_component(ESAM_SHARED_DATA "${candidate}" ABSOLUTE)
+  endif()
+endforeach()
+add_test(NAME cli_run COMMAND esam_tests --gtest_filter=CliRun*)
+set_tests_properties(cli_run PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_SHARED_DATA=${ESAM_SHARED_DATA}")
+if(ESAM_SHARED_DATA)
+  add_test(NAME cli_run_livingroom COMMAND esam run "${ESAM_SHARED_DATA}/livingroom1-micro" --out
+           "${CMAKE_BINARY_DIR}/cli_run_livingroom" --max-frames 2)
+  set_tests_properties(cli_run_livingroom PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}"
+                       PASS_REGULAR_EXPRESSION "2 of 2 frames merged.*render.png")
+endif()
