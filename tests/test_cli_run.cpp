@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "esam/model/npy.h"
 #include "harness.h"
 #include "output/run_files.h"
 
@@ -128,11 +129,14 @@ TEST(CliRun, DumpWritesEachFramesArrays) {
     const fs::path d = dump + name;
     std::ifstream mj(d / "meta.json");
     const auto meta = nlohmann::json::parse(mj);
-    const size_t K = meta["inst_scores"]["shape"][0];
-    EXPECT_EQ(fs::file_size(d / "points.bin"), 800u * 6 * 4);
-    EXPECT_EQ(fs::file_size(d / "superpoints.bin"), 800u * 4);
-    EXPECT_EQ(fs::file_size(d / "inst_masks.bin"), K * 800);
-    EXPECT_EQ(fs::file_size(d / "inst_boxes.bin"), K * 24);
+    EXPECT_FALSE(meta["skipped"].get<bool>());
+    const auto pts = esam::model::read_npy((d / "input_points.npy").string());
+    const auto masks = esam::model::read_npy((d / "inst_masks.npy").string());
+    const size_t K = size_t(masks.shape.at(0));
+    EXPECT_EQ(pts.shape, (std::vector<int64_t>{800, 6}));
+    EXPECT_EQ(esam::model::read_npy((d / "input_superpoints.npy").string()).shape, (std::vector<int64_t>{800}));
+    EXPECT_EQ(masks.shape, (std::vector<int64_t>{int64_t(K), 800}));
+    EXPECT_EQ(esam::model::read_npy((d / "inst_boxes.npy").string()).shape, (std::vector<int64_t>{int64_t(K), 6}));
     EXPECT_GT(K, 0u);
   }
 }
@@ -233,11 +237,35 @@ TEST(CliRun, UnknownFormat) {
   expect_failure(run_esam(rec.run_args("--format kinect")), "--format", "unknown format 'kinect'");
 }
 
-TEST(CliRun, WeightsAreNotAvailableYet) {
+TEST(CliRun, BadWeightsAndRules) {
   TinyRecording rec("weights");
-  expect_failure(run_esam(rec.run_args("--weights model.esamw")), "model.esamw", "not built");
+  expect_failure(run_esam(rec.run_args("--weights model.esamw")), "model.esamw", "weights file not found");
+  const std::string junk = rec.path() + "/junk.safetensors";
+  {
+    std::ofstream f(junk, std::ios::binary);
+    f << "not a weights file at all";
+  }
+  expect_failure(run_esam(rec.run_args("--weights " + junk)), junk, "not a valid safetensors file");
   expect_failure(run_esam(rec.run_args("--merge learned")), "--merge learned", "--weights");
   expect_failure(run_esam(rec.run_args("--merge magic")), "--merge", "unknown rule 'magic'");
+}
+
+// The learned path end to end with the tiny fixture network (tests/fixtures/model_tiny): every frame
+// through the model, merged by the learned rule on the GPU, all outputs and the network's stage dumps.
+TEST(CliRun, LearnedPathWithTinyWeights) {
+  TinyRecording rec("learned");
+  const std::string weights = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
+  const std::string dump = rec.path() + "/dump";
+  const auto r = run_esam(rec.run_args("--weights " + weights + " --dump " + dump));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("learned (tiny"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("model backbone"), std::string::npos) << r.output;
+  for (const char* f : {"points.bin", "instance_points.bin", "instances.json", "instances.ply", "summary.json", "render.png"})
+    EXPECT_TRUE(fs::exists(rec.out() + "/" + f)) << f;
+  for (const char* f : {"point_feats.npy", "mask_logits_3.npy", "inst_merge_feats.npy", "input_points.npy"})
+    EXPECT_TRUE(fs::exists(dump + "/frame_0000/" + f)) << f;
+  std::ifstream sj(rec.out() + "/summary.json");
+  EXPECT_EQ(nlohmann::json::parse(sj)["merge"], "learned");
 }
 
 TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {

@@ -15,6 +15,7 @@ nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_sort(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o);
+nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o);
 
 // Uploads uniform random values in [-1, 1) (seeded) into an f32 tensor.
 void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed);

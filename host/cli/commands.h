@@ -24,10 +24,15 @@ struct RegisteredCommand {
 std::vector<RegisteredCommand>& command_registry();
 
 struct BenchOptions {
-  std::vector<std::string> what;  // gemm, copy, dispatch, sort, spconv, all
+  std::vector<std::string> what;  // gemm, copy, dispatch, sort, spconv, model, all
   std::string json_path;
   bool quick = false;  // small sizes (smoke test)
   int reps = 5;
+  // bench model
+  std::string weights_path;  // --weights
+  std::string frames_dir;    // --frames: recording to take the two frames from (default livingroom1-micro)
+  int points = 20000;        // --points
+  bool no_reference = false; // --no-reference: skip the PyTorch baseline
 };
 int run_bench(const BenchOptions& o);
 int run_info(bool json);

@@ -36,6 +36,7 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics
           "prepare_rgbd_frame", "depth / colour buffers do not match the image size");
   PreparedFrame out;
   out.index = index;
+  out.input.frame_index = index;
   if (!io::pose_is_finite(pose)) {
     out.skipped = true;
     out.skip_reason = "non-finite pose";
@@ -74,6 +75,7 @@ PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, Mask
   PreparedFrame out;
   if (!io::pose_is_finite(f.pose)) {
     out.index = index;
+  out.input.frame_index = index;
     out.skipped = true;
     out.skip_reason = f.pose_source + ": non-finite pose";
   } else {
@@ -92,6 +94,7 @@ PreparedFrame prepare_processed_frame(const io::Sequence& seq, size_t index) {
   io::ProcessedFrame frame = io::read_processed_frame(f);
   PreparedFrame out;
   out.index = index;
+  out.input.frame_index = index;
   out.name = f.name;
   out.valid_pixels = frame.points.size();
   std::vector<int32_t> superpoints;

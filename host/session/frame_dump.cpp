@@ -1,24 +1,14 @@
 #include "session/frame_dump.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
 
+#include "esam/model/npy.h"
 #include "output/atomic_file.h"
 
 namespace esam::session {
-
-namespace {
-
-template <class T>
-void write_array(const std::string& dir, const std::string& name, const std::vector<T>& v, std::vector<size_t> shape,
-                 const char* dtype, nlohmann::json& meta) {
-  output::write_file_atomic(dir + "/" + name + ".bin",
-                            std::string_view(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T)));
-  meta[name] = {{"dtype", dtype}, {"shape", shape}};
-}
-
-}  // namespace
 
 void dump_frame(const std::string& dir, const pipeline::PreparedFrame& frame, const model::FrameInstances& inst) {
   char name[32];
@@ -27,17 +17,23 @@ void dump_frame(const std::string& dir, const pipeline::PreparedFrame& frame, co
   output::ensure_directory(d);
   nlohmann::json meta = {{"index", frame.index}, {"name", frame.name}, {"skipped", frame.skipped}};
   if (!frame.skipped) {
-    const size_t N = frame.input.num_points(), K = inst.size();
-    std::vector<float> pts(6 * N);
-    for (size_t i = 0; i < N; ++i)
-      for (int a = 0; a < 3; ++a) pts[6 * i + a] = frame.input.xyz[3 * i + a], pts[6 * i + 3 + a] = frame.rgb255[3 * i + a];
-    write_array(d, "points", pts, {N, 6}, "f4", meta);
-    write_array(d, "superpoints", frame.input.superpoints, {N}, "i4", meta);
-    write_array(d, "inst_masks", inst.masks, {K, N}, "u1", meta);
-    write_array(d, "inst_scores", inst.scores, {K}, "f4", meta);
-    write_array(d, "inst_labels", inst.labels, {K}, "i4", meta);
-    write_array(d, "inst_boxes", inst.boxes, {K, 6}, "f4", meta);
-    if (inst.merge_dim > 0) write_array(d, "inst_merge_feats", inst.merge_features, {K, size_t(inst.merge_dim)}, "f4", meta);
+    const int64_t N = int64_t(frame.input.num_points()), K = int64_t(inst.size());
+    std::vector<float> pts(size_t(6 * N));
+    std::vector<uint8_t> colors(size_t(3 * N));
+    for (size_t i = 0; i < size_t(N); ++i)
+      for (size_t a = 0; a < 3; ++a) {
+        pts[6 * i + a] = frame.input.xyz[3 * i + a];
+        pts[6 * i + 3 + a] = frame.input.rgb[3 * i + a];
+        colors[3 * i + a] = uint8_t(std::min(255.f, std::max(0.f, frame.rgb255[3 * i + a] + 0.5f)));
+      }
+    model::write_npy(d + "/input_points.npy", pts.data(), {N, 6});
+    model::write_npy(d + "/input_superpoints.npy", frame.input.superpoints.data(), {N});
+    model::write_npy(d + "/colors.npy", colors.data(), {N, 3});
+    model::write_npy(d + "/inst_masks.npy", inst.masks.data(), {K, N});
+    model::write_npy(d + "/inst_scores.npy", inst.scores.data(), {K});
+    model::write_npy(d + "/inst_labels.npy", inst.labels.data(), {K});
+    model::write_npy(d + "/inst_boxes.npy", inst.boxes.data(), {K, 6});
+    if (inst.merge_dim > 0) model::write_npy(d + "/inst_merge_feats.npy", inst.merge_features.data(), {K, inst.merge_dim});
   }
   output::write_file_atomic(d + "/meta.json", meta.dump(1) + "\n");
 }

@@ -1,10 +1,11 @@
 #pragma once
-// `esam run --dump DIR`: per frame, what went into and came out of the frame segmenter, as raw
-// little-endian arrays (the run-directory convention: no header) with their shapes in meta.json, under
-// DIR/frame_NNNN/: points.bin (f32 N×6: x y z, r g b 0–255), superpoints.bin (i32 N), inst_masks.bin
-// (u8 K×N), inst_scores.bin (f32 K), inst_labels.bin (i32 K), inst_boxes.bin (f32 K×6 corners),
-// inst_merge_feats.bin (f32 K×D, when the segmenter has merge features). The network's internal stages
-// are the model's own dump.
+// `esam run --dump DIR`: per frame, what went into and came out of the frame segmenter as NumPy files
+// under DIR/frame_NNNN/ (NNNN = position in the stream), with the names of the model's stage dumps and of
+// the PyTorch reference (tools/reference/run_reference.py reads input_points / input_superpoints):
+// input_points (f32 N×6: x y z metres, normalised r g b — the network's input), input_superpoints (i32 N),
+// colors (u8 N×3, 0–255), inst_masks (u8 K×N), inst_scores (f32 K), inst_labels (i32 K), inst_boxes
+// (f32 K×6 corners), inst_merge_feats (f32 K×D, when the segmenter has merge features), and meta.json
+// (frame name, skipped or not). With --weights the network adds its stage dumps to the same folders.
 #include <string>
 
 #include "esam/model/frame_io.h"

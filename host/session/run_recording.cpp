@@ -15,6 +15,7 @@
 #include "output/run_files.h"
 #include "session/frame_dump.h"
 #include "session/geometric_segmenter.h"
+#include "session/learned_segmenter.h"
 #include "session/progress.h"
 #include "session/run_summary.h"
 #include "session/sequence_frames.h"
@@ -43,12 +44,13 @@ io::Intrinsics parse_intrinsics(const std::string& text) {
 namespace {
 
 merge::MergeRule choose_rule(const RunOptions& o) {
-  if (!o.weights.empty())
-    fail(o.weights, "--weights: the learned ESAM model is not built into this esam yet (the network is work in "
-                    "progress); run without --weights for the training-free geometric baseline (--merge geometric)");
+  require(o.merge.empty() || o.merge == "geometric" || o.merge == "learned", "--merge",
+          "unknown rule '" + o.merge + "' (learned, geometric)");
   if (o.merge == "learned")
-    fail("--merge learned", "needs the learned model and its --weights, which this esam does not have yet; use --merge geometric");
-  require(o.merge.empty() || o.merge == "geometric", "--merge", "unknown rule '" + o.merge + "' (learned, geometric)");
+    require(!o.weights.empty(), "--merge learned", "needs the network's --weights FILE (or use --merge geometric)");
+  // With weights the network segments every frame; its instances are merged by the learned rule unless
+  // --merge geometric asks for the hand-crafted one (an ablation).
+  if (!o.weights.empty()) return o.merge == "geometric" ? merge::MergeRule::geometric : merge::MergeRule::learned;
   if (o.merge.empty())
     std::fprintf(stderr, "esam run: no weights given: running the training-free geometric baseline (--merge geometric: "
                          "superpoints as instances, merged by voxel overlap and box IoU)\n");
@@ -90,11 +92,10 @@ int run_recording(const RunOptions& o) {
   if (seq.format != "processed") masks = pipeline::open_mask_source(o.masks, seq);
   SequenceFeeder feeder(seq, std::move(masks));
 
-  // The geometric baseline runs on the CPU; a device is opened only for the learned path (choose_rule
-  // refuses it until the model exists: its segmenter is to be constructed here from --weights).
+  // The geometric baseline runs on the CPU; a device is opened for the network and the learned rule.
   std::unique_ptr<gpu::Context> ctx;
   std::string device = "none (the geometric baseline runs on the CPU)";
-  if (rule == merge::MergeRule::learned) {
+  if (rule == merge::MergeRule::learned || !o.weights.empty()) {
     gpu::ContextOptions co = gpu::ContextOptions::from_env();
     if (!o.device.empty()) co.device = o.device;
     ctx = std::make_unique<gpu::Context>(co);
@@ -107,7 +108,21 @@ int run_recording(const RunOptions& o) {
   opt.merge = rule;
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;
-  Session session(ctx.get(), opt, std::make_unique<GeometricSegmenter>());
+  std::unique_ptr<FrameSegmenter> segmenter;
+  if (!o.weights.empty()) {
+    model::ModelOptions mo;
+    mo.dump_dir = o.dump_dir;  // the network's stage dumps go beside the frame dumps
+    auto learned = std::make_unique<LearnedSegmenter>(*ctx, o.weights, mo);
+    // Superpoints as the model's training data made them (spec §1: 20 k-means clusters with the
+    // small-count rule for ESAM-E, 8 without it for ESAM).
+    const model::ModelConfig& cfg = learned->model().config();
+    opt.frame.superpoints.kmeans_clusters = cfg.kmeans_clusters;
+    opt.frame.superpoints.small_count_rule = cfg.variant != "esam";
+    segmenter = std::move(learned);
+  } else {
+    segmenter = std::make_unique<GeometricSegmenter>();
+  }
+  Session session(ctx.get(), opt, std::move(segmenter));
   output::ensure_directory(o.out_dir);
   if (!o.dump_dir.empty()) output::ensure_directory(o.dump_dir);
   std::fprintf(stderr, "esam run: %s (%s layout, %zu frames), masks: %s, segmenter: %s\n", seq.dir.c_str(),

@@ -2,6 +2,8 @@
 // What turns one frame's points into 3-D instances for the online merger: the learned ESAM network
 // (to be implemented by the model, spec §3–§6 and §7.1) or the training-free geometric baseline.
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "esam/model/frame_io.h"
 
@@ -17,6 +19,8 @@ class FrameSegmenter {
   virtual model::FrameInstances segment(const model::FrameInput& frame) = 0;
   // Starts a new sequence (the model clears its adapter memory, spec §3.4).
   virtual void reset() {}
+  // Wall time of the last segment() call split into the segmenter's own stages (empty: not split).
+  virtual std::vector<std::pair<std::string, double>> last_stage_times() const { return {}; }
 };
 
 }  // namespace esam::session

@@ -86,6 +86,17 @@ FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<Stag
   StageClock clock(r.stages);
   last_instances_ = segmenter_->segment(in);
   clock.lap("segment");
+  // A segmenter that times its own stages (the learned model) replaces "segment" by them.
+  if (auto sub = segmenter_->last_stage_times(); !sub.empty()) {
+    const double segment_ms = r.stages.back().ms;
+    r.stages.pop_back();
+    double sum = 0;
+    for (auto& [name, ms] : sub) {
+      r.stages.push_back({"model " + name, ms});
+      sum += ms;
+    }
+    r.stages.push_back({"model other", std::max(0.0, segment_ms - sum)});
+  }
   const std::vector<uint32_t> voxels = map_.insert(in.xyz.data(), frame.rgb255.data(), in.num_points());
   clock.lap("map");
   std::vector<uint64_t> cells;

@@ -24,6 +24,7 @@ struct FrameInput {
   std::vector<float> rgb;            // N×3, normalised colour (normalize_colors)
   std::vector<int32_t> superpoints;  // N, contiguous ids 0..M−1
   int32_t num_superpoints = 0;       // M
+  size_t frame_index = 0;            // position in the stream (names the frame's stage dumps)
   size_t num_points() const { return superpoints.size(); }
 };
 
