@@ -12,7 +12,8 @@ FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
   // Decoder: the once-per-frame projections, the heads' mask products, the layers, the last heads.
   double proj = M * (P * D) + M * (P * D + D * D) * 2 + N * ((P + 3) * D + D * D);
   double heads = 0;
-  for (const auto& mode : c.mask_pred_mode) heads += Q * D * (mode == "P" ? N : M);
+  // The last level's point logits are computed only for the top-k queries (in post-processing).
+  for (size_t l = 0; l + 1 < c.mask_pred_mode.size(); ++l) heads += Q * D * (c.mask_pred_mode[l] == "P" ? N : M);
   double layer = Q * D * D + M * 2 * D * D + 2 * Q * M * D + Q * D * D  // cross-attention
                  + Q * 3 * D * D + 2 * Q * Q * D + Q * D * D           // self-attention
                  + 2 * Q * D * F;                                       // FFN
@@ -21,7 +22,7 @@ FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
   f.decoder = 2.0 * (proj + heads + L * layer + last);
   // Post-processing: soft-mask statistics and pairwise soft intersections of the top-k, the merge head.
   const double K0 = double(s.kept_candidates), K = double(s.instances);
-  f.postprocess = 2.0 * (K0 * K0 * N + 2 * K0 * N);
+  f.postprocess = 2.0 * (K0 * K0 * N + 2 * K0 * N + K0 * D * N);
   if (c.merge_head) f.postprocess += 2.0 * K * (D * c.merge_hidden + c.merge_hidden * double(c.merge_dim));
   return f;
 }

@@ -137,7 +137,9 @@ FrameInstances Model::forward(const FrameInput& in) {
 
   PoolingResult pool = geo_pool(rec, m.frame, weights_, point_feats, xyz, sp, in.num_superpoints);
   lap(times_.pooling);
-  DecoderResult dec = query_decoder(rec, m.frame, weights_, cfg, pool, point_feats, xyz);
+  DecoderOptions dopt;
+  dopt.last_level_logits = !options_.dump_dir.empty();  // post-processing needs only the top-k rows
+  DecoderResult dec = query_decoder(rec, m.frame, weights_, cfg, pool, point_feats, xyz, dopt);
   lap(times_.decoder);
   FrameInstances out = postprocess(rec, weights_, cfg, dec, pool);
   lap(times_.postprocess);
@@ -163,7 +165,8 @@ FrameInstances Model::forward(const FrameInput& in) {
     d.f32("sp_feats", pool.sp_feats);
     d.f32("sp_xyz", pool.sp_xyz);
     d.f32("gap_weights", pool.weights);
-    for (size_t l = 0; l < dec.mask_logits.size(); ++l) d.f32("mask_logits_" + std::to_string(l), dec.mask_logits[l]);
+    for (size_t l = 0; l < dec.mask_logits.size(); ++l)
+      if (!dec.mask_logits[l].empty()) d.f32("mask_logits_" + std::to_string(l), dec.mask_logits[l]);
     d.f32("cls_logits", dec.cls);
     if (!dec.boxes.empty()) d.f32("boxes", dec.boxes);
     d.f32("sem_logits", dec.sem);
