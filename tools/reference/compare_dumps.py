@@ -1,0 +1,86 @@
+#!/usr/bin/python3
+"""Compares two dump directories (DIR/frame_NNNN/*.npy) array by array.
+
+  /usr/bin/python3 tools/reference/compare_dumps.py A B [--tol 1e-5]
+
+Prints the normalised error ||a - b|| / ||b|| per array (B is the reference). Voxel arrays are matched by
+coordinate, since voxel order may differ between implementations: level{i}_raw / level{i}_adapted by
+level{i}_coords, out_p1 by voxel_coords. Integer arrays must be equal. Exit status 1 if any array fails.
+"""
+import argparse
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import numpy as np  # noqa: E402
+
+from esam_ref import dumps  # noqa: E402
+
+COORD_OF = {"out_p1": "voxel_coords", **{f"level{i}_{s}": f"level{i}_coords" for i in range(4) for s in ("raw", "adapted")}}
+SETS = {"voxel_coords", *[f"level{i}_coords" for i in range(4)]}
+
+
+def normalised_error(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = a.astype(np.float64), b.astype(np.float64)
+    return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-30))
+
+
+def row_order(coords_a: np.ndarray, coords_b: np.ndarray):
+    """Index into A for every row of B (by coordinate), or None when the sets differ."""
+    ka = {tuple(c): i for i, c in enumerate(coords_a.tolist())}
+    idx = [ka.get(tuple(c), -1) for c in coords_b.tolist()]
+    return None if len(ka) != len(idx) or -1 in idx else np.array(idx)
+
+
+def compare_frame(a: dict, b: dict, tol: float):
+    rows = []
+    for name in sorted(set(a) | set(b)):
+        if name not in a or name not in b:
+            rows.append((name, "missing in " + ("A" if name not in a else "B"), False))
+            continue
+        x, y = a[name], b[name]
+        if name in SETS:
+            same = x.shape == y.shape and row_order(x, y) is not None
+            rows.append((name, f"{'same' if same else 'DIFFERENT'} set of {len(y)}", same))
+            continue
+        if name in COORD_OF and COORD_OF[name] in a and COORD_OF[name] in b:
+            order = row_order(a[COORD_OF[name]], b[COORD_OF[name]])
+            if order is None:
+                rows.append((name, "coordinate sets differ", False))
+                continue
+            x = x[order]
+        if x.shape != y.shape:
+            rows.append((name, f"shape {x.shape} vs {y.shape}", False))
+        elif np.issubdtype(y.dtype, np.integer):
+            diff = int((x != y).sum())
+            rows.append((name, f"{diff} of {y.size} differ", diff == 0))
+        else:
+            e = normalised_error(x, y)
+            rows.append((name, f"{e:.3e}", e <= tol))
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("a")
+    ap.add_argument("b")
+    ap.add_argument("--tol", type=float, default=1e-5)
+    args = ap.parse_args(argv)
+    frames = sorted(f for f in os.listdir(args.b) if f.startswith("frame_"))
+    ok = True
+    for f in frames:
+        pa = os.path.join(args.a, f)
+        if not os.path.isdir(pa):
+            print(f"{f}: missing in {args.a}")
+            ok = False
+            continue
+        print(f"{f}:")
+        for name, text, good in compare_frame(dumps.read_frame(pa), dumps.read_frame(os.path.join(args.b, f)), args.tol):
+            print(f"  {name:22s} {text}{'' if good else '   <-- FAIL'}")
+            ok &= good
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
