@@ -26,3 +26,8 @@ set_tests_properties(cli_info cli_bench_smoke PROPERTIES ENVIRONMENT "${ESAM_TES
 add_test(NAME cli_profile COMMAND esam bench dispatch --quick)
 set_tests_properties(cli_profile PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_PROFILE=1"
                      PASS_REGULAR_EXPRESSION "esam profile \\(GPU time per dispatch label\\).*noop")
+
+# The PyTorch reference and the weight tools (Debian's python3-torch under /usr/bin/python3).
+add_test(NAME python_tools COMMAND /usr/bin/python3 -W ignore::UserWarning -m unittest discover -s tests -t .
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools/reference)
+set_tests_properties(python_tools PROPERTIES TIMEOUT 120)

@@ -51,7 +51,11 @@ def derive_config(sd, variant: str = None) -> config.ModelConfig:
 
 
 def convert(src: str, dst: str, variant: str = None, check: bool = False) -> config.ModelConfig:
-    sd = load_state_dict(src)
+    return convert_state_dict(load_state_dict(src), dst, src, variant, check)
+
+
+def convert_state_dict(sd, dst: str, src: str, variant: str = None, check: bool = False) -> config.ModelConfig:
+    """Asserts the layout of `sd` (from `src`) and writes it to `dst`."""
     cfg = derive_config(sd, variant)
     errors = weights.layout_errors(cfg, {k: tuple(v.shape) for k, v in sd.items()})
     if errors:

@@ -12,6 +12,7 @@ PACKAGES=(
   libopencv-core-dev libopencv-imgcodecs-dev
   libgtest-dev libnanoflann-dev
   nlohmann-json3-dev libcli11-dev
+  python3-numpy python3-torch
 )
 # shellcheck disable=SC2206
 PACKAGES+=( ${ESAM_DEPS_EXTRA:-} )

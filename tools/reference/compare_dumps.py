@@ -37,12 +37,16 @@ def compare_frame(a: dict, b: dict, tol: float):
     rows = []
     for name in sorted(set(a) | set(b)):
         if name not in a or name not in b:
+            if name.startswith("input_"):
+                continue  # a fixture's inputs, not a stage
             rows.append((name, "missing in " + ("A" if name not in a else "B"), False))
             continue
         x, y = a[name], b[name]
         if name in SETS:
             same = x.shape == y.shape and row_order(x, y) is not None
-            rows.append((name, f"{'same' if same else 'DIFFERENT'} set of {len(y)}", same))
+            ordered = same and bool((x == y).all())
+            text = ("same set and order" if ordered else "same set, other order") if same else "DIFFERENT set"
+            rows.append((name, f"{text} of {len(y)}", same))
             continue
         if name in COORD_OF and COORD_OF[name] in a and COORD_OF[name] in b:
             order = row_order(a[COORD_OF[name]], b[COORD_OF[name]])

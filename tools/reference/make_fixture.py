@@ -21,10 +21,14 @@ import torch  # noqa: E402
 from esam_ref import config, decoder, dumps, random_init, synthetic, weights  # noqa: E402
 from esam_ref.model import ESAM  # noqa: E402
 
-WEIGHT_SEED = 4
 NUM_FRAMES, POINTS = 3, 2000
 MARGIN = 3e-6          # distance every thresholded quantity keeps from its threshold
 SCORE_MARGIN = 1e-4
+MAX_BYTES = 3_000_000
+
+
+def weights_bytes(model: ESAM) -> int:
+    return sum(v.numel() * v.element_size() for v in model.state_dict().values()) + 40_000  # + header
 
 
 def boundary_report(model: ESAM, frame, d) -> dict:
@@ -92,11 +96,16 @@ def check_frame(model: ESAM, frame, d, stats_no_memory) -> list:
     return fails
 
 
-def generate(out_dir: str, scene_seed: int):
+def scene_frames(seed: int, count: int):
+    return synthetic.make_frames(seed, count, POINTS, window=0.36, shift=0.11, cell=0.32, scale=0.2)
+
+
+def generate(weight_seed: int, scene_seed: int):
     torch.set_num_threads(1)
     cfg = config.preset("tiny")
-    model = random_init.random_model(cfg, WEIGHT_SEED)
-    frames = synthetic.make_frames(scene_seed, NUM_FRAMES, POINTS, window=0.8, shift=0.25, cell=0.65, scale=0.45)
+    # Calibrated on another view of the same kind of scene (a different seed), as weights would be.
+    model = random_init.random_model(cfg, weight_seed, scene_frames(scene_seed + 1000, NUM_FRAMES))
+    frames = scene_frames(scene_seed, NUM_FRAMES)
     fresh = ESAM(cfg, reset_every_frame=True)
     fresh.load_state_dict(model.state_dict())
     model.reset()
@@ -109,6 +118,10 @@ def generate(out_dir: str, scene_seed: int):
         results.append(d)
     if sum(a["rows_fully_blocked_before_unblock"] for d in results for a in d["stats"]["attention"]) == 0:
         fails.append("no row fully blocked before the unblock rule in any frame")
+    size = weights_bytes(model) + sum(a.nbytes + 128 for d in results for k, a in d.items() if k != "stats") \
+        + sum(f[0].nbytes + f[1].nbytes + 256 for f in frames)
+    if size > MAX_BYTES:
+        fails.append(f"fixture would take {size} bytes > {MAX_BYTES}")
     if (frames[0][0][:, :3] >= 0).all():
         fails.append("no negative coordinates")
     return model, cfg, frames, results, fails
@@ -119,11 +132,12 @@ def main(argv=None) -> int:
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     ap.add_argument("--out", default=os.path.join(root, "tests", "fixtures", "model_tiny"))
     args = ap.parse_args(argv)
-    for scene_seed in range(100, 120):
-        model, cfg, frames, results, fails = generate(args.out, scene_seed)
+    for attempt in range(12):
+        weight_seed, scene_seed = 1 + attempt, 100 + attempt
+        model, cfg, frames, results, fails = generate(weight_seed, scene_seed)
         if not fails:
             break
-        print(f"scene seed {scene_seed} rejected: {'; '.join(fails)}")
+        print(f"seeds (weights {weight_seed}, scene {scene_seed}) rejected: {'; '.join(fails)}")
     else:
         print("error: no candidate scene seed passed the fixture checks", file=sys.stderr)
         return 1
@@ -133,7 +147,7 @@ def main(argv=None) -> int:
     weights.save(os.path.join(args.out, "weights.safetensors"), cfg, model.state_dict())
     for t, (frame, d) in enumerate(zip(frames, results)):
         d["input_points"], d["input_superpoints"] = frame[0], frame[1]
-        d["stats"]["scene_seed"], d["stats"]["weight_seed"] = scene_seed, WEIGHT_SEED
+        d["stats"]["scene_seed"], d["stats"]["weight_seed"] = scene_seed, weight_seed
         path = dumps.write_frame(args.out, t, d)
         s = d["stats"]
         att = ", ".join(f"L{a['level']} {a['blocked']}/{a['entries']} blocked, "

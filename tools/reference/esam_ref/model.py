@@ -1,5 +1,7 @@
 """The whole per-frame ESAM network (spec §2.3-§7.1) with cross-frame adapter memory; returns every stage."""
-from typing import Dict
+import contextlib
+import time
+from typing import Dict, Optional
 
 import numpy as np
 import torch
@@ -49,6 +51,15 @@ class ESAM(nn.Module):
             self.merge_head = MergeHead(cfg.d_model, cfg.merge_hidden, cfg.merge_dim, cfg.merge_norm)
         self.eval()
 
+    timings: Optional[Dict[str, float]] = None  # stage -> seconds, accumulated while not None (benchmark)
+
+    @contextlib.contextmanager
+    def _stage(self, name: str):
+        start = time.perf_counter()
+        yield
+        if self.timings is not None:
+            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - start
+
     def reset(self) -> None:
         """Start of a new scene: forget the adapters' memory."""
         if self.cfg.memory:
@@ -59,19 +70,25 @@ class ESAM(nn.Module):
         """One frame. Returns every stage's output as numpy arrays (the dump set) plus 'stats'."""
         pts, sp, M = check_frame(points, superpoints, where)
         xyz, rgb = pts[:, :3].contiguous(), pts[:, 3:].contiguous()
-        coords, vfeats, p2v = sparse.voxelize(xyz, rgb, self.cfg.voxel_size)
-        x = sparse.SparseTensor(sparse.CoordSet(coords, 1), vfeats)
-        enc = self.backbone.encode(x)
+        with self._stage("backbone"):
+            coords, vfeats, p2v = sparse.voxelize(xyz, rgb, self.cfg.voxel_size)
+            x = sparse.SparseTensor(sparse.CoordSet(coords, 1), vfeats)
+            enc = self.backbone.encode(x)
         raw = [enc[k] for k in LEVELS]
-        adapted = self.memory(raw) if self.cfg.memory else raw
-        y = self.backbone.decode(enc["out_p1"], *adapted)
-        point_feats = y.feats[p2v]
-        sp_feats, sp_xyz, w = self.pool(xyz, point_feats, sp, M)
-        dec = self.decoder(sp_feats, point_feats, xyz, sp, w)
+        with self._stage("adapters"):
+            adapted = self.memory(raw) if self.cfg.memory else raw
+        with self._stage("backbone"):
+            y = self.backbone.decode(enc["out_p1"], *adapted)
+            point_feats = y.feats[p2v]
+        with self._stage("pooling"):
+            sp_feats, sp_xyz, w = self.pool(xyz, point_feats, sp, M)
+        with self._stage("decoder"):
+            dec = self.decoder(sp_feats, point_feats, xyz, sp, w)
         final = dec[f"mask_logits_{self.cfg.num_decoder_layers}"]
         if final.shape[1] != xyz.shape[0]:
             raise ValueError("the last mask_pred_mode level must be point-level ('P')")
-        post = postprocess(self.cfg, final, dec["cls_logits"], dec.get("boxes"), sp_xyz)
+        with self._stage("postprocess"):
+            post = postprocess(self.cfg, final, dec["cls_logits"], dec.get("boxes"), sp_xyz)
 
         d: Dict[str, object] = {"voxel_coords": coords.to(torch.int32), "point_feats": point_feats,
                                 "sp_feats": sp_feats, "sp_xyz": sp_xyz, "gap_weights": w}
@@ -84,7 +101,8 @@ class ESAM(nn.Module):
         if "inst_boxes" in post:
             d["inst_boxes"] = post["inst_boxes"]
         if self.cfg.merge_head:
-            d["inst_merge_feats"] = self.merge_head(dec["queries"][post["query_index"]])
+            with self._stage("merge_head"):
+                d["inst_merge_feats"] = self.merge_head(dec["queries"][post["query_index"]])
         d["out_p1"] = enc["out_p1"].feats
         for i in range(4):
             d[f"level{i}_coords"] = raw[i].coords.to(torch.int32)

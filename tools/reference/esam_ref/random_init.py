@@ -16,6 +16,9 @@ from .rng import Rng
 from . import synthetic
 
 
+COMMON = 5.0  # norm of the mask features' shared component (sets how often a row is of one sign only)
+
+
 def _fill(t: torch.Tensor, values: np.ndarray) -> None:
     t.copy_(torch.from_numpy(values.astype(np.float32)).reshape(t.shape))
 
@@ -41,7 +44,7 @@ def init_parameters(model: ESAM, rng: Rng) -> None:
         # Class head towards "object" (index < num_classes), the last column is "no object".
         cls = dec.out_cls[2]
         _fill(cls.weight, rng.normal(tuple(cls.weight.shape), 0.5 / math.sqrt(d)))
-        bias = np.full(cfg.num_classes + 1, 2.0)
+        bias = np.full(cfg.num_classes + 1, 3.0)
         bias[-1] = -1.0
         _fill(cls.bias, bias + rng.normal(bias.shape, 0.1))
         if cfg.box_head:  # boxes of plausible sizes: exp(r) around 0.3-1 m
@@ -51,14 +54,11 @@ def init_parameters(model: ESAM, rng: Rng) -> None:
 
 
 def calibrate(model: ESAM, frame, rng: Rng) -> Dict[str, object]:
-    """One forward pass in calibration mode (first-frame adapters); the merge head's BatchNorms (ESAM) are
-    calibrated on all queries. Returns that pass's dumps."""
+    """One forward pass in calibration mode (first-frame adapters). Returns that pass's dumps."""
     Calibration.rng = rng
     try:
         model.reset()
         dumps = model(frame[0], frame[1])
-        if model.cfg.merge_head and model.cfg.merge_norm == "batch":
-            model.merge_head(torch.from_numpy(dumps["queries"]))
     finally:
         Calibration.rng = None
         model.reset()
@@ -85,49 +85,72 @@ def _shape_mask_head(lin: nn.Linear, hidden: torch.Tensor, rng: Rng, sigma: floa
     lin.bias.copy_(-(f.mean(0) * scale) + common * u / u.norm())
 
 
-def calibrate_decoder(model: ESAM, dumps, frame, rng: Rng) -> None:
+def calibrate_decoder(model: ESAM, sequence, rng: Rng) -> None:
+    """Centres and scales the decoder's input layers on the frames of a sequence run with memory (later frames
+    carry larger features than the first), then shapes the mask heads."""
     dec, d = model.decoder, model.cfg.d_model
-    sp_feats = torch.from_numpy(dumps["sp_feats"])
-    p_feat = torch.cat([torch.from_numpy(frame[0][:, :3]), torch.from_numpy(dumps["point_feats"])], dim=1)
+    runs = run_sequence(model, sequence)
+    sp_feats = torch.cat([torch.from_numpy(r["sp_feats"]) for r in runs])
+    p_feat = torch.cat([torch.cat([torch.from_numpy(f[0][:, :3]), torch.from_numpy(r["point_feats"])], dim=1)
+                        for f, r in zip(sequence, runs)])
     with torch.no_grad():
         for seq in (dec.input_proj, dec.query_proj, dec.x_mask):
             _standardise_input(seq[0], sp_feats, rng)
         _standardise_input(dec.x_pts_mask[0], p_feat, rng)
         sigma = 6.0 / math.sqrt(d)
-        _shape_mask_head(dec.x_mask[2], torch.relu(dec.x_mask[0](sp_feats)), rng, sigma, 8.0)
-        _shape_mask_head(dec.x_pts_mask[2], torch.relu(dec.x_pts_mask[0](p_feat)), rng, sigma, 8.0)
+        _shape_mask_head(dec.x_mask[2], torch.relu(dec.x_mask[0](sp_feats)), rng, sigma, COMMON)
+        _shape_mask_head(dec.x_pts_mask[2], torch.relu(dec.x_pts_mask[0](p_feat)), rng, sigma, COMMON)
 
 
-def shift_point_masks(model: ESAM, frame, target: float, rounds: int = 2) -> None:
+def run_sequence(model: ESAM, sequence):
+    model.reset()
+    runs = [model(*f) for f in sequence]
+    model.reset()
+    return runs
+
+
+def shift_point_masks(model: ESAM, sequence, target: float, rounds: int = 2) -> None:
     """Moves the point-mask features along the mean query direction so that the median query's final mask
-    covers about `target` of the frame (instance-sized masks rather than half the scene)."""
+    covers about `target` of its frame (instance-sized masks rather than half the scene)."""
     head = model.decoder.x_pts_mask[2]
+    level = model.cfg.num_decoder_layers
     for _ in range(rounds):
-        model.reset()
-        dumps = model(frame[0], frame[1])
-        qn = torch.from_numpy(dumps["queries"])
-        logits = torch.from_numpy(dumps[f"mask_logits_{model.cfg.num_decoder_layers}"])
+        runs = run_sequence(model, sequence)
+        qn = torch.cat([torch.from_numpy(r["queries"]) for r in runs])
         mean_q = qn.mean(0)
-        a = qn @ mean_q / mean_q.dot(mean_q)
+        rows = []  # per query: its logits and its shift per unit of c
+        for r in runs:
+            q = torch.from_numpy(r["queries"])
+            a = q @ mean_q / mean_q.dot(mean_q)
+            rows += [(L, float(ai)) for L, ai in zip(torch.from_numpy(r[f"mask_logits_{level}"]), a)]
         lo, hi = -100.0, 100.0
-        for _ in range(60):
+        for _ in range(50):
             c = 0.5 * (lo + hi)
-            frac = ((logits - c * a[:, None]) > 0).to(torch.float32).mean(1).median()
+            frac = torch.tensor([float(((L - c * ai) > 0).to(torch.float32).mean()) for L, ai in rows]).median()
             lo, hi = (c, hi) if frac > target else (lo, c)
         with torch.no_grad():
             head.bias.sub_(c * mean_q / mean_q.dot(mean_q))
     model.reset()
 
 
-def random_model(cfg: ModelConfig, seed: int) -> ESAM:
+def random_model(cfg: ModelConfig, seed: int, sequence=None) -> ESAM:
+    """Random weights calibrated on `sequence` (a list of (points, superpoints) frames of one scene), by
+    default one synthetic view of a room."""
     rng = Rng(seed)
     model = ESAM(cfg)
     init_parameters(model, rng)
-    n = 3000 if cfg.d_model < 128 else 20000
-    frame = synthetic.make_frames(seed ^ 0x5EED, 1, n, window=3.2)[0]
-    dumps = calibrate(model, frame, rng)
-    calibrate_decoder(model, dumps, frame, rng)
-    shift_point_masks(model, frame, 0.15)
-    if cfg.merge_head and cfg.merge_norm == "batch":
-        calibrate(model, frame, rng)  # again, for the merge head's BatchNorms on the final queries
+    if sequence is None:
+        n = 3000 if cfg.d_model < 128 else 20000
+        sequence = synthetic.make_frames(seed ^ 0x5EED, 1, n, window=3.2)
+    calibrate(model, sequence[0], rng)
+    calibrate_decoder(model, sequence, rng)
+    shift_point_masks(model, sequence, 0.15)
+    if cfg.merge_head and cfg.merge_norm == "batch":  # the merge head's BatchNorms, on all final queries
+        queries = torch.cat([torch.from_numpy(r["queries"]) for r in run_sequence(model, sequence)])
+        Calibration.rng = rng
+        try:
+            with torch.no_grad():
+                model.merge_head(queries)
+        finally:
+            Calibration.rng = None
     return model

@@ -1,0 +1,93 @@
+#!/usr/bin/python3
+"""Times one frame through the PyTorch reference on the CPU, per stage (the baseline for `esam bench model`).
+
+  /usr/bin/python3 tools/reference/bench_reference.py --weights W.safetensors --frame F.npy --superpoints S.npy \
+      [--json OUT] [--reps 3] [--threads N]
+
+Stages: backbone (voxelisation, encoder, decoder half, slicing), adapters, pooling, decoder (projections, three
+layers, heads), post-processing, merge head. The frame is run once to warm up, then --reps times with the
+adapter memory of the previous run (a later-frame pass); the best time per stage is reported. Also prints the
+BLAS library torch uses.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from esam_ref import weights  # noqa: E402
+
+STAGES = ["backbone", "adapters", "pooling", "decoder", "postprocess", "merge_head"]
+
+
+def blas_in_use() -> str:
+    """The BLAS shared libraries mapped into this process (resolved through Debian's alternatives), and what
+    torch was built against."""
+    libs = set()
+    try:
+        with open("/proc/self/maps") as f:
+            for line in f:
+                path = line.split()[-1] if "/" in line else ""
+                name = os.path.basename(path).lower()
+                if any(k in name for k in ("blas", "mkl", "lapack", "blis")):
+                    libs.add(os.path.realpath(path))
+    except OSError:
+        pass
+    built = [ln.strip() for ln in torch.__config__.show().splitlines() if "BLAS_INFO" in ln or "LAPACK_INFO" in ln]
+    return "; ".join(sorted(libs) + built) or "unknown"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--weights", required=True)
+    ap.add_argument("--frame", required=True)
+    ap.add_argument("--superpoints", required=True)
+    ap.add_argument("--json")
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=torch.get_num_threads())
+    args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    try:
+        model = weights.load(args.weights)
+        pts, sp = np.load(args.frame), np.load(args.superpoints)
+        model.reset()
+        out = model(pts, sp, where=args.frame)           # warm-up (and memory for the timed runs)
+        best, totals = {}, []
+        for _ in range(args.reps):
+            model.timings = {}
+            start = time.perf_counter()
+            out = model(pts, sp, where=args.frame)
+            totals.append(time.perf_counter() - start)
+            for k, v in model.timings.items():
+                best[k] = min(best.get(k, np.inf), v)
+            model.timings = None
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    s = out["stats"]
+    result = {"implementation": "pytorch-reference", "device": "cpu", "torch": torch.__version__,
+              "threads": torch.get_num_threads(), "blas": blas_in_use(), "variant": model.cfg.variant,
+              "points": s["num_points"], "voxels": s["num_voxels"], "superpoints": s["num_superpoints"],
+              "instances": len(out["inst_scores"]), "reps": args.reps,
+              "stage_ms": {k: round(1e3 * best.get(k, 0.0), 3) for k in STAGES},
+              "total_ms_best": round(1e3 * min(totals), 3)}
+    print(f"PyTorch reference on the CPU ({result['threads']} threads, torch {torch.__version__})")
+    print(f"BLAS: {result['blas']}")
+    print(f"{model.cfg.variant}: {s['num_points']} points, {s['num_voxels']} voxels, {s['num_superpoints']} "
+          f"superpoints, {result['instances']} instances")
+    for k in STAGES:
+        print(f"  {k:12s} {result['stage_ms'][k]:10.1f} ms")
+    print(f"  {'total':12s} {result['total_ms_best']:10.1f} ms (best of {args.reps})")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
