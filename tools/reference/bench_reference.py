@@ -7,7 +7,7 @@
 Stages: backbone (voxelisation, encoder, decoder half, slicing), adapters, pooling, decoder (projections, three
 layers, heads), post-processing, merge head. The frame is run once to warm up, then --reps times with the
 adapter memory of the previous run (a later-frame pass); the best time per stage is reported. Also prints the
-BLAS library torch uses.
+BLAS library torch uses (OpenBLAS when libopenblas0-pthread is installed, else the system libblas.so.3).
 """
 import argparse
 import json
@@ -17,29 +17,17 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+from esam_ref import blas  # noqa: E402
+
+if "--blas" not in sys.argv or sys.argv[sys.argv.index("--blas") + 1] != "system":
+    blas.use("openblas")  # re-executes with OpenBLAS when installed
+
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from esam_ref import weights  # noqa: E402
 
 STAGES = ["backbone", "adapters", "pooling", "decoder", "postprocess", "merge_head"]
-
-
-def blas_in_use() -> str:
-    """The BLAS shared libraries mapped into this process (resolved through Debian's alternatives), and what
-    torch was built against."""
-    libs = set()
-    try:
-        with open("/proc/self/maps") as f:
-            for line in f:
-                path = line.split()[-1] if "/" in line else ""
-                name = os.path.basename(path).lower()
-                if any(k in name for k in ("blas", "mkl", "lapack", "blis")):
-                    libs.add(os.path.realpath(path))
-    except OSError:
-        pass
-    built = [ln.strip() for ln in torch.__config__.show().splitlines() if "BLAS_INFO" in ln or "LAPACK_INFO" in ln]
-    return "; ".join(sorted(libs) + built) or "unknown"
 
 
 def main(argv=None) -> int:
@@ -50,6 +38,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--threads", type=int, default=torch.get_num_threads())
+    ap.add_argument("--blas", choices=["openblas", "system"], default="openblas",
+                    help="openblas (when installed: libopenblas0-pthread) or the system's libblas.so.3")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     try:
@@ -71,7 +61,7 @@ def main(argv=None) -> int:
         return 1
     s = out["stats"]
     result = {"implementation": "pytorch-reference", "device": "cpu", "torch": torch.__version__,
-              "threads": torch.get_num_threads(), "blas": blas_in_use(), "variant": model.cfg.variant,
+              "threads": torch.get_num_threads(), "blas": blas.in_use(), "variant": model.cfg.variant,
               "points": s["num_points"], "voxels": s["num_voxels"], "superpoints": s["num_superpoints"],
               "instances": len(out["inst_scores"]), "reps": args.reps,
               "stage_ms": {k: round(1e3 * best.get(k, 0.0), 3) for k in STAGES},

@@ -6,7 +6,8 @@
 Tiny-preset random weights, 3 overlapping frames of one small structured scene and every stage dump of the
 reference. The fixture must exercise the interesting paths and sit away from decision boundaries (so an fp32
 re-implementation cannot flip a decision by rounding); candidate scene seeds are tried in a fixed order until
-every check below passes, and the checks are printed.
+every check below passes, and the checks are printed. Runs on one thread with the netlib reference BLAS
+(libblas3), whose results do not depend on the CPU.
 """
 import argparse
 import os
@@ -14,6 +15,12 @@ import shutil
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from esam_ref import blas  # noqa: E402
+
+if __name__ == "__main__" and not blas.use("reference"):
+    print("warning: the netlib reference BLAS (libblas3) is not installed; the output may differ in the last "
+          "bits from the committed fixture", file=sys.stderr)
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
