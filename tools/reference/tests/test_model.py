@@ -152,3 +152,24 @@ class FixtureTest(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+@unittest.skipUnless(os.path.isdir(FIXTURE), "golden fixture not present")
+class EdgeCaseTest(unittest.TestCase):
+    """Small and odd frames give a defined result: one superpoint, fewer points than npoint_thr."""
+
+    def test_one_superpoint_and_few_points(self):
+        model = weights.load(os.path.join(FIXTURE, "weights.safetensors"))
+        pts = dumps.read_frame(os.path.join(FIXTURE, "frame_0000"))["input_points"]
+        for n, m in [(300, 1), (15, 3), (1, 1)]:
+            model.reset()
+            sp = (np.arange(n) % m).astype(np.int32)
+            out = model(pts[:n], sp)
+            self.assertEqual(out["sp_feats"].shape, (m, model.cfg.point_dim))
+            self.assertEqual(out["mask_logits_3"].shape, (m, n))
+            self.assertTrue(np.isfinite(out["mask_logits_3"]).all())
+            k = len(out["inst_scores"])
+            self.assertEqual(out["inst_masks"].shape, (k, n))
+            self.assertTrue((out["inst_masks"].sum(1) > model.cfg.npoint_thr).all())
+            if n <= model.cfg.npoint_thr:
+                self.assertEqual(k, 0)
