@@ -1,5 +1,6 @@
 """Weights files: safetensors with tensors under the official state_dict keys (spec §10) and the metadata
 {"format": "esam-vk-weights", "format_version": "1", "variant", "config"}."""
+import functools
 from typing import Dict, List, Tuple
 
 import numpy as np
@@ -14,8 +15,13 @@ FORMAT, FORMAT_VERSION = "esam-vk-weights", "1"
 
 def expected_layout(cfg: ModelConfig) -> Dict[str, Tuple[Tuple[int, ...], str]]:
     """Key -> (shape, dtype name) of every tensor of a model with this config."""
-    sd = ESAM(cfg).state_dict()
-    return {k: (tuple(v.shape), "I64" if k.endswith("num_batches_tracked") else "F32") for k, v in sd.items()}
+    return dict(_layout(cfg.to_json()))
+
+
+@functools.lru_cache(maxsize=8)
+def _layout(config_json: str):
+    sd = ESAM(ModelConfig.from_json(config_json)).state_dict()  # built once per config: full size is 187 MB
+    return tuple((k, (tuple(v.shape), "I64" if k.endswith("num_batches_tracked") else "F32")) for k, v in sd.items())
 
 
 def layout_errors(cfg: ModelConfig, shapes: Dict[str, Tuple[int, ...]]) -> List[str]:
