@@ -5,7 +5,7 @@ import unittest
 import numpy as np
 import torch
 
-from esam_ref import config, decoder, dumps, pooling, sparse, weights
+from esam_ref import blas, config, decoder, dumps, pooling, sparse, weights
 from esam_ref.memory import MultilevelMemory
 from esam_ref.model import ESAM, check_frame
 from esam_ref.rng import Rng
@@ -132,7 +132,10 @@ class PiecesTest(unittest.TestCase):
 @unittest.skipUnless(os.path.isdir(FIXTURE), "golden fixture not present")
 class FixtureTest(unittest.TestCase):
     def test_fixture_reproduces(self):
+        """Bit-identical under the netlib BLAS the fixture was made with; within the parity bar (1e-5, integer
+        outputs exact) under another BLAS, whose summation order differs."""
         torch.set_num_threads(1)
+        tol = 0.0 if "/blas/libblas" in blas.in_use() else 1e-5
         model = weights.load(os.path.join(FIXTURE, "weights.safetensors"))
         model.reset()
         frames = sorted(f for f in os.listdir(FIXTURE) if f.startswith("frame_"))
@@ -144,7 +147,7 @@ class FixtureTest(unittest.TestCase):
             self.assertEqual(names, set(got) - {"stats"})
             for name in sorted(names):
                 if np.issubdtype(want[name].dtype, np.floating):
-                    self.assertLessEqual(rel_err(got[name], want[name]), 1e-6, f"{f}/{name}")
+                    self.assertLessEqual(rel_err(got[name], want[name]), tol, f"{f}/{name}")
                 else:
                     np.testing.assert_array_equal(got[name], want[name], f"{f}/{name}")
             self.assertGreaterEqual(len(want["inst_scores"]), 2)
