@@ -5,13 +5,19 @@
 
 Kernels and linears are fan-in scaled; every BatchNorm's running statistics come from a calibration pass
 over a synthetic frame (perturbed, so means != 0 and variances != 1); decoder input layers are centred on that
-frame and the class head leans towards "object", so post-processing keeps several instances (checked here).
+frame and the class head leans towards "object", so post-processing keeps several instances (checked here). Runs with the netlib reference BLAS on one thread
+by default, so a seed gives the same file on every machine (esam-e takes a few CPU minutes).
 """
 import argparse
 import os
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "reference"))
+
+from esam_ref import blas  # noqa: E402
+
+if __name__ == "__main__":
+    blas.use("reference")  # netlib BLAS: the same bytes on every CPU (re-executes once)
 
 import torch  # noqa: E402
 
