@@ -47,12 +47,13 @@ def main(argv=None) -> int:
         pts, sp = np.load(args.frame), np.load(args.superpoints)
         model.reset()
         out = model(pts, sp, where=args.frame)           # warm-up (and memory for the timed runs)
-        best, totals = {}, []
+        best, totals, cpu = {}, [], []
         for _ in range(args.reps):
             model.timings = {}
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             out = model(pts, sp, where=args.frame)
             totals.append(time.perf_counter() - start)
+            cpu.append(time.process_time() - start_cpu)
             for k, v in model.timings.items():
                 best[k] = min(best.get(k, np.inf), v)
             model.timings = None
@@ -65,14 +66,16 @@ def main(argv=None) -> int:
               "points": s["num_points"], "voxels": s["num_voxels"], "superpoints": s["num_superpoints"],
               "instances": len(out["inst_scores"]), "reps": args.reps,
               "stage_ms": {k: round(1e3 * best.get(k, 0.0), 3) for k in STAGES},
-              "total_ms_best": round(1e3 * min(totals), 3)}
+              "total_ms_best": round(1e3 * min(totals), 3),
+              "process_cpu_ms_best": round(1e3 * min(cpu), 3)}  # all threads; shows how loaded the machine was
     print(f"PyTorch reference on the CPU ({result['threads']} threads, torch {torch.__version__})")
     print(f"BLAS: {result['blas']}")
     print(f"{model.cfg.variant}: {s['num_points']} points, {s['num_voxels']} voxels, {s['num_superpoints']} "
           f"superpoints, {result['instances']} instances")
     for k in STAGES:
         print(f"  {k:12s} {result['stage_ms'][k]:10.1f} ms")
-    print(f"  {'total':12s} {result['total_ms_best']:10.1f} ms (best of {args.reps})")
+    print(f"  {'total':12s} {result['total_ms_best']:10.1f} ms wall (best of {args.reps}), "
+          f"{result['process_cpu_ms_best']:.1f} ms process CPU time")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=1)
