@@ -6,7 +6,8 @@
 
 Stages: backbone (voxelisation, encoder, decoder half, slicing), adapters, pooling, decoder (projections, three
 layers, heads), post-processing, merge head. The frame is run once to warm up, then --reps times with the
-adapter memory of the previous run (a later-frame pass); the best time per stage is reported. Also prints the
+adapter memory of the previous run (a later-frame pass); the best time per stage is reported, as wall time and as this process's CPU time (on a shared machine the
+CPU time is the steadier figure; with --threads 1 it is the single-core time). Also prints the
 BLAS library torch uses (OpenBLAS when libopenblas0-pthread is installed, else the system libblas.so.3).
 """
 import argparse
@@ -54,8 +55,9 @@ def main(argv=None) -> int:
             out = model(pts, sp, where=args.frame)
             totals.append(time.perf_counter() - start)
             cpu.append(time.process_time() - start_cpu)
-            for k, v in model.timings.items():
-                best[k] = min(best.get(k, np.inf), v)
+            for k, (wall, cpu_s) in model.timings.items():
+                if wall < best.get(k, (np.inf, np.inf))[0]:
+                    best[k] = (wall, cpu_s)
             model.timings = None
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -65,15 +67,17 @@ def main(argv=None) -> int:
               "threads": torch.get_num_threads(), "blas": blas.in_use(), "variant": model.cfg.variant,
               "points": s["num_points"], "voxels": s["num_voxels"], "superpoints": s["num_superpoints"],
               "instances": len(out["inst_scores"]), "reps": args.reps,
-              "stage_ms": {k: round(1e3 * best.get(k, 0.0), 3) for k in STAGES},
+              "stage_ms": {k: round(1e3 * best.get(k, (0.0, 0.0))[0], 3) for k in STAGES},
+              "stage_cpu_ms": {k: round(1e3 * best.get(k, (0.0, 0.0))[1], 3) for k in STAGES},
               "total_ms_best": round(1e3 * min(totals), 3),
               "process_cpu_ms_best": round(1e3 * min(cpu), 3)}  # all threads; shows how loaded the machine was
     print(f"PyTorch reference on the CPU ({result['threads']} threads, torch {torch.__version__})")
     print(f"BLAS: {result['blas']}")
     print(f"{model.cfg.variant}: {s['num_points']} points, {s['num_voxels']} voxels, {s['num_superpoints']} "
           f"superpoints, {result['instances']} instances")
+    print(f"  {'stage':12s} {'wall ms':>10s} {'CPU ms':>10s}")
     for k in STAGES:
-        print(f"  {k:12s} {result['stage_ms'][k]:10.1f} ms")
+        print(f"  {k:12s} {result['stage_ms'][k]:10.1f} {result['stage_cpu_ms'][k]:10.1f}")
     print(f"  {'total':12s} {result['total_ms_best']:10.1f} ms wall (best of {args.reps}), "
           f"{result['process_cpu_ms_best']:.1f} ms process CPU time")
     if args.json:

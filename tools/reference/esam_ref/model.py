@@ -51,14 +51,16 @@ class ESAM(nn.Module):
             self.merge_head = MergeHead(cfg.d_model, cfg.merge_hidden, cfg.merge_dim, cfg.merge_norm)
         self.eval()
 
-    timings: Optional[Dict[str, float]] = None  # stage -> seconds, accumulated while not None (benchmark)
+    # stage -> (wall seconds, process CPU seconds), accumulated while not None (benchmark)
+    timings: Optional[Dict[str, tuple]] = None
 
     @contextlib.contextmanager
     def _stage(self, name: str):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         yield
         if self.timings is not None:
-            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - start
+            wall, cpu = self.timings.get(name, (0.0, 0.0))
+            self.timings[name] = (wall + time.perf_counter() - start, cpu + time.process_time() - start_cpu)
 
     def reset(self) -> None:
         """Start of a new scene: forget the adapters' memory."""
