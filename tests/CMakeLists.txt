@@ -50,3 +50,8 @@ if(ESAM_SHARED_DATA)
   set_tests_properties(cli_run_livingroom PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}"
                        PASS_REGULAR_EXPRESSION "2 of 2 frames merged.*render.png")
 endif()
+
+# The PyTorch reference and the weight tools (Debian's python3-torch under /usr/bin/python3).
+add_test(NAME python_tools COMMAND /usr/bin/python3 -W ignore::UserWarning -m unittest discover -s tests -t .
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools/reference)
+set_tests_properties(python_tools PROPERTIES TIMEOUT 120)
