@@ -155,3 +155,30 @@ TEST(SynthGeometry, MeshVerticesAndSegments) {
       if (int(q) != m.part[v]) ASSERT_FALSE(inside(scene.parts[q].prim, x, 0.003)) << "vertex " << v << " in part " << q;
   }
 }
+
+// The ground-truth mesh keeps only what a frame's depth measured: a vertex in view is observed, one
+// behind the visible surface or outside the image is not, and a depth hole hides a vertex.
+TEST(SynthGroundTruth, ObservedVerticesAreTheMeasuredSurface) {
+  MeshVertices m;
+  auto add = [&](double x, double y, double z) {
+    m.xyzrgb.insert(m.xyzrgb.end(), {float(x), float(y), float(z), 0.f, 0.f, 0.f});
+    m.instance.push_back(0), m.semantic.push_back(1), m.segment.push_back(0), m.part.push_back(0);
+  };
+  add(0, 0, 2.0);   // on the wall the camera sees at 2 m
+  add(0, 0, 2.5);   // behind it
+  add(5, 0, 2.0);   // outside the image
+  add(0.1, 0, 2.0); // on the wall, but where the sensor has a hole
+  CameraPose cam;
+  cam.right = {1, 0, 0}, cam.down = {0, 1, 0}, cam.forward = {0, 0, 1}, cam.centre = {0, 0, 0};
+  const esam::io::Intrinsics K{100, 100, 15.5, 11.5};
+  const int w = 32, h = 24;
+  std::vector<float> clean(size_t(w * h), 2.0f);
+  std::vector<uint16_t> mm(size_t(w * h), 2000);
+  mm[size_t(std::lround(K.cy)) * w + size_t(std::lround(100 * 0.1 / 2.0 + K.cx))] = 0;
+  std::vector<uint8_t> seen;
+  mark_observed(m, cam, K, w, h, clean, mm, seen);
+  EXPECT_EQ(seen, (std::vector<uint8_t>{1, 0, 0, 0}));
+  const MeshVertices kept = select_vertices(m, seen);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept.xyzrgb[2], 2.0f);
+}

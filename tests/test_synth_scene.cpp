@@ -287,7 +287,8 @@ TEST_F(SynthScene, SceneHasTheRequiredObjectKinds) {
   ASSERT_EQ(by_role["identical"].size(), 2u);
   const auto& c0 = by_role["identical"][0]["aabb"], &c1 = by_role["identical"][1]["aabb"];
   for (int a = 0; a < 3; ++a) EXPECT_NEAR(c0[a + 3].get<double>() - c0[a].get<double>(), c1[a + 3].get<double>() - c1[a].get<double>(), 1e-9);
-  EXPECT_EQ(by_role["identical"][0]["num_vertices"], by_role["identical"][1]["num_vertices"]);
+  // (num_vertices counts only the observed surface, which differs between the two.)
+  EXPECT_EQ(by_role["identical"][0]["parts"].size(), by_role["identical"][1]["parts"].size());
   EXPECT_GE(by_name["chair"][0]["parts"].size(), 6u);  // seat, back, 4 legs
   // Contact: the box on the table rests on its top.
   const double table_top = by_name["table"][0]["aabb"][5].get<double>();

@@ -54,4 +54,35 @@ MeshVertices sample_mesh_vertices(const Scene& scene, double spacing, double pat
   return m;
 }
 
+void mark_observed(const MeshVertices& mesh, const CameraPose& cam, const io::Intrinsics& K, int width, int height,
+                   const std::vector<float>& clean_depth, const std::vector<uint16_t>& depth_mm,
+                   std::vector<uint8_t>& observed) {
+  observed.resize(mesh.size(), 0);
+  for (size_t v = 0; v < mesh.size(); ++v) {
+    if (observed[v]) continue;
+    const Vec3 p{mesh.xyzrgb[6 * v], mesh.xyzrgb[6 * v + 1], mesh.xyzrgb[6 * v + 2]};
+    const Vec3 d = p - cam.centre;
+    const double z = dot(d, cam.forward);
+    if (z <= 1e-3) continue;
+    const long u = std::lround(K.fx * dot(d, cam.right) / z + K.cx), w = std::lround(K.fy * dot(d, cam.down) / z + K.cy);
+    if (u < 0 || w < 0 || u >= width || w >= height) continue;
+    const size_t i = size_t(w) * size_t(width) + size_t(u);
+    if (depth_mm[i] == 0) continue;
+    if (std::abs(double(clean_depth[i]) - z) <= std::max(0.03, 0.02 * z)) observed[v] = 1;
+  }
+}
+
+MeshVertices select_vertices(const MeshVertices& mesh, const std::vector<uint8_t>& observed) {
+  MeshVertices out;
+  for (size_t v = 0; v < mesh.size(); ++v) {
+    if (!observed[v]) continue;
+    out.xyzrgb.insert(out.xyzrgb.end(), mesh.xyzrgb.begin() + long(6 * v), mesh.xyzrgb.begin() + long(6 * v + 6));
+    out.instance.push_back(mesh.instance[v]);
+    out.semantic.push_back(mesh.semantic[v]);
+    out.segment.push_back(mesh.segment[v]);
+    out.part.push_back(mesh.part[v]);
+  }
+  return out;
+}
+
 }  // namespace esam::synth

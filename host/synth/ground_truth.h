@@ -31,4 +31,14 @@ struct MeshVertices {
 // point 2 mm outside along its normal lies inside another solid or outside the room).
 MeshVertices sample_mesh_vertices(const Scene& scene, double spacing, double patch_size);
 
+// Marks (sets observed[v] = 1) the vertices frame `depth_mm` measured: the vertex projects inside the
+// image in front of the camera, the sensor has depth there, and the clean depth at that pixel agrees
+// with the vertex's within max(3 cm, 2 % of z) — i.e. it is the visible surface, not behind it.
+void mark_observed(const MeshVertices& mesh, const CameraPose& camera, const io::Intrinsics& K, int width, int height,
+                   const std::vector<float>& clean_depth, const std::vector<uint16_t>& depth_mm,
+                   std::vector<uint8_t>& observed);
+
+// The vertices with observed[v] != 0, in their order (a reconstructed mesh covers only what was seen).
+MeshVertices select_vertices(const MeshVertices& mesh, const std::vector<uint8_t>& observed);
+
 }  // namespace esam::synth

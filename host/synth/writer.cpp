@@ -127,10 +127,12 @@ struct FrameContext {
   const io::Intrinsics& K;
   const fs::path& root;
   const std::vector<MaskPreset>& presets;
+  const MeshVertices& mesh;
 };
 
 struct FrameResult {
   std::string visibility;  // this frame's rows of gt/visibility.csv
+  std::vector<uint8_t> observed;  // mesh vertices this frame's depth measured
   size_t masks[3] = {0, 0, 0};
 };
 
@@ -157,6 +159,7 @@ FrameResult write_frame(const FrameContext& c, int f, const CameraPose& camera, 
   write_png(gt / "frames" / "semantic" / (i + ".png"), cv::Mat(o.height, o.width, CV_8UC1, const_cast<uint8_t*>(g.semantic.data())));
 
   FrameResult res;
+  mark_observed(c.mesh, camera, c.K, o.width, o.height, r.depth, s.depth_mm, res.observed);
   std::vector<size_t> pixels(c.scene.objects.size() + 1, 0);
   for (uint16_t v : g.instance) ++pixels[v];
   for (const auto& ob : c.scene.objects)
@@ -189,16 +192,14 @@ SynthSummary write_scene(const SynthOptions& o, const std::function<void(const s
 
   SynthSummary sum;
   sum.frames = o.frames, sum.objects = int(scene.objects.size());
-  const MeshVertices mesh = sample_mesh_vertices(scene, o.mesh_spacing, o.segment_size);
-  sum.vertices = mesh.size();
-  write_scene_gt(gt, scene, o, K, mesh);
+  const MeshVertices all_vertices = sample_mesh_vertices(scene, o.mesh_spacing, o.segment_size);
   char buf[256];
   std::snprintf(buf, sizeof buf, "%.9g 0 %.9g\n0 %.9g %.9g\n0 0 1\n", K.fx, K.cx, K.fy, K.cy);
   write_text(root / "intrinsic.txt", buf);
 
   std::vector<MaskPreset> presets;
   for (const auto& name : mask_preset_names()) presets.push_back(mask_preset(name));
-  const FrameContext ctx{o, scene, K, root, presets};
+  const FrameContext ctx{o, scene, K, root, presets, all_vertices};
   // Frames are independent (each has its own noise streams and files), so they are written in
   // parallel; the per-frame renderer then runs single-threaded (no nested parallelism). Results are
   // collected by frame index, so the files do not depend on the thread count or completion order.
@@ -226,6 +227,14 @@ SynthSummary write_scene(const SynthOptions& o, const std::function<void(const s
     for (size_t p = 0; p < 3; ++p) sum.masks[p] += r.masks[p];
   }
   write_text(gt / "visibility.csv", visibility);
+  // The ground-truth "mesh" is what the recording observed (as a ScanNet mesh is reconstructed from its
+  // own sequence): surfaces no frame's depth measured cannot be segmented and are left out.
+  std::vector<uint8_t> observed(all_vertices.size(), 0);
+  for (const auto& r : results)
+    for (size_t v = 0; v < observed.size(); ++v) observed[v] |= r.observed[v];
+  const MeshVertices mesh = select_vertices(all_vertices, observed);
+  sum.vertices = mesh.size();
+  write_scene_gt(gt, scene, o, K, mesh);
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;
 }
