@@ -24,9 +24,18 @@ build: deps
 test: build
 	cd $(BUILD) && $(TEST_ENV) ctest --output-on-failure
 
+# The main job on the bundled data: the real recording ../shared/data/livingroom1-micro segmented online
+# (built-in segmenter, training-free geometric baseline: no weights are bundled), then a synthetic scene
+# with ground truth, segmented from its sam-like masks and scored by the instance-AP evaluator.
+DEMO := $(BUILD)/demo
+SHARED_DATA ?= ../shared/data
 demo: build
 	$(BUILD)/esam info
-	$(BUILD)/esam bench all --reps 3
+	$(BUILD)/esam run $(SHARED_DATA)/livingroom1-micro --out $(DEMO)/livingroom --every 2
+	$(BUILD)/esam synth --out $(DEMO)/scene --seed 1 --frames 30 --force
+	$(BUILD)/esam run $(DEMO)/scene --masks $(DEMO)/scene/masks/sam-like --out $(DEMO)/scene_run
+	$(BUILD)/esam eval --pred $(DEMO)/scene_run --gt $(DEMO)/scene --json $(DEMO)/scene_eval.json
+	@echo "outputs: $(DEMO)/livingroom and $(DEMO)/scene_run (instances.ply, instances.json, render.png, summary.json)"
 
 bench: build
 	$(BUILD)/esam bench all --json $(BUILD)/bench.json

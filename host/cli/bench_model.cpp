@@ -49,31 +49,25 @@ std::vector<model::FrameInput> bench_frames(const BenchOptions& o, const model::
 
 // Runs tools/reference/bench_reference.py on the same frames (Debian PyTorch under /usr/bin/python3).
 nlohmann::json reference_baseline(const BenchOptions& o, const std::vector<model::FrameInput>& frames) {
+  require(frames.size() >= 2, "bench model", "needs two frames");
   const std::string tool = std::string(ESAM_SOURCE_DIR) + "/tools/reference/bench_reference.py";
   if (!std::filesystem::exists(tool) || !std::filesystem::exists("/usr/bin/python3")) return {{"error", "reference not found"}};
   auto tmp = std::filesystem::temp_directory_path() / ("esam_bench_model_" + std::to_string(::getpid()));
   std::filesystem::create_directories(tmp);
-  std::vector<std::string> fargs, sargs;
-  for (size_t i = 0; i < frames.size(); ++i) {
-    const auto& f = frames[i];
-    std::vector<float> pts(f.num_points() * 6);
-    for (size_t j = 0; j < f.num_points(); ++j)
-      for (int c = 0; c < 3; ++c) {
-        pts[6 * j + size_t(c)] = f.xyz[3 * j + size_t(c)];
-        pts[6 * j + 3 + size_t(c)] = f.rgb[3 * j + size_t(c)];
-      }
-    std::string fp = (tmp / ("frame" + std::to_string(i) + ".npy")).string();
-    std::string sp = (tmp / ("sp" + std::to_string(i) + ".npy")).string();
-    model::write_npy(fp, pts.data(), {int64_t(f.num_points()), 6});
-    model::write_npy(sp, f.superpoints.data(), {int64_t(f.num_points())});
-    fargs.push_back(fp);
-    sargs.push_back(sp);
-  }
+  // The reference times one frame on its own (its adapters in first-frame mode): the timed frame 1.
+  const auto& f = frames[1];
+  std::vector<float> pts(f.num_points() * 6);
+  for (size_t j = 0; j < f.num_points(); ++j)
+    for (size_t c = 0; c < 3; ++c) {
+      pts[6 * j + c] = f.xyz[3 * j + c];
+      pts[6 * j + 3 + c] = f.rgb[3 * j + c];
+    }
+  const std::string fp = (tmp / "frame.npy").string(), sp = (tmp / "superpoints.npy").string();
+  model::write_npy(fp, pts.data(), {int64_t(f.num_points()), 6});
+  model::write_npy(sp, f.superpoints.data(), {int64_t(f.num_points())});
   std::string out = (tmp / "ref.json").string();
-  std::string cmd = "/usr/bin/python3 '" + tool + "' --weights '" + o.weights_path + "' --frames";
-  for (auto& a : fargs) cmd += " '" + a + "'";
-  cmd += " --superpoints";
-  for (auto& a : sargs) cmd += " '" + a + "'";
+  std::string cmd = "/usr/bin/python3 '" + tool + "' --weights '" + o.weights_path + "' --frame '" + fp +
+                    "' --superpoints '" + sp + "' --reps " + std::to_string(std::max(1, o.reps));
   cmd += " --json '" + out + "' > '" + (tmp / "ref.log").string() + "' 2>&1";
   std::printf("running the PyTorch reference on the CPU (this takes a while) ...\n");
   std::fflush(stdout);
@@ -136,11 +130,34 @@ nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o) {
                         {"superpoints", frames[1].num_superpoints}, {"stages", stages}, {"total_ms", best_total},
                         {"total_gflop", total_gf}, {"instances", kept},
                         {"peak_device_bytes", net.device_bytes_peak()}};
+  if (!o.dump_dir.empty()) {
+    // The same two frames once more with stage dumps on (untimed), beside their inputs, so that
+    // tools/reference/run_reference.py can run them and compare_dumps.py compare every stage.
+    model::ModelOptions mo;
+    mo.dump_dir = o.dump_dir;
+    model::Model dumper(ctx, model::Weights::load(o.weights_path), mo);
+    for (size_t i = 0; i < frames.size(); ++i) {
+      model::FrameInput f = frames[i];
+      f.frame_index = i;
+      dumper.forward(f);
+      char name[32];
+      std::snprintf(name, sizeof name, "/frame_%04zu", i);
+      std::vector<float> pts(f.num_points() * 6);
+      for (size_t j = 0; j < f.num_points(); ++j)
+        for (size_t c = 0; c < 3; ++c) {
+          pts[6 * j + c] = f.xyz[3 * j + c];
+          pts[6 * j + 3 + c] = f.rgb[3 * j + c];
+        }
+      model::write_npy(o.dump_dir + name + "/input_points.npy", pts.data(), {int64_t(f.num_points()), 6});
+      model::write_npy(o.dump_dir + name + "/input_superpoints.npy", f.superpoints.data(), {int64_t(f.num_points())});
+    }
+    std::printf("wrote the stage dumps of both frames to %s\n", o.dump_dir.c_str());
+  }
   if (!o.quick && !o.no_reference) {
     nlohmann::json ref = reference_baseline(o, frames);
     out["reference"] = ref;
-    if (ref.contains("total_ms")) {
-      double rt = ref["total_ms"].get<double>();
+    if (ref.contains("total_ms_best")) {
+      double rt = ref["total_ms_best"].get<double>();
       std::printf("PyTorch reference on the CPU (%s): %.1f ms for the same frame -> ESAM-VK is %.2fx faster\n",
                   ref.value("blas", std::string("?")).c_str(), rt, rt / best_total);
       out["speedup_vs_reference"] = rt / best_total;

@@ -63,6 +63,7 @@ const Command bench_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--frames", o->frames_dir, "model: recording to take two frames from (default livingroom1-micro)");
   sub->add_option("--points", o->points, "model: points per frame (default 20000)")->check(CLI::Range(100, 1000000));
   sub->add_flag("--no-reference", o->no_reference, "model: skip the PyTorch-on-CPU baseline");
+  sub->add_option("--dump", o->dump_dir, "model: write both frames' inputs and stage dumps here (compare with tools/reference)");
   return [o] { return run_bench(*o); };
 });
 }  // namespace

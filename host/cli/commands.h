@@ -33,6 +33,7 @@ struct BenchOptions {
   std::string frames_dir;    // --frames: recording to take the two frames from (default livingroom1-micro)
   int points = 20000;        // --points
   bool no_reference = false; // --no-reference: skip the PyTorch baseline
+  std::string dump_dir;      // --dump: the two frames' inputs and every stage, for tools/reference
 };
 int run_bench(const BenchOptions& o);
 int run_info(bool json);
