@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -295,4 +296,31 @@ TEST(CliRun, LivingroomMicroTwoFrames) {
   EXPECT_GT(scene.instances.size(), 5u);
   for (const char* f : {"instances.ply", "summary.json", "render.png"}) EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
   fs::remove_all(out);
+}
+
+// synth → run (geometric baseline) → eval end to end on a small scene, once per mask preset: the scores
+// are valid, the oracle masks score well, and AP falls as the fake-SAM noise grows.
+TEST(CliRun, SynthRunEvalAcrossMaskPresets) {
+  const fs::path dir = fs::temp_directory_path() / ("esam_cli_synth_eval_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string scene = (dir / "scene").string();
+  auto r = run_esam("synth --out " + scene + " --seed 3 --preset small");
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::map<std::string, double> ap50, ap25;
+  for (const char* preset : {"oracle", "sam-like", "fastsam-like"}) {
+    const std::string out = (dir / preset).string(), json = out + ".json";
+    r = run_esam("run " + scene + " --masks " + scene + "/masks/" + preset + " --out " + out);
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run_esam("eval --pred " + out + " --gt " + scene + " --json " + json);
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream f(json);
+    const auto j = nlohmann::json::parse(f);
+    ap50[preset] = j["ap50"].get<double>();
+    ap25[preset] = j["ap25"].get<double>();
+  }
+  EXPECT_GE(ap50["oracle"], 0.6);
+  EXPECT_GT(ap50["oracle"], ap50["sam-like"]);
+  EXPECT_GT(ap50["oracle"], ap50["fastsam-like"]);
+  EXPECT_GE(ap25["sam-like"], ap25["fastsam-like"]);
+  fs::remove_all(dir);
 }
