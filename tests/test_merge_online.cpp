@@ -10,23 +10,14 @@
 #include "kernel_expect.h"
 #include "merge/online_merger.h"
 #include "merge/voxel_map.h"
+#include "test_session_scene.h"
 
 using namespace esam;
 using merge::MergeRule;
 
 namespace {
 
-struct SplitMix {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
-  float range(float lo, float hi) { return lo + float(uniform()) * (hi - lo); }
-};
+using SplitMix = esam::test::SplitMix64;  // tests/test_session_scene.h
 
 // A frame of K instances over N points; instance k covers points [k·N/K, (k+1)·N/K).
 struct FrameBuilder {
