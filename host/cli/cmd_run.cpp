@@ -19,7 +19,7 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   auto* sub = app.add_subcommand("run", "Segment a posed RGB-D recording into 3D instances, frame by frame");
   sub->add_option("input", a->o.input, "Recording folder (esam, redwood, tum or processed layout)")->required();
   sub->add_option("--out", a->o.out_dir, "Output folder (created if needed)")->required();
-  sub->add_option("--weights", a->o.weights, "Learned model weights (not available yet)");
+  sub->add_option("--weights", a->o.weights, "Network weights (safetensors with official keys): segment with the learned ESAM model and merge with its learned rule");
   sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else segmenter), segmenter, or a mask folder");
   sub->add_option("--format", a->o.format, "Recording layout: esam, redwood, tum, processed (default: detect)");
   sub->add_option("--merge", a->o.merge, "Merging: learned (needs --weights) or geometric (default without weights)");
@@ -31,7 +31,7 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--intrinsics", a->intrinsics, "fx,fy,cx,cy (overrides the recording's)");
   auto* md = sub->add_option("--max-depth", a->max_depth, "Drop depth beyond M metres");
   sub->add_option("--points", a->o.points, "Points sampled per frame (ESAM: 20000)");
-  sub->add_option("--dump", a->o.dump_dir, "Write each frame's points, superpoints and instances under DIR/frame_NNNN/");
+  sub->add_option("--dump", a->o.dump_dir, "Write each frame's inputs, instances and (with --weights) every network stage as .npy under DIR/frame_NNNN/");
   return [a, ds, md] {
     if (ds->count()) a->o.depth_scale = a->depth_scale;
     if (md->count()) a->o.max_depth = a->max_depth;

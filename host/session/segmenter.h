@@ -1,6 +1,6 @@
 #pragma once
 // What turns one frame's points into 3-D instances for the online merger: the learned ESAM network
-// (to be implemented by the model, spec §3–§6 and §7.1) or the training-free geometric baseline.
+// (session/learned_segmenter.h: the model of spec §3–§6 and §7.1) or the training-free geometric baseline.
 #include <string>
 #include <utility>
 #include <vector>
