@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 
+#include "esam/model/frame_npy.h"
 #include "esam/model/model.h"
 #include "esam/model/npy.h"
 #include "harness.h"
@@ -19,25 +20,6 @@ using namespace esam::model;
 namespace {
 
 const fs::path kFixture = fs::path(ESAM_TEST_SOURCE_DIR) / "fixtures" / "model_tiny";
-
-FrameInput fixture_input(const fs::path& dir) {
-  NpyArray pts = read_npy((dir / "input_points.npy").string());
-  NpyArray sp = read_npy((dir / "input_superpoints.npy").string());
-  auto p = pts.as_f32();
-  FrameInput in;
-  in.superpoints = sp.as_i32();
-  const size_t n = in.superpoints.size();
-  EXPECT_EQ(p.size(), 6 * n);
-  for (size_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) {
-      in.xyz.push_back(p[6 * i + size_t(c)]);
-      in.rgb.push_back(p[6 * i + 3 + size_t(c)]);
-    }
-  int32_t m = 0;
-  for (int32_t s : in.superpoints) m = std::max(m, s + 1);
-  in.num_superpoints = m;
-  return in;
-}
 
 double nmse(const std::vector<float>& got, const std::vector<float>& want) {
   double num = 0, den = 0;
@@ -95,7 +77,7 @@ TEST(ModelParity, TinyFixtureMatchesTheReferenceStageByStage) {
     SCOPED_TRACE("frame " + std::to_string(f));
     fs::path ref = kFixture / ("frame_000" + std::to_string(f));
     fs::path mine = out / ("frame_000" + std::to_string(f));
-    FrameInput input = fixture_input(ref);
+    FrameInput input = read_frame_input(ref.string());
     input.frame_index = size_t(f);
     FrameInstances inst = net.forward(input);
     // Structure first: identical voxels in the same (first-occurrence) order.

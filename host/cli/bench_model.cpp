@@ -15,6 +15,7 @@
 #include "cli/bench_cases.h"
 #include "esam/error.h"
 #include "esam/model/flops.h"
+#include "esam/model/frame_npy.h"
 #include "esam/model/model.h"
 #include "esam/model/npy.h"
 #include "io/sequence.h"
@@ -55,16 +56,8 @@ nlohmann::json reference_baseline(const BenchOptions& o, const std::vector<model
   auto tmp = std::filesystem::temp_directory_path() / ("esam_bench_model_" + std::to_string(::getpid()));
   std::filesystem::create_directories(tmp);
   // The reference times one frame on its own (its adapters in first-frame mode): the timed frame 1.
-  const auto& f = frames[1];
-  std::vector<float> pts(f.num_points() * 6);
-  for (size_t j = 0; j < f.num_points(); ++j)
-    for (size_t c = 0; c < 3; ++c) {
-      pts[6 * j + c] = f.xyz[3 * j + c];
-      pts[6 * j + 3 + c] = f.rgb[3 * j + c];
-    }
-  const std::string fp = (tmp / "frame.npy").string(), sp = (tmp / "superpoints.npy").string();
-  model::write_npy(fp, pts.data(), {int64_t(f.num_points()), 6});
-  model::write_npy(sp, f.superpoints.data(), {int64_t(f.num_points())});
+  model::write_frame_input(tmp.string(), frames[1]);
+  const std::string fp = (tmp / "input_points.npy").string(), sp = (tmp / "input_superpoints.npy").string();
   std::string out = (tmp / "ref.json").string();
   std::string cmd = "/usr/bin/python3 '" + tool + "' --weights '" + o.weights_path + "' --frame '" + fp +
                     "' --superpoints '" + sp + "' --reps " + std::to_string(std::max(1, o.reps));
@@ -142,14 +135,7 @@ nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o) {
       dumper.forward(f);
       char name[32];
       std::snprintf(name, sizeof name, "/frame_%04zu", i);
-      std::vector<float> pts(f.num_points() * 6);
-      for (size_t j = 0; j < f.num_points(); ++j)
-        for (size_t c = 0; c < 3; ++c) {
-          pts[6 * j + c] = f.xyz[3 * j + c];
-          pts[6 * j + 3 + c] = f.rgb[3 * j + c];
-        }
-      model::write_npy(o.dump_dir + name + "/input_points.npy", pts.data(), {int64_t(f.num_points()), 6});
-      model::write_npy(o.dump_dir + name + "/input_superpoints.npy", f.superpoints.data(), {int64_t(f.num_points())});
+      model::write_frame_input(o.dump_dir + name, f);
     }
     std::printf("wrote the stage dumps of both frames to %s\n", o.dump_dir.c_str());
   }

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "esam/model/frame_npy.h"
 #include "esam/model/npy.h"
 #include "output/atomic_file.h"
 
@@ -18,16 +19,9 @@ void dump_frame(const std::string& dir, const pipeline::PreparedFrame& frame, co
   nlohmann::json meta = {{"index", frame.index}, {"name", frame.name}, {"skipped", frame.skipped}};
   if (!frame.skipped) {
     const int64_t N = int64_t(frame.input.num_points()), K = int64_t(inst.size());
-    std::vector<float> pts(size_t(6 * N));
     std::vector<uint8_t> colors(size_t(3 * N));
-    for (size_t i = 0; i < size_t(N); ++i)
-      for (size_t a = 0; a < 3; ++a) {
-        pts[6 * i + a] = frame.input.xyz[3 * i + a];
-        pts[6 * i + 3 + a] = frame.input.rgb[3 * i + a];
-        colors[3 * i + a] = uint8_t(std::min(255.f, std::max(0.f, frame.rgb255[3 * i + a] + 0.5f)));
-      }
-    model::write_npy(d + "/input_points.npy", pts.data(), {N, 6});
-    model::write_npy(d + "/input_superpoints.npy", frame.input.superpoints.data(), {N});
+    for (size_t i = 0; i < colors.size(); ++i) colors[i] = uint8_t(std::min(255.f, std::max(0.f, frame.rgb255[i] + 0.5f)));
+    model::write_frame_input(d, frame.input);
     model::write_npy(d + "/colors.npy", colors.data(), {N, 3});
     model::write_npy(d + "/inst_masks.npy", inst.masks.data(), {K, N});
     model::write_npy(d + "/inst_scores.npy", inst.scores.data(), {K});

@@ -119,10 +119,8 @@ FrameInstances Model::forward(const FrameInput& in) {
   sparse::Voxelization vox = sparse::voxelize(rec, m.frame, xyz, rgb, cfg.voxel_size);
   lap(times_.voxelize);
   EncoderOutput enc = m.backbone.encode(rec, m.frame, m.cm, vox.voxels);
-  rec.run();
-  auto t_enc = Clock::now();
-  double enc_ms = std::chrono::duration<double, std::milli>(t_enc - t0).count();
-  t0 = t_enc;
+  double enc_ms = 0;  // the backbone's two halves run either side of the adapters
+  lap(enc_ms);
   std::array<Tensor, 4> adapted;
   if (options_.count_flops) set_conv_log(&conv_log, "adapters");
   if (m.adapters) adapted = m.adapters->apply(rec, m.frame, m.cm, enc);
