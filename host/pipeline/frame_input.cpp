@@ -1,5 +1,9 @@
 #include "pipeline/frame_input.h"
 
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+
 #include "esam/error.h"
 
 namespace esam::pipeline {
@@ -20,6 +24,22 @@ void fill_input(PreparedFrame& out, const io::PointCloud& points, std::vector<in
   out.input.superpoints = std::move(superpoints);
   out.input.num_superpoints = m;
   out.rgb255 = points.rgb;
+}
+
+// gt/frames/<kind>/<name>.png beside the sequence (esam synth), looked up at each point's pixel.
+std::vector<int64_t> pixel_ground_truth(const io::Sequence& seq, const std::string& kind, const PreparedFrame& f) {
+  const std::string path = seq.dir + "/gt/frames/" + kind + "/" + f.name + ".png";
+  if (f.skipped || f.pixels.empty() || !std::filesystem::exists(path)) return {};
+  const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  require(!img.empty(), "prepare_sequence_frame", path + ": unreadable ground-truth image");
+  require((img.type() == CV_16UC1 || img.type() == CV_8UC1) && img.cols == f.width && img.rows == f.height,
+          "prepare_sequence_frame", path + ": ground truth must be an 8- or 16-bit single-channel " +
+              std::to_string(f.width) + "x" + std::to_string(f.height) + " image");
+  cv::Mat ids;
+  img.convertTo(ids, CV_32S);
+  std::vector<int64_t> out(f.pixels.size());
+  for (size_t i = 0; i < out.size(); ++i) out[i] = ids.ptr<int32_t>()[f.pixels[i]];
+  return out;
 }
 
 }  // namespace
@@ -64,6 +84,8 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics
   std::vector<int32_t> superpoints;
   const int32_t m = frame_superpoints(masks, points, sp, superpoints);
   fill_input(out, points, std::move(superpoints), m);
+  out.pixels = points.pixel;
+  out.width = img.width, out.height = img.height;
   return out;
 }
 
@@ -85,6 +107,8 @@ PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, Mask
     if (out.skipped) out.skip_reason = f.depth + ": " + out.skip_reason;
   }
   out.name = f.name;
+  out.gt_instance = pixel_ground_truth(seq, "instance", out);
+  out.gt_semantic = pixel_ground_truth(seq, "semantic", out);
   return out;
 }
 

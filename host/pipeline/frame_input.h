@@ -28,9 +28,13 @@ struct PreparedFrame {
   std::string skip_reason;          // set when skipped (names the file / pose source)
   model::FrameInput input;          // empty when skipped
   std::vector<float> rgb255;        // N×3 colours 0–255 of the same points (for the outputs)
+  std::vector<int32_t> pixels;      // N: v · width + u of each point's pixel (RGB-D frames; empty otherwise)
+  int32_t width = 0, height = 0;    // image size of `pixels`
   size_t valid_pixels = 0;          // back-projected pixels before sampling (RGB-D frames)
   size_t num_masks = 0;             // 2D masks the source gave (RGB-D frames)
-  std::vector<int64_t> gt_instance, gt_semantic;  // processed frames with GT folders, else empty
+  // Per-point GT: processed frames with GT folders, or RGB-D frames whose sequence has per-pixel GT
+  // images (esam synth's gt/frames/{instance,semantic}/NAME.png, 8 or 16 bits); else empty.
+  std::vector<int64_t> gt_instance, gt_semantic;
 };
 
 // The per-frame seed of frame `index` under run seed `seed` (splitmix64 of both), and of its k-means.
