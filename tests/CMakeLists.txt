@@ -55,3 +55,6 @@ endif()
 add_test(NAME python_tools COMMAND /usr/bin/python3 -W ignore::UserWarning -m unittest discover -s tests -t .
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools/reference)
 set_tests_properties(python_tools PROPERTIES TIMEOUT 120)
+add_test(NAME python_train COMMAND /usr/bin/python3 -W ignore::UserWarning -m unittest discover -s tests -t .
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools/train)
+set_tests_properties(python_train PROPERTIES TIMEOUT 180)

@@ -23,6 +23,7 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else segmenter), segmenter, or a mask folder");
   sub->add_option("--format", a->o.format, "Recording layout: esam, redwood, tum, processed (default: detect)");
   sub->add_option("--merge", a->o.merge, "Merging: learned (needs --weights) or geometric (default without weights)");
+  sub->add_option("--merge-terms", a->o.merge_terms, "Factors of the learned similarity F·f × IoU: box,feature (default), or box / feature alone (ablations)");
   sub->add_option("--device", a->o.device, "Vulkan device index or name (learned path)");
   sub->add_option("--seed", a->o.seed, "Run seed (point sampling, k-means)");
   sub->add_option("--every", a->o.every, "Use every N-th frame");

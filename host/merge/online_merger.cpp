@@ -112,7 +112,7 @@ MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vecto
             "merge feature length changed from " + std::to_string(state_[0].feature.size()) + " to " +
                 std::to_string(obs[0].feature.size()));
   const std::vector<float> C = options_.rule == MergeRule::learned
-                                   ? learned_similarity(*ctx_, state_, obs, options_.class_aware)
+                                   ? learned_similarity(*ctx_, state_, obs, options_.class_aware, options_.use_box, options_.use_feature)
                                    : geometric_similarity(state_, obs, options_.min_overlap, options_.box_margin);
   // Spec §7.4 step 5: zero rows up to K_cur when K_prev < K_cur, so every column gets a row.
   const size_t rows = std::max(M, K);

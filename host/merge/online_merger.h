@@ -22,6 +22,8 @@ enum class MergeRule { learned, geometric };
 struct MergerOptions {
   MergeRule rule = MergeRule::learned;
   bool class_aware = false;     // label gating (learned rule)
+  bool use_box = true;          // learned rule: the box-IoU factor (false: the "no box term" ablation)
+  bool use_feature = true;      // learned rule: the contrastive-feature factor (false: "no contrastive term")
   size_t view_cap = 100;        // inscat_topk_insts (200 in the stream config)
   double min_overlap = 0.25;    // geometric rule: cell overlap needed before two masks can merge
   int overlap_cell = 4;         // geometric rule: coarse cell edge in map voxels (4 × 2 cm = 8 cm)

@@ -1,5 +1,7 @@
 // The learned rule of similarity_rules.h: packs the state and the frame into tensors and runs
 // ops::merge_similarity on the device.
+#include <algorithm>
+
 #include "esam/error.h"
 #include "esam/gpu/context.h"
 #include "esam/gpu/recorder.h"
@@ -9,7 +11,8 @@
 namespace esam::merge {
 
 std::vector<float> learned_similarity(gpu::Context& ctx, const std::vector<MergedInstance>& prev,
-                                      const std::vector<FrameObservation>& cur, bool class_aware) {
+                                      const std::vector<FrameObservation>& cur, bool class_aware, bool use_box,
+                                      bool use_feature) {
   const size_t M = prev.size(), K = cur.size();
   if (M == 0 || K == 0) return {};
   const size_t D = cur[0].feature.size();
@@ -29,6 +32,15 @@ std::vector<float> learned_similarity(gpu::Context& ctx, const std::vector<Merge
     f.insert(f.end(), c.feature.begin(), c.feature.end());
     b.insert(b.end(), c.box.begin(), c.box.end());
     l.push_back(c.label);
+  }
+  if (!use_feature) {  // every feature e_0: F·f = 1
+    std::fill(F.begin(), F.end(), 0.f), std::fill(f.begin(), f.end(), 0.f);
+    for (size_t i = 0; i < M; ++i) F[i * D] = 1.f;
+    for (size_t i = 0; i < K; ++i) f[i * D] = 1.f;
+  }
+  if (!use_box) {  // every box the unit cube: IoU = 1
+    for (size_t i = 0; i < B.size(); ++i) B[i] = (i % 6) < 3 ? 0.f : 1.f;
+    for (size_t i = 0; i < b.size(); ++i) b[i] = (i % 6) < 3 ? 0.f : 1.f;
   }
   using gpu::DType;
   gpu::Recorder rec(ctx, 4ull << 20);

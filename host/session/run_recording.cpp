@@ -57,6 +57,23 @@ merge::MergeRule choose_rule(const RunOptions& o) {
   return merge::MergeRule::geometric;
 }
 
+// "box,feature" (default), "box" or "feature": which factors of C = F·f × IoU the learned rule keeps.
+void parse_merge_terms(const std::string& text, merge::MergeRule rule, bool& use_box, bool& use_feature) {
+  use_box = use_feature = false;
+  std::string rest = text;
+  while (!rest.empty()) {
+    const size_t comma = rest.find(',');
+    const std::string term = rest.substr(0, comma);
+    rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    require(term == "box" || term == "feature", "--merge-terms",
+            "unknown term '" + term + "' in '" + text + "' (box, feature, or both as box,feature)");
+    (term == "box" ? use_box : use_feature) = true;
+  }
+  require(use_box || use_feature, "--merge-terms", "needs at least one of box, feature");
+  require((use_box && use_feature) || rule == merge::MergeRule::learned, "--merge-terms",
+          "applies to the learned rule only (give --weights and no --merge geometric)");
+}
+
 std::string frame_line(const FrameResult& r) {
   char buf[256];
   if (r.skipped) {
@@ -106,6 +123,7 @@ int run_recording(const RunOptions& o) {
 
   SessionOptions opt;
   opt.merge = rule;
+  parse_merge_terms(o.merge_terms, rule, opt.use_box, opt.use_feature);
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;
   std::unique_ptr<FrameSegmenter> segmenter;
@@ -161,6 +179,8 @@ int run_recording(const RunOptions& o) {
   info.mask_source = feeder.mask_source_name();
   info.segmenter = session.segmenter().name();
   info.merge = rule == merge::MergeRule::learned ? "learned" : "geometric";
+  if (rule == merge::MergeRule::learned && !(opt.use_box && opt.use_feature))
+    info.merge += opt.use_box ? " (box term only)" : " (feature term only)";
   info.device = device;
   info.seed = o.seed;
   info.sequence_frames = feeder.size();

@@ -17,6 +17,8 @@ merge::MergerOptions merger_options(const SessionOptions& o) {
   m.min_overlap = o.min_overlap;
   m.overlap_cell = o.overlap_cell;
   m.class_aware = o.class_aware;
+  m.use_box = o.use_box;
+  m.use_feature = o.use_feature;
   return m;
 }
 

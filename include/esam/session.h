@@ -32,6 +32,7 @@ struct SessionOptions {
   double min_overlap = 0.25;         // geometric rule (merge/similarity_rules.h)
   int overlap_cell = 4;              // geometric rule: overlap measured on cells of 4³ map voxels
   bool class_aware = false;          // label gating of the learned rule
+  bool use_box = true, use_feature = true;  // the learned rule's two factors (ablations switch one off)
   float voxel_size = 0.02f;          // scene map grid
   pipeline::FrameOptions frame;      // points per frame, run seed, superpoint settings
 };

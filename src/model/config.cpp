@@ -60,6 +60,8 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   take(j, "npoint_thr", c.npoint_thr, seen);
   take(j, "kmeans_clusters", c.kmeans_clusters, seen);
   take(j, "memory_scale", c.memory_scale, seen);
+  std::string pooling = "geometric";
+  take(j, "pooling", pooling, seen);
   std::string unknown;
   for (auto& [k, v] : j.items())
     if (!seen.count(k)) unknown += (unknown.empty() ? "" : ", ") + k;
@@ -67,6 +69,9 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   require(merge_norm == "layer" || merge_norm == "batch", "ModelConfig",
           "merge_norm must be \"layer\" or \"batch\", not \"" + merge_norm + "\"");
   c.merge_norm = merge_norm == "batch" ? MergeNorm::batch : MergeNorm::layer;
+  require(pooling == "geometric" || pooling == "average", "ModelConfig",
+          "pooling must be \"geometric\" or \"average\", not \"" + pooling + "\"");
+  c.pooling = pooling == "average" ? Pooling::average : Pooling::geometric;
   require(c.in_channels == 3, "ModelConfig", "in_channels must be 3 (normalised rgb)");
   require(c.conv0_kernel % 2 == 1 && c.conv0_kernel >= 1, "ModelConfig", "conv0_kernel must be odd");
   require(c.init_dim > 0 && c.d_model > 0 && c.num_heads > 0 && c.d_model % c.num_heads == 0, "ModelConfig",
@@ -108,6 +113,7 @@ std::string ModelConfig::to_json() const {
                       {"sp_score_thr", sp_score_thr},
                       {"npoint_thr", npoint_thr},
                       {"kmeans_clusters", kmeans_clusters},
+                      {"pooling", pooling == Pooling::average ? "average" : "geometric"},
                       {"memory_scale", memory_scale}};
   return j.dump();
 }

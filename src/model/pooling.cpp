@@ -73,6 +73,11 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
 
   // Steps 1–3: centre, scalar diameter, normalised offsets.
   ops::segment_reduce(rec, xyz, superpoints, r.sp_xyz, ops::SegmentOp::mean);
+  if (weights.config().pooling == Pooling::average) {  // the ablation: plain mean, unit weights
+    rec.fill(r.weights, 0x3f800000u);                   // 1.0f
+    ops::segment_reduce(rec, point_feats, superpoints, r.sp_feats, ops::SegmentOp::mean);
+    return r;
+  }
   Tensor hi = rec.scratch(DType::f32, {M, 3}), neg_lo = rec.scratch(DType::f32, {M, 3});
   Tensor neg_xyz = rec.scratch(DType::f32, {N, 3});
   const Tensor& minus_one = weights.device_derived(ctx, "pool#minus_one", {3}, {-1.f, -1.f, -1.f});

@@ -9,6 +9,9 @@
 namespace esam::model {
 
 enum class MergeNorm { layer, batch };  // ESAM-E: LayerNorm merge head; ESAM (SAM): BatchNorm1d (spec risk 13)
+// Superpoint pooling: ESAM's geometric-aware pooling (spec §4), or the plain mean of the point features with
+// unit weights (the paper's "average pooling" ablation; the pooling MLP's weights are then unused).
+enum class Pooling { geometric, average };
 
 struct ModelConfig {
   std::string variant = "esam-e";  // esam-e | esam | a preset name of a smaller model
@@ -33,6 +36,7 @@ struct ModelConfig {
   int32_t npoint_thr = 100;
   int32_t kmeans_clusters = 20;
   float memory_scale = 2.5f;
+  Pooling pooling = Pooling::geometric;  // "pooling" key; absent = geometric (official checkpoints)
 
   int32_t point_dim() const { return planes[7]; }  // backbone output = pooling channels (96)
   // Parses the JSON object stored under the "config" metadata key; unknown keys are an error.

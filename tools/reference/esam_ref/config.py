@@ -32,6 +32,7 @@ class ModelConfig:
     npoint_thr: int = 100
     kmeans_clusters: int = 20
     memory_scale: float = 2.5
+    pooling: str = "geometric"  # "average": the ablation of the paper's Table 5 (plain mean of point features)
 
     @property
     def point_dim(self) -> int:
@@ -42,6 +43,7 @@ class ModelConfig:
         def need(cond, what):
             if not cond:
                 raise ValueError(f"model config: {what}")
+        need(self.pooling in ("geometric", "average"), f"pooling must be 'geometric' or 'average', got {self.pooling!r}")
         need(self.merge_norm in ("layer", "batch"), f"merge_norm must be 'layer' or 'batch', got {self.merge_norm!r}")
         need(len(self.planes) == 8 and len(self.layers) == 8, "planes and layers need 8 entries")
         need(all(p > 0 for p in self.planes) and all(n >= 1 for n in self.layers), "planes/layers must be positive")

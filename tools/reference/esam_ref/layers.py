@@ -1,6 +1,7 @@
 """Sparse-conv and BatchNorm modules with MinkowskiEngine parameter names (`.kernel`, `.bn.*`)."""
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from . import sparse
 
@@ -24,7 +25,10 @@ def _calibrate(bn: nn.BatchNorm1d, x: torch.Tensor) -> None:
 
 
 def batch_norm_eval(bn: nn.BatchNorm1d, x: torch.Tensor) -> torch.Tensor:
-    """Eval-mode BatchNorm from the definition: (x - mean) / sqrt(var + eps) * weight + bias."""
+    """Eval-mode BatchNorm from the definition: (x - mean) / sqrt(var + eps) * weight + bias. In training mode
+    (tools/train) batch statistics over the rows, updating the running ones; fewer than 2 rows use the running ones."""
+    if bn.training and x.shape[0] > 1:
+        return F.batch_norm(x, bn.running_mean, bn.running_var, bn.weight, bn.bias, True, bn.momentum, bn.eps)
     if Calibration.rng is not None:
         _calibrate(bn, x)
     return (x - bn.running_mean) / torch.sqrt(bn.running_var + bn.eps) * bn.weight + bn.bias

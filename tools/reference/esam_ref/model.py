@@ -45,7 +45,7 @@ class ESAM(nn.Module):
         self.backbone = Res16UNet34C(cfg)
         if cfg.memory:
             self.memory = MultilevelMemory(cfg.planes[:4], cfg.memory_scale, reset_every_frame)
-        self.pool = GeoAwarePooling(cfg.point_dim)
+        self.pool = GeoAwarePooling(cfg.point_dim, cfg.pooling)
         self.decoder = QueryDecoder(cfg)
         if cfg.merge_head:
             self.merge_head = MergeHead(cfg.d_model, cfg.merge_hidden, cfg.merge_dim, cfg.merge_norm)

@@ -19,15 +19,18 @@ def segment_min(x: torch.Tensor, ids: torch.Tensor, M: int) -> torch.Tensor:
 
 
 class GeoAwarePooling(nn.Module):
-    def __init__(self, channels: int):
+    def __init__(self, channels: int, mode: str = "geometric"):
         super().__init__()
         C = channels
+        self.mode = mode  # "average": sp_feats = mean of the point features, w = 1 (the weights are unused)
         self.pts_proj1 = nn.Sequential(nn.Linear(3, C), nn.LayerNorm(C), nn.ReLU(), nn.Linear(C, C), nn.LayerNorm(C))
         self.pts_proj2 = nn.Sequential(nn.Linear(2 * C, C), nn.LayerNorm(C), nn.ReLU(), nn.Linear(C, 1, bias=False))
 
     def forward(self, xyz: torch.Tensor, feats: torch.Tensor, sp: torch.Tensor, M: int):
         """Returns (sp_feats M x C, sp_xyz M x 3, per-point weights w N)."""
         centre = segment_mean(xyz, sp, M)
+        if self.mode == "average":
+            return segment_mean(feats, sp, M), centre, torch.ones(xyz.shape[0], dtype=feats.dtype)
         extent = segment_max(xyz, sp, M) - segment_min(xyz, sp, M)
         diameter = extent.max(dim=1).values                     # one scalar per superpoint
         q = (xyz - centre[sp]) / (diameter[sp] + 0.01)[:, None]

@@ -1,0 +1,232 @@
+#!/usr/bin/python3
+"""Train a small ESAM-family model on `esam synth` scenes (packed by make_dataset.py), CPU PyTorch.
+
+Recipe (paper §3.3, §4.1): stage 1 single-view (no memory adapters, no box / contrastive losses), then stage 2
+on clips of adjacent frames with the adapters and every loss. Queries are a random half of the superpoints.
+
+    /usr/bin/python3 tools/train/train.py --data build/train_data --train-seeds 100-139 --val-seeds 800 \
+        --out build/train/small --steps1 2000 --steps2 600 [--threads 2] [--resume]
+
+The run folder gets log.jsonl (one line per logged step: stage, step, losses, seconds), checkpoint.pt (every
+--checkpoint-every steps and at each stage end; --resume continues from it), and at the end weights.safetensors
+in the project's format (tools/reference/esam_ref/weights.py), the file `esam run --weights` reads.
+"""
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(HERE, "..", "reference"))
+
+from esam_ref import blas  # noqa: E402
+
+blas.use("openblas")  # re-executes with OpenBLAS when it is installed (netlib BLAS is ~10x slower)
+
+from esam_ref import weights as weights_io  # noqa: E402
+from esam_ref.config import ModelConfig  # noqa: E402
+from esam_ref.model import ESAM  # noqa: E402
+from esam_train import data, fast_sparse, losses  # noqa: E402
+from esam_train.forward import detach_memory, frame_forward  # noqa: E402
+from esam_train.presets import PRESETS, make_config  # noqa: E402
+from esam_train.targets import frame_targets  # noqa: E402
+
+QUERY_FRACTION = 0.5   # ESAM's query_thr: the share of superpoints used as queries in training
+
+
+def parse_seeds(text):
+    out = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out += list(range(int(a), int(b or a) + 1))
+    return out
+
+
+def init_weights(model: ESAM, seed: int) -> None:
+    """Fan-in scaled kernels; the adapters' convert BN starts at zero scale so stage 2 begins as stage 1 ended."""
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for name, p in model.named_parameters():
+            if name.endswith(".kernel"):
+                fan_in = p.shape[0] if p.dim() == 2 else p.shape[0] * p.shape[1]
+                p.copy_(torch.randn(p.shape, generator=g) * math.sqrt(2.0 / fan_in))
+            elif name.endswith("in_proj_weight") or (name.endswith(".weight") and p.dim() == 2):
+                p.copy_(torch.randn(p.shape, generator=g) * math.sqrt(1.0 / p.shape[1]))
+            elif "bias" in name:
+                p.zero_()
+        if model.cfg.memory:
+            for conv in model.memory.conv_convert:
+                conv[1].bn.weight.zero_()
+
+
+def sample_queries(M: int, rng: np.random.Generator) -> torch.Tensor:
+    n = max(1, int(round(QUERY_FRACTION * M)))
+    return torch.from_numpy(np.sort(rng.choice(M, size=n, replace=False)))
+
+
+def run_frame(model, scene, i, rng, use_memory, use_box, modes):
+    pts, sp, M, inst, sem = scene.frame(i)
+    t = frame_targets(pts[:, :3], sp, inst, sem, M)
+    q = sample_queries(M, rng)
+    out = frame_forward(model, torch.from_numpy(pts), torch.from_numpy(sp), M, use_memory, q)
+    return out, t, q, losses.frame_loss(out, t, q, modes, use_box)
+
+
+def clip_loss(model, scene, start, length, rng, stage):
+    """Stage 1: one frame, no memory. Stage 2: `length` adjacent frames with memory, box and contrastive terms."""
+    modes = model.cfg.mask_pred_mode
+    if stage == 1:
+        _, _, _, parts = run_frame(model, scene, start, rng, False, False, modes)
+        return sum(parts.values()), {k: float(v) for k, v in parts.items()}
+    model.reset()
+    total, logged, prev = 0, {}, None
+    for i in range(start, start + length):
+        out, t, q, parts = run_frame(model, scene, i, rng, True, model.cfg.box_head, modes)
+        detach_memory(model)
+        feats = losses.instance_features(out, t, q) if model.cfg.merge_head else None
+        if prev is not None:
+            for a, b in ((prev, feats), (feats, prev)):
+                c = losses.contrastive_loss(a, b)
+                if c is not None:
+                    parts["cont"] = parts.get("cont", 0) + c
+        prev = feats
+        total = total + sum(parts.values())
+        for k, v in parts.items():
+            logged[k] = logged.get(k, 0.0) + float(v) / length
+    model.reset()
+    return total / length, logged
+
+
+def lr_at(step, steps, base, warmup=50):
+    if step < warmup:
+        return base * (step + 1) / warmup
+    return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, steps - warmup))))
+
+
+@torch.no_grad()
+def validate(model, scenes, stage, clip):
+    model.eval()
+    rng = np.random.default_rng(0)
+    total, n = 0.0, 0
+    for s in scenes:
+        for start in range(0, len(s) - clip, max(1, (len(s) - clip) // 3)):
+            loss, _ = clip_loss(model, s, start, clip, rng, stage)
+            total, n = total + float(loss), n + 1
+    model.train()
+    return total / max(1, n)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", required=True, help="folder of SEED.npz from make_dataset.py")
+    ap.add_argument("--train-seeds", required=True)
+    ap.add_argument("--val-seeds", default="")
+    ap.add_argument("--out", required=True, help="run folder (log, checkpoint, weights)")
+    ap.add_argument("--preset", default="small", choices=sorted(PRESETS))
+    ap.add_argument("--pooling", default="geometric", choices=["geometric", "average"],
+                    help="average: the ablation without geometric-aware pooling")
+    ap.add_argument("--steps1", type=int, default=2000, help="single-view steps (one frame each)")
+    ap.add_argument("--steps2", type=int, default=500, help="sequence steps (one clip each)")
+    ap.add_argument("--clip", type=int, default=8, help="adjacent frames per stage-2 clip")
+    ap.add_argument("--lr", type=float, default=1e-3)
+    ap.add_argument("--lr2", type=float, default=3e-4)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--log-every", type=int, default=25)
+    ap.add_argument("--val-every", type=int, default=500)
+    ap.add_argument("--checkpoint-every", type=int, default=100)
+    ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    a = ap.parse_args()
+    torch.set_num_threads(a.threads)
+    fast_sparse.install()
+    os.makedirs(a.out, exist_ok=True)
+    ckpt_path, log_path = os.path.join(a.out, "checkpoint.pt"), os.path.join(a.out, "log.jsonl")
+
+    cfg = make_config(a.preset, a.pooling)
+    train_seeds = parse_seeds(a.train_seeds)
+    val_seeds = parse_seeds(a.val_seeds) if a.val_seeds else []
+    if set(train_seeds) & set(val_seeds):
+        raise SystemExit(f"training and validation seeds overlap: {sorted(set(train_seeds) & set(val_seeds))}")
+    train = data.load_scenes(a.data, train_seeds)
+    val = data.load_scenes(a.data, val_seeds)
+    print(f"{len(train)} training scenes ({sum(map(len, train))} frames), {len(val)} validation; preset {a.preset}, "
+          f"pooling {a.pooling}", flush=True)
+
+    torch.manual_seed(a.seed)
+    model = ESAM(cfg)
+    init_weights(model, a.seed)
+    model.train()
+    opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=0.05)
+    state = {"stage": 1, "step": 0, "seconds": 0.0}
+    rng = np.random.default_rng(a.seed)
+    if a.resume and os.path.exists(ckpt_path):
+        ck = torch.load(ckpt_path)
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        state = ck["state"]
+        rng.bit_generator.state = ck["rng"]
+        torch.set_rng_state(ck["torch_rng"])
+        print(f"resumed at stage {state['stage']} step {state['step']}", flush=True)
+    elif a.resume:
+        print(f"--resume: no {ckpt_path}, starting fresh", flush=True)
+
+    def save_checkpoint():
+        tmp = ckpt_path + ".tmp"
+        torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "state": state,
+                    "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "config": cfg.to_json(),
+                    "args": vars(a)}, tmp)
+        os.replace(tmp, ckpt_path)
+
+    log = open(log_path, "a")
+    while state["stage"] <= 2:
+        stage = state["stage"]
+        steps, base_lr = (a.steps1, a.lr) if stage == 1 else (a.steps2, a.lr2)
+        clip = 1 if stage == 1 else a.clip
+        while state["step"] < steps:
+            start_time = time.time()
+            step = state["step"]
+            for g in opt.param_groups:
+                g["lr"] = lr_at(step, steps, base_lr)
+            scene = train[int(rng.integers(len(train)))]
+            start = int(rng.integers(len(scene) - clip + 1))
+            loss, parts = clip_loss(model, scene, start, clip, rng, stage)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
+            opt.step()
+            state["step"] += 1
+            state["seconds"] += time.time() - start_time
+            if state["step"] % a.log_every == 0 or state["step"] == steps:
+                row = {"stage": stage, "step": state["step"], "loss": round(float(loss), 5),
+                       **{k: round(v, 5) for k, v in parts.items()}, "lr": opt.param_groups[0]["lr"],
+                       "seconds": round(state["seconds"], 1)}
+                if val and (state["step"] % a.val_every == 0 or state["step"] == steps):
+                    row["val_loss"] = round(validate(model, val, stage, clip), 5)
+                log.write(json.dumps(row) + "\n")
+                log.flush()
+                print(json.dumps(row), flush=True)
+            if state["step"] % a.checkpoint_every == 0:
+                save_checkpoint()
+        state["stage"], state["step"] = stage + 1, 0
+        save_checkpoint()
+
+    model.eval()
+    out_path = os.path.join(a.out, "weights.safetensors")
+    weights_io.save(out_path + ".tmp", cfg, model.state_dict())
+    os.replace(out_path + ".tmp", out_path)
+    summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
+               "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
+    json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
+    print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
