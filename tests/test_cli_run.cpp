@@ -249,6 +249,9 @@ TEST(CliRun, BadWeightsAndRules) {
   expect_failure(run_esam(rec.run_args("--weights " + junk)), junk, "not a valid safetensors file");
   expect_failure(run_esam(rec.run_args("--merge learned")), "--merge learned", "--weights");
   expect_failure(run_esam(rec.run_args("--merge magic")), "--merge", "unknown rule 'magic'");
+  const std::string tiny = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
+  expect_failure(run_esam(rec.run_args("--weights " + tiny + " --merge-terms box,colour")), "--merge-terms", "unknown term 'colour'");
+  expect_failure(run_esam(rec.run_args("--merge-terms box")), "--merge-terms", "learned rule only");
 }
 
 // The learned path end to end with the tiny fixture network (tests/fixtures/model_tiny): every frame
@@ -267,6 +270,11 @@ TEST(CliRun, LearnedPathWithTinyWeights) {
     EXPECT_TRUE(fs::exists(dump + "/frame_0000/" + f)) << f;
   std::ifstream sj(rec.out() + "/summary.json");
   EXPECT_EQ(nlohmann::json::parse(sj)["merge"], "learned");
+  // The merge ablation is recorded in the summary.
+  const auto r2 = run_esam(rec.run_args("--weights " + weights + " --merge-terms feature"));
+  ASSERT_EQ(r2.code, 0) << r2.output;
+  std::ifstream sj2(rec.out() + "/summary.json");
+  EXPECT_EQ(nlohmann::json::parse(sj2)["merge"], "learned (feature term only)");
 }
 
 TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {

@@ -5,6 +5,7 @@
 #include <map>
 #include <numeric>
 #include <set>
+#include <tuple>
 
 #include "harness.h"
 #include "kernel_expect.h"
@@ -54,10 +55,12 @@ std::vector<uint32_t> iota(uint32_t from, uint32_t to) {
 
 std::vector<uint32_t> identity_voxels(size_t n, uint32_t base = 0) { return iota(base, base + uint32_t(n)); }
 
-merge::OnlineMerger learned_merger(size_t cap = 100) {
+merge::OnlineMerger learned_merger(size_t cap = 100, bool use_box = true, bool use_feature = true) {
   merge::MergerOptions o;
   o.rule = MergeRule::learned;
   o.view_cap = cap;
+  o.use_box = use_box;
+  o.use_feature = use_feature;
   return merge::OnlineMerger(o, &test::ctx());
 }
 
@@ -103,6 +106,24 @@ TEST(MergeOnline, OppositeFeaturesDoNotMerge) {
   b.add(0.9f, {0, 0, 0, 1, 1, 1}, {-1, 0}, iota(0, 4));  // dot −1 → C clamped to 0 → not kept
   m.merge(a.fi, identity_voxels(4), 0);
   EXPECT_EQ(m.merge(b.fi, identity_voxels(4), 1).added, 1u);
+}
+
+TEST(MergeOnline, AblationsDropOneFactor) {
+  // Same features, disjoint boxes: only the box-free rule merges. Same box, opposite features: only the
+  // feature-free rule merges.
+  const auto f = unit({1, -1, 0.5f, 2});
+  FrameBuilder a(10, 4), far(10, 4), opposite(10, 4);
+  a.add(0.9f, {0, 0, 0, 1, 1, 1}, f, iota(0, 10));
+  far.add(0.9f, {5, 0, 0, 6, 1, 1}, f, iota(0, 10));
+  opposite.add(0.9f, {0, 0, 0, 1, 1, 1}, {-f[0], -f[1], -f[2], -f[3]}, iota(0, 10));
+  for (auto [use_box, use_feature, far_merges, opposite_merges] :
+       {std::tuple{true, true, false, false}, {false, true, true, false}, {true, false, false, true}}) {
+    auto m1 = learned_merger(100, use_box, use_feature), m2 = learned_merger(100, use_box, use_feature);
+    m1.merge(a.fi, identity_voxels(10), 0);
+    m2.merge(a.fi, identity_voxels(10), 0);
+    EXPECT_EQ(m1.merge(far.fi, identity_voxels(10, 100), 1).matched, far_merges ? 1u : 0u) << use_box << use_feature;
+    EXPECT_EQ(m2.merge(opposite.fi, identity_voxels(10), 1).matched, opposite_merges ? 1u : 0u) << use_box << use_feature;
+  }
 }
 
 TEST(MergeOnline, RunningMeansAreExact) {

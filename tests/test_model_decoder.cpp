@@ -84,6 +84,33 @@ TEST(ModelDecoder, GeoPoolMatchesReference) {
   }
 }
 
+TEST(ModelDecoder, AveragePoolingIsThePlainMean) {
+  auto cfg = ref::tiny_decoder_config();
+  cfg.pooling = model::Pooling::average;
+  const auto w = make_weights(cfg, 2);
+  const Frame f = random_frame(257, 67, cfg.point_dim(), 5);
+  const auto u = upload(f, cfg.point_dim());
+  gpu::Recorder rec(test::ctx());
+  const auto r = model::geo_pool(rec, test::arena(), w, u.feats, u.xyz, u.ids, f.M);
+  rec.run();
+  const size_t C = size_t(cfg.point_dim());
+  std::vector<double> mean(size_t(f.M) * C, 0.0), count(size_t(f.M), 0.0);
+  for (size_t j = 0; j < f.ids.size(); ++j) {
+    count[size_t(f.ids[j])] += 1;
+    for (size_t c = 0; c < C; ++c) mean[size_t(f.ids[j]) * C + c] += f.feats[j * C + c];
+  }
+  for (size_t i = 0; i < mean.size(); ++i) mean[i] /= count[i / C];
+  test::expect_close(test::download<float>(r.sp_feats), mean, 1e-6, "average sp_feats");
+  for (float v : test::download<float>(r.weights)) ASSERT_EQ(v, 1.0f);
+  const auto want = ref::geo_pool(w, f.feats, f.xyz, f.ids, f.M);
+  test::expect_close(test::download<float>(r.sp_xyz), want.sp_xyz, 1e-6, "average sp_xyz");
+  // The config key round-trips and a wrong value is refused.
+  EXPECT_EQ(model::ModelConfig::from_json(cfg.to_json()).pooling, model::Pooling::average);
+  auto text = cfg.to_json();
+  text.replace(text.find("\"average\""), 9, "\"median\"");
+  test::expect_error([&] { model::ModelConfig::from_json(text); }, "pooling");
+}
+
 TEST(ModelDecoder, QueryDecoderMatchesReference) {
   // C = 18: point features that are not whole RGBA texels take the concat path of the point-mask input.
   for (auto [N, M, heads, C] : {std::tuple{150u, 1, 4, 16}, {400u, 37, 4, 16}, {300u, 70, 8, 16}, {200u, 11, 4, 18}}) {

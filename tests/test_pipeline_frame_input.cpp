@@ -163,4 +163,39 @@ TEST(PipelineFrameInput, SequenceWithMaskFolders) {
   // The segmenter needs no files.
   pipeline::SegmenterSource segmenter;
   EXPECT_FALSE(pipeline::prepare_sequence_frame(seq, 2, segmenter, o).skipped);
+  EXPECT_TRUE(f0.gt_instance.empty());  // no gt/frames folder
+}
+
+TEST(PipelineFrameInput, PerPixelGroundTruthFollowsEachPoint) {
+  // esam synth's gt/frames/{instance,semantic}/NAME.png: each sampled point takes its pixel's ids.
+  const fs::path d = test::fresh_dir("frame_gt");
+  for (const char* sub : {"color", "depth", "pose", "gt/frames/instance", "gt/frames/semantic"}) fs::create_directories(d / sub);
+  test::write_text_file(d / "intrinsic.txt", "45 0 19.5\n0 47 14.5\n0 0 1\n");
+  const io::RgbdImages img = random_images(21);
+  cv::Mat depth(kH, kW, CV_16UC1), rgb(kH, kW, CV_8UC3), inst(kH, kW, CV_16UC1), sem(kH, kW, CV_8UC1);
+  std::copy(img.depth.begin(), img.depth.end(), depth.ptr<uint16_t>());
+  std::copy(img.rgb.begin(), img.rgb.end(), rgb.ptr<uint8_t>());
+  for (int p = 0; p < kH * kW; ++p) inst.ptr<uint16_t>()[p] = uint16_t(1000 + p), sem.ptr<uint8_t>()[p] = uint8_t(p % 251);
+  cv::imwrite((d / "depth" / "0.png").string(), depth);
+  cv::imwrite((d / "color" / "0.png").string(), rgb);
+  cv::imwrite((d / "gt/frames/instance/0.png").string(), inst);
+  cv::imwrite((d / "gt/frames/semantic/0.png").string(), sem);
+  test::write_text_file(d / "pose" / "0.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  const io::Sequence seq = io::open_sequence(d.string());
+  pipeline::SegmenterSource segmenter;
+  pipeline::FrameOptions o;
+  o.num_points = 150;
+  const auto f = pipeline::prepare_sequence_frame(seq, 0, segmenter, o);
+  ASSERT_FALSE(f.skipped);
+  ASSERT_EQ(f.pixels.size(), f.input.num_points());
+  ASSERT_EQ(f.gt_instance.size(), f.pixels.size());
+  EXPECT_EQ(f.width, kW);
+  for (size_t i = 0; i < f.pixels.size(); ++i) {
+    EXPECT_EQ(f.gt_instance[i], 1000 + f.pixels[i]);
+    EXPECT_EQ(f.gt_semantic[i], f.pixels[i] % 251);
+  }
+  // A ground-truth image of the wrong size is an error naming it.
+  cv::imwrite((d / "gt/frames/instance/0.png").string(), cv::Mat(3, 3, CV_16UC1, cv::Scalar(1)));
+  const std::string e = error_of([&] { pipeline::prepare_sequence_frame(seq, 0, segmenter, o); });
+  EXPECT_NE(e.find("instance/0.png"), std::string::npos) << e;
 }
