@@ -50,7 +50,10 @@ def parse_seeds(text):
 
 
 def init_weights(model: ESAM, seed: int) -> None:
-    """Fan-in scaled kernels; the adapters' convert BN starts at zero scale so stage 2 begins as stage 1 ended."""
+    """Fan-in scaled kernels. Residual branches of the decoder (attention out_proj, FFN output) start at zero so the
+    queries begin as distinct as their superpoints (otherwise the unmasked first attention averages them into one
+    and training collapses to identical queries), and the adapters' convert BN starts at zero scale so stage 2
+    begins as stage 1 ended."""
     g = torch.Generator().manual_seed(seed)
     with torch.no_grad():
         for name, p in model.named_parameters():
@@ -61,6 +64,11 @@ def init_weights(model: ESAM, seed: int) -> None:
                 p.copy_(torch.randn(p.shape, generator=g) * math.sqrt(1.0 / p.shape[1]))
             elif "bias" in name:
                 p.zero_()
+        dec = model.decoder
+        for layer in list(dec.cross_attn_layers) + list(dec.self_attn_layers):
+            layer.attn.out_proj.weight.zero_()
+        for layer in dec.ffn_layers:
+            layer.net[3].weight.zero_()
         if model.cfg.memory:
             for conv in model.memory.conv_convert:
                 conv[1].bn.weight.zero_()
@@ -83,8 +91,10 @@ def clip_loss(model, scene, start, length, rng, stage):
     """Stage 1: one frame, no memory. Stage 2: `length` adjacent frames with memory, box and contrastive terms."""
     modes = model.cfg.mask_pred_mode
     if stage == 1:
-        _, _, _, parts = run_frame(model, scene, start, rng, False, False, modes)
-        return sum(parts.values()), {k: float(v) for k, v in parts.items()}
+        out, _, _, parts = run_frame(model, scene, start, rng, False, False, modes)
+        logged = {k: float(v) for k, v in parts.items()}
+        logged["query_spread"] = float(out["queries"].detach().std(dim=0, unbiased=False).mean())  # ~0: collapsed queries
+        return sum(parts.values()), logged
     model.reset()
     total, logged, prev = 0, {}, None
     for i in range(start, start + length):
@@ -100,6 +110,7 @@ def clip_loss(model, scene, start, length, rng, stage):
         total = total + sum(parts.values())
         for k, v in parts.items():
             logged[k] = logged.get(k, 0.0) + float(v) / length
+        logged["query_spread"] = logged.get("query_spread", 0.0) + float(out["queries"].detach().std(dim=0, unbiased=False).mean()) / length
     model.reset()
     return total / length, logged
 
@@ -135,8 +146,8 @@ def main():
     ap.add_argument("--steps1", type=int, default=2000, help="single-view steps (one frame each)")
     ap.add_argument("--steps2", type=int, default=500, help="sequence steps (one clip each)")
     ap.add_argument("--clip", type=int, default=8, help="adjacent frames per stage-2 clip")
-    ap.add_argument("--lr", type=float, default=1e-3)
-    ap.add_argument("--lr2", type=float, default=3e-4)
+    ap.add_argument("--lr", type=float, default=2e-4)
+    ap.add_argument("--lr2", type=float, default=1e-4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--log-every", type=int, default=25)
