@@ -58,3 +58,10 @@ set_tests_properties(python_tools PROPERTIES TIMEOUT 120)
 add_test(NAME python_train COMMAND /usr/bin/python3 -W ignore::UserWarning -m unittest discover -s tests -t .
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/tools/train)
 set_tests_properties(python_train PROPERTIES TIMEOUT 180)
+# The shipped model (models/) through ESAM-VK and the float64 PyTorch reference on fresh synth frames.
+if(EXISTS ${PROJECT_SOURCE_DIR}/models/esam-small.safetensors)
+  add_test(NAME shipped_model_parity COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/train/check_shipped_model.py
+           --esam $<TARGET_FILE:esam> --weights ${PROJECT_SOURCE_DIR}/models/esam-small.safetensors
+           --work ${CMAKE_CURRENT_BINARY_DIR}/shipped_model_parity)
+  set_tests_properties(shipped_model_parity PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}" TIMEOUT 300)
+endif()

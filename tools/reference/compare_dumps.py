@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 from esam_ref import dumps  # noqa: E402
 
 COORD_OF = {"out_p1": "voxel_coords", **{f"level{i}_{s}": f"level{i}_coords" for i in range(4) for s in ("raw", "adapted")}}
+RUN_ONLY = {"colors", "pixels", "gt_instance", "gt_semantic", "inst_labels"}  # written by `esam run --dump` only
 SETS = {"voxel_coords", *[f"level{i}_coords" for i in range(4)]}
 
 
@@ -37,8 +38,8 @@ def compare_frame(a: dict, b: dict, tol: float):
     rows = []
     for name in sorted(set(a) | set(b)):
         if name not in a or name not in b:
-            if name.startswith("input_"):
-                continue  # a fixture's inputs, not a stage
+            if name.startswith("input_") or name in RUN_ONLY:
+                continue  # a fixture's inputs or `esam run --dump` extras, not a stage
             rows.append((name, "missing in " + ("A" if name not in a else "B"), False))
             continue
         x, y = a[name], b[name]

@@ -34,12 +34,16 @@ def main(argv=None) -> int:
     ap.add_argument("--dump", required=True)
     ap.add_argument("--reset-every-frame", action="store_true", help="the stream demo's memory behaviour")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--float64", action="store_true",
+                    help="compute every feature in float64 (an oracle for judging fp32 implementations; dumps are float64)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     try:
         if len(args.frames) != len(args.superpoints):
             raise ValueError(f"{len(args.frames)} frame files but {len(args.superpoints)} superpoint files")
         model = weights.load(args.weights, reset_every_frame=args.reset_every_frame)
+        if args.float64:
+            model.use_float64()
         model.reset()
         for t, (fp, sp) in enumerate(zip(args.frames, args.superpoints)):
             out = model(load_npy(fp), load_npy(sp), where=f"{fp} / {sp}")

@@ -67,7 +67,7 @@ def unblock_full_rows(blocked: torch.Tensor) -> torch.Tensor:
 def pool_blocked_mask(blocked_p: torch.Tensor, w: torch.Tensor, sp: torch.Tensor, M: int) -> torch.Tensor:
     """Point-level blocked mask (Q x N) -> superpoint level (spec §5.4): mean over P_s of B * w > 0.5, with every
     entry equal to its row minimum forced unblocked."""
-    score = segment_mean((blocked_p.to(torch.float32) * w[None]).t(), sp, M).t()
+    score = segment_mean((blocked_p.to(w.dtype) * w[None]).t(), sp, M).t()
     return (score > 0.5) & ~(score == score.min(dim=1, keepdim=True).values)
 
 

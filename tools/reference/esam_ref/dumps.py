@@ -19,7 +19,7 @@ def write_frame(root: str, t: int, dumps: Dict[str, object]) -> str:
                 json.dump(value, f, indent=1, sort_keys=True)
             continue
         arr = np.ascontiguousarray(value)
-        if arr.dtype not in (np.float32, np.int32, np.uint8):
+        if arr.dtype not in (np.float32, np.float64, np.int32, np.uint8):  # float64: run_reference.py --float64
             raise ValueError(f"dump {name}: unexpected dtype {arr.dtype}")
         np.save(os.path.join(d, name + ".npy"), arr)
     return d

@@ -84,7 +84,7 @@ class UpConv(nn.Module):
 
     def forward(self, x: sparse.SparseTensor, target: sparse.CoordSet) -> sparse.SparseTensor:
         src, k = sparse.upsample_map(x.cset, target)
-        out = torch.zeros(len(target), self.kernel.shape[2])
+        out = torch.zeros(len(target), self.kernel.shape[2], dtype=x.feats.dtype)
         for kk in range(8):
             rows = torch.nonzero((k == kk) & (src >= 0)).squeeze(1)
             if rows.numel():

@@ -50,6 +50,14 @@ class ESAM(nn.Module):
         if cfg.merge_head:
             self.merge_head = MergeHead(cfg.d_model, cfg.merge_hidden, cfg.merge_dim, cfg.merge_norm)
         self.eval()
+        self.compute_dtype = torch.float32
+
+    def use_float64(self) -> "ESAM":
+        """Every feature computation in float64 (voxel coordinates keep their float32 definition): an oracle
+        whose own rounding is far below fp32's, to judge an fp32 implementation against."""
+        self.double()
+        self.compute_dtype = torch.float64
+        return self
 
     # stage -> (wall seconds, process CPU seconds), accumulated while not None (benchmark)
     timings: Optional[Dict[str, tuple]] = None
@@ -74,6 +82,7 @@ class ESAM(nn.Module):
         xyz, rgb = pts[:, :3].contiguous(), pts[:, 3:].contiguous()
         with self._stage("backbone"):
             coords, vfeats, p2v = sparse.voxelize(xyz, rgb, self.cfg.voxel_size)
+            vfeats, xyz = vfeats.to(self.compute_dtype), xyz.to(self.compute_dtype)
             x = sparse.SparseTensor(sparse.CoordSet(coords, 1), vfeats)
             enc = self.backbone.encode(x)
         raw = [enc[k] for k in LEVELS]

@@ -48,7 +48,7 @@ def postprocess(cfg: ModelConfig, mask_logits: torch.Tensor, cls_logits: torch.T
     scores = flat[top]
     logits = mask_logits[query]
     soft = torch.sigmoid(logits)
-    positive = (logits > 0).to(torch.float32)
+    positive = (logits > 0).to(logits.dtype)
     mask_quality = (soft * positive).sum(dim=1) / (positive.sum(dim=1) + 1e-6)
     scores = scores * mask_quality
     scores, order = matrix_nms_linear(soft, labels, scores)

@@ -152,6 +152,20 @@ class FixtureTest(unittest.TestCase):
                     np.testing.assert_array_equal(got[name], want[name], f"{f}/{name}")
             self.assertGreaterEqual(len(want["inst_scores"]), 2)
 
+    def test_float64_oracle_agrees_with_the_fixture(self):
+        """--float64: the same voxels and instances as the fp32 fixture, features within the fp32 parity bar,
+        and float64 dumps."""
+        model = weights.load(os.path.join(FIXTURE, "weights.safetensors")).use_float64()
+        model.reset()
+        for f in sorted(x for x in os.listdir(FIXTURE) if x.startswith("frame_")):
+            want = dumps.read_frame(os.path.join(FIXTURE, f))
+            got = model(want["input_points"], want["input_superpoints"])
+            self.assertEqual(got["point_feats"].dtype, np.float64)
+            np.testing.assert_array_equal(got["voxel_coords"], want["voxel_coords"])
+            np.testing.assert_array_equal(got["inst_masks"], want["inst_masks"])
+            for name in ("point_feats", "sp_feats", "mask_logits_3", "inst_scores"):
+                self.assertLessEqual(rel_err(got[name], want[name]), 1e-5, f"{f}/{name}")
+
 
 if __name__ == "__main__":
     unittest.main()
