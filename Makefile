@@ -24,18 +24,28 @@ build: deps
 test: build
 	cd $(BUILD) && $(TEST_ENV) ctest --output-on-failure
 
-# The main job on the bundled data: the real recording ../shared/data/livingroom1-micro segmented online
-# (built-in segmenter, training-free geometric baseline: no weights are bundled), then a synthetic scene
-# with ground truth, segmented from its sam-like masks and scored by the instance-AP evaluator.
+# The main job: the shipped model (models/esam-small.safetensors, trained by tools/train on synthetic scenes)
+# segments a held-out synthetic scene (seed 900, never trained on) from its sam-like masks, online, and is
+# scored against the ground truth beside the training-free geometric baseline on the same scene and masks;
+# then the real recording ../shared/data/livingroom1-micro (every 2nd frame, built-in segmenter, geometric
+# baseline: the small model knows synthetic rooms only).
 DEMO := $(BUILD)/demo
 SHARED_DATA ?= ../shared/data
+MODEL ?= models/esam-small.safetensors
+DEMO_SCENE := $(DEMO)/scene_seed900
 demo: build
+	@test -f $(MODEL) || (echo "$(MODEL) is missing: train one with tools/train (models/README.md)"; exit 1)
 	$(BUILD)/esam info
-	$(BUILD)/esam run $(SHARED_DATA)/livingroom1-micro --out $(DEMO)/livingroom --every 2
-	$(BUILD)/esam synth --out $(DEMO)/scene --seed 1 --frames 30 --force
-	$(BUILD)/esam run $(DEMO)/scene --masks $(DEMO)/scene/masks/sam-like --out $(DEMO)/scene_run
-	$(BUILD)/esam eval --pred $(DEMO)/scene_run --gt $(DEMO)/scene --json $(DEMO)/scene_eval.json
-	@echo "outputs: $(DEMO)/livingroom and $(DEMO)/scene_run (instances.ply, instances.json, render.png, summary.json)"
+	$(BUILD)/esam synth --out $(DEMO_SCENE) --seed 900 --frames 40 --force
+	$(BUILD)/esam run $(DEMO_SCENE) --masks $(DEMO_SCENE)/masks/sam-like --weights $(MODEL) --out $(DEMO)/learned
+	$(BUILD)/esam eval --pred $(DEMO)/learned --gt $(DEMO_SCENE) --json $(DEMO)/learned_eval.json
+	$(BUILD)/esam run $(DEMO_SCENE) --masks $(DEMO_SCENE)/masks/sam-like --merge geometric --out $(DEMO)/geometric
+	$(BUILD)/esam eval --pred $(DEMO)/geometric --gt $(DEMO_SCENE) --json $(DEMO)/geometric_eval.json
+	@if [ -d $(SHARED_DATA)/livingroom1-micro ]; then \
+	  $(BUILD)/esam run $(SHARED_DATA)/livingroom1-micro --out $(DEMO)/livingroom --every 2; \
+	else echo "$(SHARED_DATA)/livingroom1-micro not found: skipping the real recording"; fi
+	@/usr/bin/python3 tools/train/demo_table.py $(DEMO)/learned_eval.json $(DEMO)/geometric_eval.json
+	@echo "outputs: $(DEMO)/learned, $(DEMO)/geometric, $(DEMO)/livingroom (instances.ply, instances.json, render.png, summary.json)"
 
 bench: build
 	$(BUILD)/esam bench all --json $(BUILD)/bench.json
