@@ -41,16 +41,24 @@ def scene_for(esam, work, seed, frames):
     return d
 
 
-def score(esam, work, name, flags, scene, seed, masks):
-    out = os.path.join(work, "runs", name.replace(" ", "_").replace("/", "_"), str(seed))
+def score(esam, work, name, flags, scene, seed, masks, reuse):
+    out = os.path.join(work, "runs", "".join(c if c.isalnum() else "_" for c in name), str(seed))
+    cmd = [esam, "run", scene, "--masks", os.path.join(scene, "masks", masks), "--out", out] + shlex.split(flags)
+    stamp, result = os.path.join(out, "evaluate.json"), None
+    if reuse and os.path.exists(stamp):
+        saved = json.load(open(stamp))
+        if saved.get("command") == cmd:
+            return saved["result"]
     start = time.time()
-    run([esam, "run", scene, "--masks", os.path.join(scene, "masks", masks), "--out", out] + shlex.split(flags))
+    run(cmd)
     wall = time.time() - start
     js = os.path.join(out, "eval.json")
     run([esam, "eval", "--pred", out, "--gt", scene, "--json", js])
     e = json.load(open(js))
     frames = json.load(open(os.path.join(out, "summary.json")))["frames"]["processed"]
-    return {"ap": e["ap"], "ap50": e["ap50"], "ap25": e["ap25"], "wall_s": wall, "frames": frames}
+    result = {"ap": e["ap"], "ap50": e["ap50"], "ap25": e["ap25"], "wall_s": wall, "frames": frames}
+    json.dump({"command": cmd, "result": result}, open(stamp, "w"))
+    return result
 
 
 def main():
@@ -64,6 +72,7 @@ def main():
     ap.add_argument("--markdown", help="also write the table here")
     ap.add_argument("--json", help="also write every per-scene number here")
     ap.add_argument("--jobs", type=int, default=1, help="runs in parallel")
+    ap.add_argument("--reuse", action="store_true", help="keep a run done before with the same command")
     a = ap.parse_args()
     rows = []
     for r in a.row:
@@ -75,7 +84,7 @@ def main():
     scenes = {s: scene_for(a.esam, a.work, s, a.frames) for s in seeds}
     results = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        futures = {pool.submit(score, a.esam, a.work, n, f, scenes[s], s, a.masks): (n, s) for n, f in rows for s in seeds}
+        futures = {pool.submit(score, a.esam, a.work, n, f, scenes[s], s, a.masks, a.reuse): (n, s) for n, f in rows for s in seeds}
         for fut in concurrent.futures.as_completed(futures):
             n, s = futures[fut]
             results.setdefault(n, {})[s] = fut.result()
