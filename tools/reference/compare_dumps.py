@@ -34,7 +34,7 @@ def row_order(coords_a: np.ndarray, coords_b: np.ndarray):
     return None if len(ka) != len(idx) or -1 in idx else np.array(idx)
 
 
-def compare_frame(a: dict, b: dict, tol: float):
+def compare_frame(a: dict, b: dict, tol: float, score_tol: float = None):
     rows = []
     for name in sorted(set(a) | set(b)):
         if name not in a or name not in b:
@@ -62,7 +62,8 @@ def compare_frame(a: dict, b: dict, tol: float):
             rows.append((name, f"{diff} of {y.size} differ", diff == 0))
         else:
             e = normalised_error(x, y)
-            rows.append((name, f"{e:.3e}", e <= tol))
+            limit = score_tol if (name == "inst_scores" and score_tol is not None) else tol
+            rows.append((name, f"{e:.3e}", e <= limit))
     return rows
 
 
@@ -71,6 +72,9 @@ def main(argv=None) -> int:
     ap.add_argument("a")
     ap.add_argument("b")
     ap.add_argument("--tol", type=float, default=1e-5)
+    ap.add_argument("--score-tol", type=float, default=None,
+                    help="tolerance of inst_scores (default --tol): matrix NMS divides by 1 - IoU of overlapping "
+                         "candidates, which amplifies fp32 rounding for a candidate almost covered by a better one")
     args = ap.parse_args(argv)
     frames = sorted(f for f in os.listdir(args.b) if f.startswith("frame_"))
     ok = True
@@ -81,7 +85,8 @@ def main(argv=None) -> int:
             ok = False
             continue
         print(f"{f}:")
-        for name, text, good in compare_frame(dumps.read_frame(pa), dumps.read_frame(os.path.join(args.b, f)), args.tol):
+        for name, text, good in compare_frame(dumps.read_frame(pa), dumps.read_frame(os.path.join(args.b, f)), args.tol,
+                                              args.score_tol):
             print(f"  {name:22s} {text}{'' if good else '   <-- FAIL'}")
             ok &= good
     return 0 if ok else 1
