@@ -18,13 +18,8 @@ import subprocess
 import sys
 import time
 
-
-def parse_seeds(text):
-    out = []
-    for part in text.split(","):
-        a, _, b = part.partition("-")
-        out += list(range(int(a), int(b or a) + 1))
-    return out
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from esam_train.seeds import parse_seeds  # noqa: E402
 
 
 def run(cmd):

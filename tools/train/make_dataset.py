@@ -19,20 +19,10 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from esam_train.seeds import parse_seeds  # noqa: E402
+
 import numpy as np
-
-
-def parse_seeds(text):
-    seeds = []
-    for part in text.split(","):
-        if "-" in part:
-            a, b = part.split("-")
-            seeds += list(range(int(a), int(b) + 1))
-        elif part:
-            seeds.append(int(part))
-    if not seeds:
-        raise SystemExit(f"--seeds {text!r}: no seeds")
-    return seeds
 
 
 def run(cmd):

@@ -12,7 +12,6 @@ The run folder gets log.jsonl (one line per logged step: stage, step, losses, se
 in the project's format (tools/reference/esam_ref/weights.py), the file `esam run --weights` reads.
 """
 import argparse
-import dataclasses
 import json
 import math
 import os
@@ -36,17 +35,10 @@ from esam_ref.model import ESAM  # noqa: E402
 from esam_train import data, fast_sparse, losses  # noqa: E402
 from esam_train.forward import detach_memory, frame_forward  # noqa: E402
 from esam_train.presets import PRESETS, make_config  # noqa: E402
+from esam_train.seeds import parse_seeds  # noqa: E402
 from esam_train.targets import frame_targets  # noqa: E402
 
 QUERY_FRACTION = 0.5   # ESAM's query_thr: the share of superpoints used as queries in training
-
-
-def parse_seeds(text):
-    out = []
-    for part in text.split(","):
-        a, _, b = part.partition("-")
-        out += list(range(int(a), int(b or a) + 1))
-    return out
 
 
 def init_weights(model: ESAM, seed: int) -> None:

@@ -90,13 +90,14 @@ class QueryDecoder(nn.Module):
             self.out_reg = nn.Sequential(nn.Linear(d, d), nn.ReLU(), nn.Linear(d, 6))
         self.out_sem = nn.Linear(d, cfg.num_sem_classes + 1)
 
-    def forward(self, sp_feats, point_feats, xyz, sp, w) -> Dict[str, torch.Tensor]:
-        """Returns mask logits per level, blocked masks and statistics, and the final-level head outputs."""
+    def forward(self, sp_feats, point_feats, xyz, sp, w, query_index=None) -> Dict[str, torch.Tensor]:
+        """Returns mask logits per level, blocked masks and statistics, and the final-level head outputs.
+        query_index: the superpoints that become queries (training samples a subset); default all of them."""
         M = sp_feats.shape[0]
         kv = self.input_proj(sp_feats)
         mf_sp = self.x_mask(sp_feats)
         mf_p = self.x_pts_mask(torch.cat([xyz, point_feats], dim=1))
-        q = self.query_proj(sp_feats)
+        q = self.query_proj(sp_feats if query_index is None else sp_feats[query_index])
         out: Dict[str, torch.Tensor] = {}
         stats: List[Dict[str, int]] = []
         modes = self.cfg.mask_pred_mode
