@@ -185,6 +185,8 @@ TEST(PipelineFrameInput, PerPixelGroundTruthFollowsEachPoint) {
   pipeline::SegmenterSource segmenter;
   pipeline::FrameOptions o;
   o.num_points = 150;
+  EXPECT_TRUE(pipeline::prepare_sequence_frame(seq, 0, segmenter, o).gt_instance.empty());  // not asked for
+  o.pixel_ground_truth = true;
   const auto f = pipeline::prepare_sequence_frame(seq, 0, segmenter, o);
   ASSERT_FALSE(f.skipped);
   ASSERT_EQ(f.pixels.size(), f.input.num_points());

@@ -107,8 +107,10 @@ PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, Mask
     if (out.skipped) out.skip_reason = f.depth + ": " + out.skip_reason;
   }
   out.name = f.name;
-  out.gt_instance = pixel_ground_truth(seq, "instance", out);
-  out.gt_semantic = pixel_ground_truth(seq, "semantic", out);
+  if (o.pixel_ground_truth) {
+    out.gt_instance = pixel_ground_truth(seq, "instance", out);
+    out.gt_semantic = pixel_ground_truth(seq, "semantic", out);
+  }
   return out;
 }
 

@@ -19,6 +19,7 @@ struct FrameOptions {
   size_t min_valid_pixels = 100;    // fewer back-projected pixels → frame skipped (< npoint_thr: no instance possible)
   uint64_t seed = 0;                // run seed; each frame derives its own sampling and k-means seeds from it
   SuperpointOptions superpoints;    // its seed is replaced by the frame's
+  bool pixel_ground_truth = false;  // read per-pixel GT images when the sequence has them (only dumps use them)
 };
 
 struct PreparedFrame {
@@ -32,8 +33,9 @@ struct PreparedFrame {
   int32_t width = 0, height = 0;    // image size of `pixels`
   size_t valid_pixels = 0;          // back-projected pixels before sampling (RGB-D frames)
   size_t num_masks = 0;             // 2D masks the source gave (RGB-D frames)
-  // Per-point GT: processed frames with GT folders, or RGB-D frames whose sequence has per-pixel GT
-  // images (esam synth's gt/frames/{instance,semantic}/NAME.png, 8 or 16 bits); else empty.
+  // Per-point GT: processed frames with GT folders, or (with FrameOptions::pixel_ground_truth) RGB-D frames
+  // whose sequence has per-pixel GT images (esam synth's gt/frames/{instance,semantic}/NAME.png, 8 or 16
+  // bits); else empty.
   std::vector<int64_t> gt_instance, gt_semantic;
 };
 

@@ -126,6 +126,7 @@ int run_recording(const RunOptions& o) {
   parse_merge_terms(o.merge_terms, rule, opt.use_box, opt.use_feature);
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;
+  opt.frame.pixel_ground_truth = !o.dump_dir.empty();  // --dump writes gt_instance / gt_semantic
   std::unique_ptr<FrameSegmenter> segmenter;
   if (!o.weights.empty()) {
     model::ModelOptions mo;

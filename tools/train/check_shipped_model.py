@@ -12,19 +12,17 @@ pooling) than ESAM-VK does (~1e-6), so it would measure PyTorch's rounding, not 
 import argparse
 import os
 import shutil
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REF = os.path.join(HERE, "..", "reference")
+sys.path.insert(0, HERE)
+
+from esam_train.commands import run as run_quiet  # noqa: E402
 
 
 def run(cmd):
-    print("$ " + " ".join(cmd), flush=True)
-    res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    print(res.stdout[-6000:], flush=True)
-    if res.returncode != 0:
-        raise SystemExit(f"failed ({res.returncode}): {' '.join(cmd)}")
+    run_quiet(cmd, echo=True)
 
 
 def main():

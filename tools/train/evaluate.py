@@ -14,19 +14,12 @@ import concurrent.futures
 import json
 import os
 import shlex
-import subprocess
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from esam_train.commands import run  # noqa: E402
 from esam_train.seeds import parse_seeds  # noqa: E402
-
-
-def run(cmd):
-    res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    if res.returncode != 0:
-        raise SystemExit(f"command failed ({res.returncode}): {' '.join(cmd)}\n{res.stdout[-3000:]}")
-    return res.stdout
 
 
 def scene_for(esam, work, seed, frames):

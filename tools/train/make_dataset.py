@@ -14,21 +14,15 @@ import argparse
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from esam_train.commands import run  # noqa: E402
 from esam_train.seeds import parse_seeds  # noqa: E402
 
 import numpy as np
-
-
-def run(cmd):
-    res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    if res.returncode != 0:
-        raise SystemExit(f"command failed ({res.returncode}): {' '.join(cmd)}\n{res.stdout[-3000:]}")
 
 
 def pack_scene(esam, scene_dir, masks, out_path, seed, frames):
