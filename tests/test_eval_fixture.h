@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "test_rng.h"
+
 namespace esam::test::eval_fixture {
 
 namespace fs = std::filesystem;
@@ -119,17 +121,6 @@ inline void write_run(const fs::path& dir, const std::vector<Xyz>& points, const
   write_text(dir / "instances.json", run_json(points.size(), insts).dump(1));
 }
 
-// splitmix64: small, portable, and the same sequence everywhere.
-struct SplitMix64 {
-  uint64_t state;
-  uint64_t next() {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-  uint32_t below(uint32_t n) { return uint32_t(next() % n); }  // bias irrelevant for test data
-  double unit() { return double(next() >> 11) * 0x1.0p-53; }
-};
+using esam::test::SplitMix64;  // tests/test_rng.h
 
 }  // namespace esam::test::eval_fixture

@@ -18,7 +18,7 @@ using merge::MergeRule;
 
 namespace {
 
-using SplitMix = esam::test::SplitMix64;  // tests/test_session_scene.h
+using SplitMix = esam::test::SplitMix64;  // tests/test_rng.h
 
 // A frame of K instances over N points; instance k covers points [k·N/K, (k+1)·N/K).
 struct FrameBuilder {
@@ -326,7 +326,7 @@ TEST(MergeOnline, MatchesBruteForceReferenceOnRandomStreams) {
         }
         std::vector<uint32_t> pts;
         for (uint32_t i = 0; i < uint32_t(N); ++i)
-          if (rng.uniform() < 0.3) pts.push_back(i);
+          if (rng.unit() < 0.3) pts.push_back(i);
         fb.add(rng.range(0.3f, 1.f), box, unit(f), pts);
       }
       std::vector<uint32_t> vox(N);

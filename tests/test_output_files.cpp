@@ -49,8 +49,8 @@ output::Scene random_scene(uint64_t seed, size_t P = 997) {
   a.id = 4, a.score = 0.9f, a.first_frame = 0, a.last_frame = 3;
   c.id = 1, c.score = 0.4f, c.label = 2, c.first_frame = 1, c.last_frame = 2;
   for (uint32_t p = 0; p < P; ++p) {
-    if (p % 2 == 0 && rng.uniform() < 0.8) a.points.push_back(p);
-    if ((p % 2 == 1 && rng.uniform() < 0.7) || p % 97 == 0) c.points.push_back(p);
+    if (p % 2 == 0 && rng.unit() < 0.8) a.points.push_back(p);
+    if ((p % 2 == 1 && rng.unit() < 0.7) || p % 97 == 0) c.points.push_back(p);
   }
   for (auto* i : {&a, &c}) {
     i->aabb = {1e30f, 1e30f, 1e30f, -1e30f, -1e30f, -1e30f};

@@ -181,7 +181,7 @@ TEST(SessionGeometricSegmenter, MatchesDefinition) {
     in.num_superpoints = M;
     for (size_t i = 0; i < N; ++i) {
       // Skewed ids so that some superpoints have ≤ 100 points and are dropped.
-      const int32_t s = int32_t(double(M) * std::pow(rng.uniform(), 2.0));
+      const int32_t s = int32_t(double(M) * std::pow(rng.unit(), 2.0));
       in.superpoints.push_back(std::min(s, M - 1));
       for (int a = 0; a < 3; ++a) in.xyz.push_back(rng.range(-3, 3));
     }

@@ -12,20 +12,9 @@
 
 #include "esam/model/frame_io.h"
 #include "pipeline/frame_input.h"
+#include "test_rng.h"
 
 namespace esam::test {
-
-struct SplitMix64 {
-  uint64_t s;
-  uint64_t next() {
-    uint64_t z = (s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-  double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
-  float range(double lo, double hi) { return float(lo + uniform() * (hi - lo)); }
-};
 
 struct SyntheticRoom {
   struct Box {
