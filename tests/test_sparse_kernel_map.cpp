@@ -23,17 +23,23 @@ void check_submanifold(const std::vector<Coord>& c, uint32_t s, uint32_t K, uint
   test::expect_equal(test::download<int32_t>(m.neighbors), ref::kernel_map(c, c, K, int32_t(s * dil)), what);
 }
 
+// Both paths of downsample_map: the one-workgroup kernel (default for small inputs) and the parallel
+// multi-dispatch one (fused_max = 0).
 sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const std::string& what) {
   auto t = test::upload_coords(c);
-  gpu::Recorder rec(test::ctx());
-  auto d = sparse::downsample_map(rec, test::arena(), t, s);
   const auto want = ref::downsample(c, s);
-  EXPECT_EQ(d.stride, 2 * s);
-  EXPECT_EQ(d.map.n_in, c.size());
-  EXPECT_EQ(d.map.n_out, want.coords.size()) << what;
-  EXPECT_EQ(d.map.volume, 8u);
-  test::expect_equal(test::flat(test::download_coords(d.coords)), test::flat(want.coords), what + " coords");
-  test::expect_equal(test::download<int32_t>(d.map.neighbors), want.neighbors, what + " map");
+  sparse::Downsampling d;
+  for (uint32_t fused_max : {0u, sparse::kFusedDownMax}) {
+    const std::string path = what + (fused_max ? " (one workgroup)" : " (multi-dispatch)");
+    gpu::Recorder rec(test::ctx());
+    d = sparse::downsample_map(rec, test::arena(), t, s, fused_max);
+    EXPECT_EQ(d.stride, 2 * s);
+    EXPECT_EQ(d.map.n_in, c.size());
+    EXPECT_EQ(d.map.n_out, want.coords.size()) << path;
+    EXPECT_EQ(d.map.volume, 8u);
+    test::expect_equal(test::flat(test::download_coords(d.coords)), test::flat(want.coords), path + " coords");
+    test::expect_equal(test::download<int32_t>(d.map.neighbors), want.neighbors, path + " map");
+  }
   return d;
 }
 

@@ -2,6 +2,7 @@
 // points of ../shared/data/livingroom1-micro frame 0 voxelised at 2 cm — with kernel-map build time,
 // conv time, effective GFLOP/s (2 · pairs · Cin · Cout / time) and the ratio to the dense GEMM of the
 // same run.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -75,6 +76,20 @@ io::PointCloud bench_frame(size_t n) {
   return pc;
 }
 
+// GPU time of a kernel-map build in a fresh manager (a frame builds each map once, then reuses it): the best
+// of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first dispatch).
+template <class Build>
+double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
+  double best = 1e300;
+  for (int r = 0; r < reps + 1; ++r) {
+    sparse::CoordinateManager fresh(rec.context());
+    build(fresh);
+    rec.run();
+    if (r > 0) best = std::min(best, gpu_total_us(rec));
+  }
+  return best;
+}
+
 }  // namespace
 
 nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
@@ -90,7 +105,9 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   auto Cg = arena.tensor(gpu::DType::f32, {gM, gN});
   fill_random(ctx, A, 1);
   fill_random(ctx, B, 2);
-  for (int r = 0; r < o.reps + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
+  // At least 10 timed runs: the ratios below divide by this rate, so it must be the device's best, not a
+  // noisy draw (shared VMs vary by ±30 % from run to run).
+  for (int r = 0; r < std::max(o.reps, 10) + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
   rec.run();
   const double dense_gflops = 2.0 * gM * gN * gK / (best_gpu_us(rec, "gemm") * 1e3);
 
@@ -106,13 +123,16 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   sparse::CoordinateManager cm(ctx);
   std::vector<gpu::Tensor> level_coords = {vox.voxels.coords};
   std::vector<double> down_build_us = {0};
-  {
-    sparse::CoordinateManager warm(ctx);
-    warm.downsample(rec, level_coords[0], 1);
-  }
   for (int l = 1; l < 5; ++l) {
+    // Cold builds in fresh managers, best of reps after a warm-up (like the convs); cm keeps the last.
+    double best = 1e300;
+    for (int r = 0; r < o.reps + 1; ++r) {
+      sparse::CoordinateManager fresh(ctx);
+      fresh.downsample(rec, level_coords.back(), 1u << (l - 1));
+      if (r > 0) best = std::min(best, gpu_total_us(rec));
+    }
     const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
-    down_build_us.push_back(gpu_total_us(rec));
+    down_build_us.push_back(best);
     level_coords.push_back(d.coords);
   }
   std::printf("\nspconv on %zu points -> voxels per stride 1/2/4/8/16: %lld / %lld / %lld / %lld / %lld "
@@ -131,12 +151,9 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     double map_us = 0;
     uint32_t n_in = 0;
     if (L.kind == 's') {
-      for (int warm = 0; warm < 2; ++warm) {  // a cold build of the map (the frame's manager reuses it)
-        sparse::CoordinateManager fresh(ctx);
+      map_us = best_cold_build_us(rec, o.reps, [&](sparse::CoordinateManager& fresh) {
         fresh.submanifold(rec, out_coords, stride, L.K, L.dilation);
-        rec.run();
-        map_us = gpu_total_us(rec);
-      }
+      });
       map = &cm.submanifold(rec, out_coords, stride, L.K, L.dilation);
       rec.run();
       n_in = map->n_in;
@@ -145,12 +162,9 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       map_us = down_build_us[size_t(L.level)];
       n_in = map->n_in;
     } else {
-      for (int warm = 0; warm < 2; ++warm) {
-        sparse::CoordinateManager fresh(ctx);
+      map_us = best_cold_build_us(rec, o.reps, [&](sparse::CoordinateManager& fresh) {
         fresh.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
-        rec.run();
-        map_us = gpu_total_us(rec);
-      }
+      });
       map = &cm.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
       rec.run();
       n_in = map->n_in;

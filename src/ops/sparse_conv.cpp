@@ -58,7 +58,7 @@ constexpr uint64_t kLoopBudget = 60000;
 // each k rare; it shrinks for small layers (parallelism) and for the loop budget.
 // CPU drivers want a few workgroups per core, GPUs thousands of invocations in flight.
 Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64_t volume) {
-  const uint64_t min_groups = kMinGroups ? kMinGroups : cpu ? 32 : 2048;
+  const uint64_t min_groups = kMinGroups ? kMinGroups : cpu ? 4 : 2048;
   Block b;
   const uint32_t groups = uint32_t((cout + 3) / 4);
   b.col4 = kCol4 ? kCol4 : groups % 3 == 0 && groups >= 24 ? 3 : groups >= 8 ? 2 : 1;

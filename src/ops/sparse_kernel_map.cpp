@@ -3,6 +3,7 @@
 // voxel (up-sampling).
 #include "esam/sparse/sparse_kernel_map.h"
 
+#include <algorithm>
 #include <bit>
 
 #include "esam/error.h"
@@ -24,6 +25,11 @@ struct DownPush {
   uint32_t n;
   int32_t keep, log2s;
 };
+struct FusedDownPush {
+  uint32_t n;
+  int32_t keep, log2s;
+  uint32_t mask;
+};
 struct UpPush {
   uint32_t n;
   int32_t keep, log2s;
@@ -34,6 +40,23 @@ void check_stride(uint32_t stride, const char* where) {
   require(detail::is_pow2(stride) && stride <= (1u << 16), where,
           "tensor stride must be a power of two up to 2^16, got " + std::to_string(stride));
 }
+
+// Parallel path: parents, unique() through the hash, then a scatter of each input into its parent's row.
+void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int32_t keep, int32_t log2s,
+                      const Tensor& out_coords, const Tensor& parent, const Tensor& count, const Tensor& neighbors,
+                      const char* where) {
+  const Tensor parents = rec.scratch(DType::i32, {int64_t(n), 4});
+  detail::dispatch_1d(rec, "sparse_coarsen", {gpu::in(coords, 4), gpu::out(parents)}, CoarsenPush{n, keep}, n, where);
+  detail::unique_coords(rec, parents, out_coords, parent, count, where);
+  rec.fill(neighbors, 0xFFFFFFFFu);
+  detail::dispatch_1d(rec, "sparse_down_map", {gpu::in(coords, 4), gpu::in(parent), gpu::out(neighbors)},
+                      DownPush{n, keep, log2s}, n, where);
+}
+
+// Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes measured faster than 64 or 256
+// there). With at most kFusedDownMax rows a lane runs ~25,000 loop iterations, well inside llvmpipe's
+// 65,535 per invocation.
+constexpr uint32_t kFusedDownLanes = 8;
 
 }  // namespace
 
@@ -58,7 +81,8 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   return m;
 }
 
-Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride) {
+Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride,
+                            uint32_t fused_max) {
   const char* where = "downsample_map";
   const uint32_t n = detail::coord_rows(coords, where, "coords");
   check_stride(stride, where);
@@ -75,14 +99,23 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     d.map.neighbors = neighbors;
     return d;
   }
-  const Tensor parents = rec.scratch(DType::i32, {int64_t(n), 4});
-  detail::dispatch_1d(rec, "sparse_coarsen", {gpu::in(coords, 4), gpu::out(parents)}, CoarsenPush{n, keep}, n, where);
   const Tensor parent = rec.scratch(DType::i32, {int64_t(n)});
   const Tensor count = rec.scratch(DType::u32, {1});
-  detail::unique_coords(rec, parents, out_coords, parent, count, where);
-  rec.fill(neighbors, 0xFFFFFFFFu);
-  detail::dispatch_1d(rec, "sparse_down_map", {gpu::in(coords, 4), gpu::in(parent), gpu::out(neighbors)},
-                      DownPush{n, keep, log2s}, n, where);
+  const bool cpu = rec.context().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  if (n <= std::min(fused_max, kFusedDownMax) && cpu) {
+    // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
+    // drivers it saves ~10 dispatches of ~0.1 ms each; GPUs keep the parallel path (not measured there).
+    const uint32_t capacity = hash_capacity(n);
+    const Tensor table = rec.scratch(DType::u32, {capacity});
+    const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
+    const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
+    rec.dispatch(rec.context().pipeline("sparse_down_map_fused", {{0, kFusedDownLanes}}),
+                 {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
+                  gpu::out(parent), gpu::inout(neighbors), gpu::out(count)},
+                 FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");
+  } else {
+    general_down_map(rec, coords, n, keep, log2s, out_coords, parent, count, neighbors, where);
+  }
   rec.run();
   const uint32_t n_out = detail::download_u32(rec.context(), count);
   d.coords = detail::first_rows(out_coords, n_out);
@@ -90,6 +123,7 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
   d.map.neighbors = detail::first_rows(neighbors, n_out);
   return d;
 }
+
 
 KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coarse_coords, const Tensor& fine_coords,
                        uint32_t fine_stride) {

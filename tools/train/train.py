@@ -146,6 +146,8 @@ def main():
     ap.add_argument("--val-every", type=int, default=500)
     ap.add_argument("--checkpoint-every", type=int, default=100)
     ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
+    ap.add_argument("--init", default="", help="start from this weights file (same preset and pooling) instead of "
+                    "random weights: fine-tuning with a fresh optimizer and schedule")
     a = ap.parse_args()
     torch.set_num_threads(a.threads)
     fast_sparse.install()
@@ -165,6 +167,12 @@ def main():
     torch.manual_seed(a.seed)
     model = ESAM(cfg)
     init_weights(model, a.seed)
+    if a.init:
+        start = weights_io.load(a.init)
+        if start.cfg.to_json() != cfg.to_json():
+            raise SystemExit(f"--init {a.init}: its configuration differs from preset {a.preset} / pooling {a.pooling}")
+        model.load_state_dict(start.state_dict())
+        print(f"initialised from {a.init}", flush=True)
     model.train()
     opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=0.05)
     state = {"stage": 1, "step": 0, "seconds": 0.0}
@@ -225,7 +233,7 @@ def main():
     weights_io.save(out_path + ".tmp", cfg, model.state_dict())
     os.replace(out_path + ".tmp", out_path)
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
-               "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "init": a.init, "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)

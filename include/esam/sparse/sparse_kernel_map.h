@@ -22,8 +22,11 @@ struct Downsampling {
   KernelMap map;       // [n_out, 8]: output o gathers input o + i·s with k = i_x + 2 i_y + 4 i_z
 };
 // Outputs are allocated in `arena` for n_in rows and cut to n_out. Submits the recorder and waits (the
-// output count sizes the result).
-Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride);
+// output count sizes the result). On CPU drivers, inputs of at most `fused_max` rows take a one-workgroup
+// kernel (one dispatch instead of ~10; the same result); other inputs and GPUs the parallel path.
+constexpr uint32_t kFusedDownMax = 16384;
+Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
+                            uint32_t fused_max = kFusedDownMax);
 
 // Transposed stride-2, K = 2 map from the coarse set (stride 2s) onto the given fine set (stride s,
 // e.g. the encoder's skip coordinates): every fine p has one source q = floor(p / 2s) · 2s, so

@@ -1,0 +1,103 @@
+#version 450
+// The whole stride-2, K = 2 down-sampling in one workgroup (small inputs; src/ops/sparse_kernel_map.cpp):
+// parents q = c & keep, their distinct values in order of first occurrence (the same order as
+// unique_coords), parent[j], the output count and neighbors[o * 8 + k] = j. It gives exactly what the
+// multi-dispatch path gives; it exists because a dispatch costs ~0.1 ms on CPU drivers, which is more than
+// the work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so the ranks come from
+// one exclusive sum of per-lane counts and the whole kernel needs four barriers.
+#extension GL_EXT_control_flow_attributes : require
+layout(local_size_x_id = 0) in;
+#define ESAM_HASH_NO_FIND
+#include "sparse_hash.glsl"
+
+layout(binding = 0) uniform isamplerBuffer Coords;                          // RGBA32I [n], fine coordinates
+layout(std430, binding = 1) coherent buffer Table { uint table[]; };        // [capacity] scratch: input rows
+layout(std430, binding = 2) coherent buffer Rep { int rep[]; };             // [n] scratch: first row of the parent
+layout(std430, binding = 3) coherent buffer Rank { int rank[]; };           // [n] scratch: output of a first row
+layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; };  // [n] (first count rows)
+layout(std430, binding = 5) writeonly buffer Parent { int parent[]; };           // [n]
+layout(std430, binding = 6) coherent buffer Neighbors { int neighbors[]; };      // [n, 8]
+layout(std430, binding = 7) writeonly buffer Count { uint count[]; };            // [1]
+
+layout(push_constant) uniform Push {
+  uint n;
+  int keep;   // ~(2s - 1)
+  int log2s;
+  uint mask;  // table capacity - 1 (capacity >= 2n, a power of two)
+} p;
+
+shared uint lane_firsts[gl_WorkGroupSize.x];
+
+ivec3 parent_of(int j) { return texelFetch(Coords, j).xyz & p.keep; }
+
+void sync() {
+  memoryBarrierBuffer();
+  memoryBarrierShared();
+  barrier();
+}
+
+void main() {
+  const uint lane = gl_LocalInvocationID.x, lanes = gl_WorkGroupSize.x;
+  const uint per = (p.n + lanes - 1u) / lanes;
+  const uint begin = min(p.n, lane * per), end = min(p.n, begin + per);
+
+  for (uint s = lane; s <= p.mask; s += lanes) table[s] = ESAM_HASH_EMPTY;
+  sync();
+
+  // Each parent's slot ends up holding its smallest input row, whatever the order of the lanes.
+  for (uint j = begin; j < end; ++j) {
+    const ivec3 q = parent_of(int(j));
+    uint s = esam_coord_hash(q) & p.mask;
+    for (uint probe = 0u; probe <= p.mask; ++probe) {
+      const uint old = atomicCompSwap(table[s], ESAM_HASH_EMPTY, j);
+      if (old == ESAM_HASH_EMPTY) break;
+      if (parent_of(int(old)) == q) {
+        atomicMin(table[s], j);
+        break;
+      }
+      s = (s + 1u) & p.mask;
+    }
+  }
+  sync();
+
+  uint firsts = 0u;
+  for (uint j = begin; j < end; ++j) {
+    const ivec3 q = parent_of(int(j));
+    uint s = esam_coord_hash(q) & p.mask;
+    int r = -1;
+    for (uint probe = 0u; probe <= p.mask; ++probe) {
+      const uint t = table[s];
+      if (t == ESAM_HASH_EMPTY) break;  // not reached: q was inserted above
+      if (parent_of(int(t)) == q) {
+        r = int(t);
+        break;
+      }
+      s = (s + 1u) & p.mask;
+    }
+    rep[j] = r;
+    if (r == int(j)) ++firsts;
+  }
+  lane_firsts[lane] = firsts;
+  sync();
+
+  // Output index of a first row = first rows before it: the lanes before this one, then this lane's own.
+  uint o = 0u;
+  for (uint l = 0u; l < lane; ++l) o += lane_firsts[l];
+  for (uint j = begin; j < end; ++j) {
+    if (rep[j] != int(j)) continue;
+    rank[j] = int(o);
+    out_coords[o] = ivec4(parent_of(int(j)), 0);
+    [[unroll]] for (uint k = 0u; k < 8u; ++k) neighbors[o * 8u + k] = -1;
+    ++o;
+  }
+  if (lane == lanes - 1u) count[0] = o;
+  sync();
+
+  for (uint j = begin; j < end; ++j) {
+    const int v = rank[rep[j]];
+    parent[j] = v;
+    const ivec3 c = texelFetch(Coords, int(j)).xyz;
+    const ivec3 i = ((c - (c & p.keep)) >> p.log2s) & 1;
+    neighbors[v * 8 + i.x + 2 * i.y + 4 * i.z] = int(j);
+  }
+}
