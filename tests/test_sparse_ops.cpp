@@ -71,19 +71,22 @@ void check_union(const Host& a, const Host& b, bool add, const std::string& what
 }  // namespace
 
 TEST(KernelSparseOps, ConcatChannels) {
+  // 5 + 3 channels take the scalar kernel, 8 + 12 the whole-texel one.
   const uint32_t V = 777;
-  const auto a = test::random_floats(V * 5, 1), b = test::random_floats(V * 3, 2);
-  std::vector<double> want;
-  for (uint32_t v = 0; v < V; ++v) {
-    for (int c = 0; c < 5; ++c) want.push_back(a[v * 5 + c]);
-    for (int c = 0; c < 3; ++c) want.push_back(b[v * 3 + c]);
+  for (auto [Ca, Cb] : {std::pair<uint32_t, uint32_t>{5, 3}, {8, 12}}) {
+    const auto a = test::random_floats(V * Ca, 1), b = test::random_floats(V * Cb, 2);
+    std::vector<double> want;
+    for (uint32_t v = 0; v < V; ++v) {
+      for (uint32_t c = 0; c < Ca; ++c) want.push_back(a[v * Ca + c]);
+      for (uint32_t c = 0; c < Cb; ++c) want.push_back(b[v * Cb + c]);
+    }
+    auto ta = test::upload(DType::f32, {V, Ca}, a), tb = test::upload(DType::f32, {V, Cb}, b);
+    gpu::Recorder rec(test::ctx());
+    auto out = sparse::concat_channels(rec, test::arena(), ta, tb);
+    rec.run();
+    EXPECT_EQ(out.shape, (gpu::Shape{V, Ca + Cb}));
+    test::expect_close(test::download<float>(out), want, 0, "concat " + std::to_string(Ca) + "+" + std::to_string(Cb));
   }
-  auto ta = test::upload(DType::f32, {V, 5}, a), tb = test::upload(DType::f32, {V, 3}, b);
-  gpu::Recorder rec(test::ctx());
-  auto out = sparse::concat_channels(rec, test::arena(), ta, tb);
-  rec.run();
-  EXPECT_EQ(out.shape, (gpu::Shape{V, 8}));
-  test::expect_close(test::download<float>(out), want, 0, "concat");
 }
 
 TEST(KernelSparseOps, UnionMaxAndAdd) {

@@ -106,10 +106,16 @@ Tensor concat_channels(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& a, c
     rec.copy(Ca ? a : b, out);
     return out;
   }
-  const uint64_t total = uint64_t(V) * C;
-  const auto div = ops::detail::fast_div(C);
-  detail::dispatch_1d(rec, "sparse_concat", {gpu::in(a), gpu::in(b), gpu::out(out)},
-                      ConcatPush{uint32_t(total), C, div.magic, div.shift, Ca, Cb}, total, where);
+  // Whole texels per row (the network's channel counts): vec4 copies.
+  const uint32_t unit = Ca % 4 == 0 && Cb % 4 == 0 && a.view.offset % 16 == 0 && b.view.offset % 16 == 0 &&
+                                out.view.offset % 16 == 0
+                            ? 4
+                            : 1;
+  const uint64_t total = uint64_t(V) * C / unit;
+  const auto div = ops::detail::fast_div(C / unit);
+  detail::dispatch_1d(rec, unit == 4 ? "sparse_concat4" : "sparse_concat",
+                      {gpu::in(a, unit), gpu::in(b, unit), gpu::out(out)},
+                      ConcatPush{uint32_t(total), C / unit, div.magic, div.shift, Ca / unit, Cb / unit}, total, where);
   return out;
 }
 
