@@ -93,26 +93,35 @@ Tensor attention(const Ctx& c, const std::string& prefix, const Tensor& x, const
   return o;
 }
 
-// MF_P = Lin(ReLU(Lin([x, y, z, F_P]))) (x_pts_mask), in `arena`: post-processing may need it. With C % 4 == 0
-// the input is laid out [x, y, z, 0, F_P] against a weight with a zero column, for the RGBA GEMM path.
-Tensor point_mask_features(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Tensor& point_feats) {
-  const int64_t N = point_feats.shape[0], C = point_feats.shape[1], d = c.d;
-  Tensor mf_p = arena.tensor(DType::f32, {N, d});
-  if (C % 4 != 0) {
-    const Tensor p_feat = sparse::concat_channels(c.rec, c.rec.scratch_arena(), xyz, point_feats);
-    c.mlp2(p_feat, "x_pts_mask.0", "x_pts_mask.2", C + 3, d, d, &mf_p);
-    return mf_p;
-  }
+// The hidden layer of x_pts_mask with a ones column, [N, d + 4] = [ReLU(Lin1([x, y, z, F_P])), 1, 0, 0, 0]
+// (DecoderResult::point_hidden), in `arena`: post-processing needs it. The first linear gets 4 extra output
+// rows (zero weights; bias 1 for the ones column, 0 after it). With C % 4 == 0 the input is laid out
+// [x, y, z, 0, F_P] against a weight with a zero column, for the RGBA GEMM path.
+Tensor point_hidden(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Tensor& point_feats) {
+  const int64_t N = point_feats.shape[0], C = point_feats.shape[1], d = c.d, dh = d + 4;
+  const bool vec4 = C % 4 == 0;
+  const int64_t in = vec4 ? C + 4 : C + 3;
   const auto& w0 = c.weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
-  std::vector<float> padded(size_t(d * (C + 4)), 0.f);
-  for (int64_t o = 0; o < d; ++o)
-    for (int64_t i = 0; i < C + 3; ++i) padded[size_t(o * (C + 4) + (i < 3 ? i : i + 1))] = w0.data[size_t(o * (C + 3) + i)];
-  const Tensor& w_pad = c.weights.device_derived(c.rec.context(), "decoder.x_pts_mask.0.weight#padded", {d, C + 4}, padded);
-  Tensor p_feat = c.rec.scratch(DType::f32, {N, C + 4}), h = c.scratch(N, d);
-  kernels::point_mask_input(c.rec, xyz, point_feats, p_feat);
-  ops::gemm(c.rec, p_feat, w_pad, &c.w("x_pts_mask.0.bias", {d}), h, ops::Epilogue::relu);
-  c.linear(h, "x_pts_mask.2", d, d, mf_p);
-  return mf_p;
+  const auto& b0 = c.weights.host("decoder.x_pts_mask.0.bias", {d});
+  std::vector<float> w(size_t(dh * in), 0.f), b(size_t(dh), 0.f);
+  for (int64_t o = 0; o < d; ++o) {
+    for (int64_t i = 0; i < C + 3; ++i) w[size_t(o * in + (vec4 && i >= 3 ? i + 1 : i))] = w0.data[size_t(o * (C + 3) + i)];
+    b[size_t(o)] = b0.data[size_t(o)];
+  }
+  b[size_t(d)] = 1.f;
+  auto& ctx = c.rec.context();
+  const Tensor& w_aug = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.weight#hidden", {dh, in}, w);
+  const Tensor& b_aug = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.bias#hidden", {dh}, b);
+  Tensor p_feat;
+  if (vec4) {
+    p_feat = c.rec.scratch(DType::f32, {N, in});
+    kernels::point_mask_input(c.rec, xyz, point_feats, p_feat);
+  } else {
+    p_feat = sparse::concat_channels(c.rec, c.rec.scratch_arena(), xyz, point_feats);
+  }
+  Tensor h = arena.tensor(DType::f32, {N, dh});
+  ops::gemm(c.rec, p_feat, w_aug, &b_aug, h, ops::Epilogue::relu);
+  return h;
 }
 
 }  // namespace
@@ -150,10 +159,10 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   const Tensor mf_sp = c.mlp2(sp, "x_mask.0", "x_mask.2", C, d, d);
   bool any_point_level = false;
   for (const auto& m : cfg.mask_pred_mode) any_point_level |= m == "P";
-  const Tensor mf_p = any_point_level ? point_mask_features(c, arena, xyz, point_feats) : Tensor{};
+  DecoderResult r;
+  if (any_point_level) r.point_hidden = point_hidden(c, arena, xyz, point_feats);
   Tensor q = c.mlp2(sp, "query_proj.0", "query_proj.2", C, d, d);
 
-  DecoderResult r;
   Tensor qn;
   for (int64_t l = 0; l <= L; ++l) {
     // §5.2 head at level l; the last level's normalised queries are kept as the object queries.
@@ -165,7 +174,10 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
       break;
     }
     Tensor logits = arena.tensor(DType::f32, {M, point_level ? N : M});
-    ops::gemm(rec, qn, point_level ? mf_p : mf_sp, nullptr, logits);
+    if (point_level)
+      point_mask_logits(rec, weights, cfg, r, qn, logits);
+    else
+      ops::gemm(rec, qn, mf_sp, nullptr, logits);
     r.mask_logits.push_back(logits);
     if (l == L) break;
 
@@ -190,7 +202,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     c.add_norm(q, o, "ffn_layers." + li + ".norm");
   }
   r.queries = qn;
-  if (cfg.mask_pred_mode.back() == "P") r.point_mask_feats = mf_p;
+  if (cfg.mask_pred_mode.back() != "P") r.point_hidden = {};
 
   // Heads of the last level (§5.2).
   const int64_t ncls = cfg.num_classes + 1, nsem = cfg.num_sem_classes + 1;
@@ -203,6 +215,25 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   r.sem = arena.tensor(DType::f32, {M, nsem});
   c.linear(qn, "out_sem", d, nsem, r.sem);
   return r;
+}
+
+void point_mask_logits(gpu::Recorder& rec, const Weights& weights, const ModelConfig& cfg, const DecoderResult& dec,
+                       const Tensor& queries, const Tensor& logits) {
+  const char* where = "point_mask_logits";
+  const int64_t d = cfg.d_model, dh = d + 4, Q = queries.shape.at(0);
+  require(dec.point_hidden.shape.size() == 2 && dec.point_hidden.shape[1] == dh, where,
+          "point_hidden must be [N, " + std::to_string(dh) + "], got " + dec.point_hidden.describe());
+  // B = [W2ᵀ; b2; 0; 0; 0] ([d + 4, d]), so q · Bᵀ = [q · W2, q · b2, 0, 0, 0].
+  const auto& w2 = weights.host("decoder.x_pts_mask.2.weight", {d, d});
+  const auto& b2 = weights.host("decoder.x_pts_mask.2.bias", {d});
+  std::vector<float> fold(size_t(dh * d), 0.f);
+  for (int64_t i = 0; i < d; ++i)
+    for (int64_t j = 0; j < d; ++j) fold[size_t(i * d + j)] = w2.data[size_t(j * d + i)];
+  for (int64_t j = 0; j < d; ++j) fold[size_t(d * d + j)] = b2.data[size_t(j)];
+  const Tensor& B = weights.device_derived(rec.context(), "decoder.x_pts_mask.2.weight#folded", {dh, d}, fold);
+  Tensor qf = rec.scratch(DType::f32, {Q, dh});
+  ops::gemm(rec, queries, B, nullptr, qf);
+  ops::gemm(rec, qf, dec.point_hidden, nullptr, logits);
 }
 
 }  // namespace esam::model
