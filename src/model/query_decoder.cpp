@@ -119,8 +119,22 @@ Tensor point_hidden(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Te
   } else {
     p_feat = sparse::concat_channels(c.rec, c.rec.scratch_arena(), xyz, point_feats);
   }
+  // Columns [0, d) by the GEMM, the 4 trailing ones [1, 0, 0, 0] by a K = 0 GEMM (C = bias): a d + 4 wide
+  // GEMM would run a mostly idle extra column block.
   Tensor h = arena.tensor(DType::f32, {N, dh});
-  ops::gemm(c.rec, p_feat, w_aug, &b_aug, h, ops::Epilogue::relu);
+  ops::GemmArgs g;
+  g.M = uint32_t(N);
+  g.N = uint32_t(d);
+  g.K = uint32_t(in);
+  g.ldc = uint32_t(dh);
+  g.epilogue = ops::Epilogue::relu;
+  ops::gemm_strided(c.rec, p_feat, w_aug, &b_aug, h, g);
+  ops::GemmArgs ones = g;
+  ones.N = 4;
+  ones.K = 0;
+  ones.c_off = uint32_t(d);
+  ones.bias_off = uint32_t(d);
+  ops::gemm_strided(c.rec, p_feat, w_aug, &b_aug, h, ones);
   return h;
 }
 
