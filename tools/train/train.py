@@ -10,6 +10,8 @@ on clips of adjacent frames with the adapters and every loss. Queries are a rand
 The run folder gets log.jsonl (one line per logged step: stage, step, losses, seconds), checkpoint.pt (every
 --checkpoint-every steps and at each stage end; --resume continues from it), and at the end weights.safetensors
 in the project's format (tools/reference/esam_ref/weights.py), the file `esam run --weights` reads.
+--init W.safetensors starts from a trained file of the same preset and pooling (fine-tuning: fresh optimizer
+and schedule) instead of random weights.
 """
 import argparse
 import json
