@@ -18,6 +18,7 @@ layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; }; 
 layout(std430, binding = 5) writeonly buffer Parent { int parent[]; };           // [n]
 layout(std430, binding = 6) coherent buffer Neighbors { int neighbors[]; };      // [n, 8]
 layout(std430, binding = 7) writeonly buffer Count { uint count[]; };            // [1]
+layout(std430, binding = 8) writeonly buffer OverBudget { uint over_budget[]; };  // [1]: 1 = redo on the parallel path
 
 layout(push_constant) uniform Push {
   uint n;
@@ -27,6 +28,14 @@ layout(push_constant) uniform Push {
 } p;
 
 shared uint lane_firsts[gl_WorkGroupSize.x];
+shared uint any_over;
+
+// llvmpipe silently ends an invocation's loops after 65535 iterations in all (src/ops/sparse_conv.cpp). The
+// row loops are bounded by the host's row limit; the hash probes are not (a pathological clustering could
+// make them long), so they stop at this budget per lane and the host redoes the map on the parallel path.
+layout(constant_id = 1) const uint PROBE_BUDGET = 30000u;
+uint probes_spent = 0u;
+bool over = false;
 
 ivec3 parent_of(int j) { return texelFetch(Coords, j).xyz & p.keep; }
 
@@ -41,6 +50,7 @@ void main() {
   const uint per = (p.n + lanes - 1u) / lanes;
   const uint begin = min(p.n, lane * per), end = min(p.n, begin + per);
 
+  if (lane == 0u) any_over = 0u;
   for (uint s = lane; s <= p.mask; s += lanes) table[s] = ESAM_HASH_EMPTY;
   sync();
 
@@ -48,7 +58,8 @@ void main() {
   for (uint j = begin; j < end; ++j) {
     const ivec3 q = parent_of(int(j));
     uint s = esam_coord_hash(q) & p.mask;
-    for (uint probe = 0u; probe <= p.mask; ++probe) {
+    for (uint probe = 0u; probe <= p.mask && !over; ++probe) {
+      if (++probes_spent > PROBE_BUDGET) over = true;
       const uint old = atomicCompSwap(table[s], ESAM_HASH_EMPTY, j);
       if (old == ESAM_HASH_EMPTY) break;
       if (parent_of(int(old)) == q) {
@@ -65,7 +76,8 @@ void main() {
     const ivec3 q = parent_of(int(j));
     uint s = esam_coord_hash(q) & p.mask;
     int r = -1;
-    for (uint probe = 0u; probe <= p.mask; ++probe) {
+    for (uint probe = 0u; probe <= p.mask && !over; ++probe) {
+      if (++probes_spent > PROBE_BUDGET) over = true;
       const uint t = table[s];
       if (t == ESAM_HASH_EMPTY) break;  // not reached: q was inserted above
       if (parent_of(int(t)) == q) {
@@ -78,7 +90,13 @@ void main() {
     if (r == int(j)) ++firsts;
   }
   lane_firsts[lane] = firsts;
+  if (over) atomicOr(any_over, 1u);
   sync();
+  if (any_over != 0u) {  // every lane takes this branch (after the barrier), so no barrier is skipped unevenly
+    if (lane == 0u) over_budget[0] = 1u;
+    return;
+  }
+  if (lane == 0u) over_budget[0] = 0u;
 
   // Output index of a first row = first rows before it: the lanes before this one, then this lane's own.
   uint o = 0u;

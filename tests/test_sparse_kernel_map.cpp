@@ -23,16 +23,18 @@ void check_submanifold(const std::vector<Coord>& c, uint32_t s, uint32_t K, uint
   test::expect_equal(test::download<int32_t>(m.neighbors), ref::kernel_map(c, c, K, int32_t(s * dil)), what);
 }
 
-// Both paths of downsample_map: the one-workgroup kernel (default for small inputs) and the parallel
-// multi-dispatch one (fused_max = 0).
+// Every path of downsample_map: the parallel multi-dispatch one (fused_max = 0), the one-workgroup kernel
+// (default for small inputs on CPU drivers) and its redo on the parallel path when the probe budget runs out.
 sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const std::string& what) {
   auto t = test::upload_coords(c);
   const auto want = ref::downsample(c, s);
   sparse::Downsampling d;
-  for (uint32_t fused_max : {0u, sparse::kFusedDownMax}) {
-    const std::string path = what + (fused_max ? " (one workgroup)" : " (multi-dispatch)");
+  const std::pair<const char*, sparse::DownsampleTuning> paths[] = {
+      {" (multi-dispatch)", {0, 30000}}, {" (one workgroup)", {}}, {" (over the probe budget)", {sparse::kFusedDownMax, 1}}};
+  for (const auto& [name, tuning] : paths) {
+    const std::string path = what + name;
     gpu::Recorder rec(test::ctx());
-    d = sparse::downsample_map(rec, test::arena(), t, s, fused_max);
+    d = sparse::downsample_map(rec, test::arena(), t, s, tuning);
     EXPECT_EQ(d.stride, 2 * s);
     EXPECT_EQ(d.map.n_in, c.size());
     EXPECT_EQ(d.map.n_out, want.coords.size()) << path;

@@ -54,7 +54,7 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
 }
 
 // Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes measured faster than 64 or 256
-// there). With at most kFusedDownMax rows a lane runs ~25,000 loop iterations, well inside llvmpipe's
+// there). With at most kFusedDownMax rows and the probe budget a lane stays under ~45,000 loop iterations, inside llvmpipe's
 // 65,535 per invocation.
 constexpr uint32_t kFusedDownLanes = 8;
 
@@ -82,7 +82,7 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
 }
 
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride,
-                            uint32_t fused_max) {
+                            const DownsampleTuning& tuning) {
   const char* where = "downsample_map";
   const uint32_t n = detail::coord_rows(coords, where, "coords");
   check_stride(stride, where);
@@ -99,23 +99,31 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     d.map.neighbors = neighbors;
     return d;
   }
-  const Tensor parent = rec.scratch(DType::i32, {int64_t(n)});
-  const Tensor count = rec.scratch(DType::u32, {1});
+  Tensor parent = rec.scratch(DType::i32, {int64_t(n)});
+  Tensor count = rec.scratch(DType::u32, {1});
   const bool cpu = rec.context().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
-  if (n <= std::min(fused_max, kFusedDownMax) && cpu) {
+  bool parallel = !(cpu && n <= std::min(tuning.fused_max, kFusedDownMax));
+  if (!parallel) {
     // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
     // drivers it saves ~10 dispatches of ~0.1 ms each; GPUs keep the parallel path (not measured there).
     const uint32_t capacity = hash_capacity(n);
     const Tensor table = rec.scratch(DType::u32, {capacity});
     const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
-    rec.dispatch(rec.context().pipeline("sparse_down_map_fused", {{0, kFusedDownLanes}}),
+    const Tensor over_budget = rec.scratch(DType::u32, {1});
+    rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
+                                        {{0, kFusedDownLanes}, {1, std::max(1u, tuning.fused_probe_budget)}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
-                  gpu::out(parent), gpu::inout(neighbors), gpu::out(count)},
+                  gpu::out(parent), gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget)},
                  FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");
-  } else {
-    general_down_map(rec, coords, n, keep, log2s, out_coords, parent, count, neighbors, where);
+    rec.run();
+    parallel = detail::download_u32(rec.context(), over_budget) != 0;  // probes too long for one invocation
+    if (parallel) {  // the run recycled the scratch: fresh buffers for the redo
+      parent = rec.scratch(DType::i32, {int64_t(n)});
+      count = rec.scratch(DType::u32, {1});
+    }
   }
+  if (parallel) general_down_map(rec, coords, n, keep, log2s, out_coords, parent, count, neighbors, where);
   rec.run();
   const uint32_t n_out = detail::download_u32(rec.context(), count);
   d.coords = detail::first_rows(out_coords, n_out);

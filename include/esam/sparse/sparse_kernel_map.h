@@ -25,8 +25,14 @@ struct Downsampling {
 // output count sizes the result). On CPU drivers, inputs of at most `fused_max` rows take a one-workgroup
 // kernel (one dispatch instead of ~10; the same result); other inputs and GPUs the parallel path.
 constexpr uint32_t kFusedDownMax = 16384;
+struct DownsampleTuning {
+  uint32_t fused_max = kFusedDownMax;  // 0: always the parallel path
+  // Hash probes one lane of the one-workgroup kernel may spend (llvmpipe's per-invocation loop limit);
+  // past it the map is redone on the parallel path. Tests lower it to exercise that fallback.
+  uint32_t fused_probe_budget = 30000;
+};
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
-                            uint32_t fused_max = kFusedDownMax);
+                            const DownsampleTuning& tuning = {});
 
 // Transposed stride-2, K = 2 map from the coarse set (stride 2s) onto the given fine set (stride s,
 // e.g. the encoder's skip coordinates): every fine p has one source q = floor(p / 2s) · 2s, so
