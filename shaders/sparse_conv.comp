@@ -4,7 +4,7 @@
 // in [n_in, Cin], W [K³, Cin, Cout] (row vector times matrix), out [n_out, Cout]; f32.
 // An invocation owns a pool of P output rows × 4·TN4 columns and is the only one to touch them, so the sum
 // is deterministic without atomics. For each k it walks that k's present pairs (from sparse_conv_pairs) in
-// slots of S: the S input rows share each weight fetch, S·4·TN4 partial sums stay in vec4 registers over
+// slots of S, the rest in slots of R: the input rows of a slot group share each weight fetch, S·4·TN4 partial sums stay in vec4 registers over
 // the whole Cin loop and are then added to the output rows (ascending k, so the order is fixed). The x lanes
 // of a workgroup span Cout and share the rows, so all their loops are uniform. Inputs, weights and pairs are
 // read through texel buffers (RGBA32F where the channel count allows; lavapipe.md §4b).
@@ -13,6 +13,7 @@
 layout(local_size_x_id = 0, local_size_y_id = 1) in;  // x: lanes along Cout; y: row pools (1 on lavapipe)
 layout(constant_id = 2) const uint P = 128;            // output rows per invocation (pool)
 layout(constant_id = 3) const uint S = 12;             // pairs per slot group (register block rows)
+layout(constant_id = 11) const uint R = 4;             // pairs per group for the rest of a k's list (<= S)
 layout(constant_id = 4) const uint TN4 = 2;            // groups of 4 output columns per invocation
 layout(constant_id = 5) const uint U = 2;              // 4-channel steps per Cin loop iteration
 layout(constant_id = 6) const bool VEC_IN = true;      // Cin % 4 == 0: input rows read as RGBA32F
@@ -67,6 +68,55 @@ void store_out(uint m, uint n0, uint g, vec4 v) {
   }
 }
 
+// Adds W[k]-products of the pairs j0 .. j0 + SS - 1 of `list` (n pairs) to their output rows. SS is S or R,
+// a constant once inlined, so the slot loops unroll. Slot s takes pair j0 + s; slots past the count repeat
+// the last pair and are not added.
+void slot_group(const uint k, const int list, const int n, const int j0, const uint SS, const uint m0, const uint n0) {
+  const int cin = int(p.cin), cin4 = int(p.cin >> 2);
+  const int steps = (cin + int(4u * U) - 1) / int(4u * U);
+  int src[S], dst[S];
+  [[unroll]] for (uint s = 0u; s < SS; ++s) {
+    const ivec2 e = texelFetch(pairs, list + min(j0 + int(s), n - 1)).xy;
+    src[s] = e.x;
+    dst[s] = e.y;
+  }
+  vec4 acc[S * TN4];  // acc[s * TN4 + g]: partial sum of slot s, column group g
+  [[unroll]] for (uint i = 0u; i < SS * TN4; ++i) acc[i] = vec4(0.0);
+  for (int st = 0; st < steps; ++st) {
+    [[unroll]] for (uint u = 0u; u < U; ++u) {
+      const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
+      vec4 w[4u * TN4];  // w[q * TN4 + g] = W[k][c + q][columns of group g] (rows past Cin clamped)
+      [[unroll]] for (uint q = 0u; q < 4u; ++q)
+        [[unroll]] for (uint g = 0u; g < TN4; ++g)
+          w[q * TN4 + g] = row_cols(weight, int(k) * cin + min(c + int(q), cin - 1), g);
+      [[unroll]] for (uint s = 0u; s < SS; ++s) {
+        vec4 a;
+        if (VEC_IN) {
+          a = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
+          if (c >= cin) a = vec4(0.0);
+        } else {
+          [[unroll]] for (int q = 0; q < 4; ++q)
+            a[q] = c + q < cin ? texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x : 0.0;
+        }
+        [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+          vec4 t = acc[s * TN4 + g];
+          t = fma(vec4(a.x), w[g], t);
+          t = fma(vec4(a.y), w[TN4 + g], t);
+          t = fma(vec4(a.z), w[2u * TN4 + g], t);
+          t = fma(vec4(a.w), w[3u * TN4 + g], t);
+          acc[s * TN4 + g] = t;
+        }
+      }
+    }
+  }
+  [[unroll]] for (uint s = 0u; s < SS; ++s) {
+    if (j0 + int(s) < n) {
+      const uint m = m0 + uint(dst[s]);
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m, n0, g, load_out(m, n0, g) + acc[s * TN4 + g]);
+    }
+  }
+}
+
 void main() {
   const uint n0 = gl_GlobalInvocationID.x * TN;
   if (n0 >= p.cout) return;
@@ -82,55 +132,14 @@ void main() {
   for (uint r = 0u; r < rows; ++r)
     [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, vec4(0.0));
 
-  const int cin = int(p.cin), cin4 = int(p.cin >> 2);
-  const int steps = (cin + int(4u * U) - 1) / int(4u * U);
   for (uint k = 0u; k < p.volume; ++k) {
     const int list = int((block * p.volume + k) * P);
     const int n = texelFetch(counts, int(block * p.volume + k)).x;
-    for (int j0 = 0; j0 < n; j0 += int(S)) {
-      // Slot s takes pair j0 + s; slots past the count repeat the last pair and are not added.
-      int src[S], dst[S];
-      [[unroll]] for (uint s = 0u; s < S; ++s) {
-        const ivec2 e = texelFetch(pairs, list + min(j0 + int(s), n - 1)).xy;
-        src[s] = e.x;
-        dst[s] = e.y;
-      }
-      vec4 acc[S * TN4];  // acc[s * TN4 + g]: partial sum of slot s, column group g
-      [[unroll]] for (uint i = 0u; i < S * TN4; ++i) acc[i] = vec4(0.0);
-      for (int st = 0; st < steps; ++st) {
-        [[unroll]] for (uint u = 0u; u < U; ++u) {
-          const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
-          vec4 w[4u * TN4];  // w[q * TN4 + g] = W[k][c + q][columns of group g] (rows past Cin clamped)
-          [[unroll]] for (uint q = 0u; q < 4u; ++q)
-            [[unroll]] for (uint g = 0u; g < TN4; ++g)
-              w[q * TN4 + g] = row_cols(weight, int(k) * cin + min(c + int(q), cin - 1), g);
-          [[unroll]] for (uint s = 0u; s < S; ++s) {
-            vec4 a;
-            if (VEC_IN) {
-              a = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
-              if (c >= cin) a = vec4(0.0);
-            } else {
-              [[unroll]] for (int q = 0; q < 4; ++q)
-                a[q] = c + q < cin ? texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x : 0.0;
-            }
-            [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-              vec4 t = acc[s * TN4 + g];
-              t = fma(vec4(a.x), w[g], t);
-              t = fma(vec4(a.y), w[TN4 + g], t);
-              t = fma(vec4(a.z), w[2u * TN4 + g], t);
-              t = fma(vec4(a.w), w[3u * TN4 + g], t);
-              acc[s * TN4 + g] = t;
-            }
-          }
-        }
-      }
-      [[unroll]] for (uint s = 0u; s < S; ++s) {
-        if (j0 + int(s) < n) {
-          const uint m = m0 + uint(dst[s]);
-          [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m, n0, g, load_out(m, n0, g) + acc[s * TN4 + g]);
-        }
-      }
-    }
+    // Whole groups of S pairs, then the rest in groups of R: a last group of S slots with few pairs would
+    // spend the FMAs of all S (coarse layers have only a few pairs per k and block).
+    int j0 = 0;
+    for (; j0 + int(S) <= n; j0 += int(S)) slot_group(k, list, n, j0, S, m0, n0);
+    for (; j0 < n; j0 += int(R)) slot_group(k, list, n, j0, R, m0, n0);
   }
 
   vec4 sc[TN4], sh[TN4];

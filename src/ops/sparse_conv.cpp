@@ -31,16 +31,18 @@ uint32_t tune(const char* name, uint32_t dflt) {
   return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
 }
 const uint32_t kPool = tune("ESAM_SPCONV_POOL", 0);           // output rows per invocation (P)
+const uint32_t kPoolStart = tune("ESAM_SPCONV_POOL_START", 0);  // largest automatic pool (0: by shape)
 const uint32_t kSlots = tune("ESAM_SPCONV_SLOTS", 12);        // pairs per register block (S)
 const uint32_t kCol4 = tune("ESAM_SPCONV_COL4", 0);           // 4-column groups per invocation (TN4)
 const uint32_t kMaxLanes = tune("ESAM_SPCONV_LANES", 16);     // most lanes along Cout per workgroup
 const uint32_t kUnroll = tune("ESAM_SPCONV_UNROLL", 0);       // 4-channel steps per Cin loop iteration
 const uint32_t kRowGroups = tune("ESAM_SPCONV_WG_ROWS", 1);   // row pools per workgroup (>1 for real GPUs)
 const uint32_t kMinGroups = tune("ESAM_SPCONV_MIN_GROUPS", 0);  // keep at least this many workgroups
+const uint32_t kRest = std::max(1u, tune("ESAM_SPCONV_REST", 4));  // pairs per group after the whole groups of S
 constexpr uint32_t kPairsWorkgroup = 64;
 
 struct Block {
-  uint32_t pool, slots, col4, lanes, unroll;
+  uint32_t pool, slots, rest, col4, lanes, unroll;
 };
 
 // llvmpipe ends every loop of an invocation once 65535 loop iterations have run in total (gallivm's
@@ -48,8 +50,9 @@ struct Block {
 // silently wrong. Worst case (every pair present) of the kernel's count, kept under the limit with margin.
 uint64_t loop_iterations(uint64_t volume, uint64_t cin, const Block& b) {
   const uint64_t steps = (cin + 4 * b.unroll - 1) / (4 * b.unroll);
-  const uint64_t slot_groups = (b.pool + b.slots - 1) / b.slots;
-  return 2 * (b.pool + 1) + volume * (1 + (slot_groups + 1) * (steps + 2));
+  // Per k: whole groups of S pairs, then at most ceil((S - 1) / R) groups of R, each a Cin loop.
+  const uint64_t groups = b.pool / b.slots + (b.slots - 1 + b.rest - 1) / b.rest;
+  return 2 * (b.pool + 1) + volume * (2 + (groups + 2) * (steps + 2));
 }
 constexpr uint64_t kLoopBudget = 60000;
 
@@ -65,10 +68,15 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   b.col4 = std::min(b.col4, groups);
   b.lanes = std::clamp<uint32_t>((groups + b.col4 - 1) / b.col4, 1, std::max(1u, kMaxLanes));
   b.slots = std::max(1u, kSlots);
+  b.rest = std::min(b.slots, kRest);
   const uint32_t cin4 = uint32_t((cin + 3) / 4);
   b.unroll = std::min<uint32_t>(kUnroll ? kUnroll : cin4 % 2 == 0 ? 2 : 1, cin4);
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
-  b.pool = kPool ? kPool : 128;
+  // Maps with few pairs per output row (the stride-2 K = 2 maps: one pair of 8 offsets per fine voxel) and
+  // inputs with few channels (the 5³ input conv: one Cin step per slot group) want larger pools, so that each
+  // k's list fills whole slot groups (`esam bench spconv`, interleaved runs: conv0 -30 %, the transposed
+  // convs -25 %); the 3³ layers keep 128.
+  b.pool = kPool ? kPool : kPoolStart ? kPoolStart : volume == 8 || cin < 16 ? 256 : 128;
   while (!kPool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > kLoopBudget) b.pool /= 2;
   while (b.unroll < 8 && loop_iterations(volume, cin, b) > kLoopBudget) b.unroll *= 2;
@@ -76,6 +84,7 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   // fewer slots then waste fewer FMAs (measured with `esam bench spconv`: +25–40 % at strides 8–16,
   // while the large stride-1/2 layers keep 12).
   if (!std::getenv("ESAM_SPCONV_SLOTS")) b.slots = std::min(b.slots, std::max(4u, b.pool / 2));
+  b.rest = std::min(b.slots, kRest);
   return b;
 }
 
@@ -163,7 +172,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
 
   // Pass 2: the convolution over present pairs with the fused epilogue.
   auto& p = rec.context().pipeline(
-      "sparse_conv", {{0, b.lanes}, {1, row_groups}, {2, b.pool}, {3, b.slots}, {4, b.col4}, {5, b.unroll},
+      "sparse_conv", {{0, b.lanes}, {1, row_groups}, {2, b.pool}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
   // Bindings the variant does not read get the weight tensor (never fetched); an empty input has no
