@@ -4,8 +4,9 @@
 // in [n_in, Cin], W [K³, Cin, Cout] (row vector times matrix), out [n_out, Cout]; f32.
 // An invocation owns a pool of P output rows × 4·TN4 columns and is the only one to touch them, so the sum
 // is deterministic without atomics. For each k it walks that k's present pairs (from sparse_conv_pairs) in
-// slots of S, the rest in slots of R: the input rows of a slot group share each weight fetch, S·4·TN4 partial sums stay in vec4 registers over
-// the whole Cin loop and are then added to the output rows (ascending k, so the order is fixed). The x lanes
+// groups of S slots, the rest in groups of R: the input rows of a group share each weight fetch, their
+// partial sums (slots × 4·TN4) stay in vec4 registers over the whole Cin loop and are then added to the
+// output rows (ascending k, so the order is fixed, whatever the group sizes). The x lanes
 // of a workgroup span Cout and share the rows, so all their loops are uniform. Inputs, weights and pairs are
 // read through texel buffers (RGBA32F where the channel count allows; lavapipe.md §4b).
 #extension GL_EXT_control_flow_attributes : require
