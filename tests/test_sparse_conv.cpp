@@ -113,6 +113,8 @@ TEST(KernelSparseConv, DenseNeighbourhoodsAndManyRowBlocks) {
   run_case({300, 300, 27, 64, 64, 1.0}, 700);
   run_case({100, 90, 8, 384, 384, 0.4, false, true, true, true}, 701);
   run_case({200, 150, 27, 128, 96, 0.26, false, true, false, true}, 702);
+  // 16 columns per lane (Cout >= 128), with pair lists that end in partial rest groups.
+  run_case({260, 230, 27, 64, 128, 0.3, false, true, true, true}, 703);
 }
 
 TEST(KernelSparseConv, LargeRowPools) {

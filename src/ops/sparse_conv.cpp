@@ -64,7 +64,13 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   const uint64_t min_groups = kMinGroups ? kMinGroups : cpu ? 4 : 2048;
   Block b;
   const uint32_t groups = uint32_t((cout + 3) / 4);
-  b.col4 = kCol4 ? kCol4 : groups % 3 == 0 && groups >= 24 ? 3 : groups >= 8 ? 2 : 1;
+  // 16 columns per lane from Cout = 128 up (interleaved `bench spconv` runs: block5/6 convs 25-35 % faster
+  // than with 8), 12 for Cout = 96, else 8.
+  b.col4 = kCol4                                 ? kCol4
+           : groups % 4 == 0 && groups >= 32    ? 4
+           : groups % 3 == 0 && groups >= 24    ? 3
+           : groups >= 8                        ? 2
+                                                : 1;
   b.col4 = std::min(b.col4, groups);
   b.lanes = std::clamp<uint32_t>((groups + b.col4 - 1) / b.col4, 1, std::max(1u, kMaxLanes));
   b.slots = std::max(1u, kSlots);
