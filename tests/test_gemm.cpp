@@ -30,7 +30,8 @@ void run_gemm(uint32_t M, uint32_t N, uint32_t K, ops::Epilogue epi, bool with_b
 
 TEST(KernelGemm, OddSizesBothPaths) {
   const uint32_t sizes[][3] = {{1, 1, 1},   {1, 1, 4},    {3, 5, 7},   {17, 13, 8},  {31, 67, 99},
-                               {64, 64, 64}, {61, 131, 36}, {257, 5, 12}, {2, 300, 13}, {33, 1, 0}};
+                               {64, 64, 64}, {61, 131, 36}, {257, 5, 12}, {2, 300, 13}, {33, 1, 0},
+                               {70, 96, 40}, {45, 192, 9}};  // N = 96, 192: the 8-lane × 12-column block
   uint32_t seed = 1;
   for (auto& s : sizes) run_gemm(s[0], s[1], s[2], ops::Epilogue::none, true, seed += 3);
 }

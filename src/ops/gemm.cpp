@@ -21,9 +21,22 @@ uint32_t tune(const char* name, uint32_t dflt) {
   const char* v = std::getenv(name);  // developer override for tuning sweeps
   return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
 }
-const uint32_t kLanes = tune("ESAM_GEMM_LANES", 16);
+const uint32_t kLanes = tune("ESAM_GEMM_LANES", 0);
 const uint32_t kRows = tune("ESAM_GEMM_ROWS", 32);
-const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 2);
+const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 0);
+
+// Columns of C per workgroup: 16 lanes × 8 by default; N = 96, 192, … (the point-feature width) take
+// 8 lanes × 12 so that no lanes idle in a last, partly used column block.
+struct ColumnBlock {
+  uint32_t lanes, col4;
+};
+ColumnBlock column_block(uint32_t N) {
+  ColumnBlock b{16, 2};
+  if (N % 128 != 0 && N % 96 == 0) b = {8, 3};
+  if (kLanes) b.lanes = kLanes;
+  if (kCol4) b.col4 = kCol4;
+  return b;
+}
 
 void check_extent(const Tensor& t, uint64_t last, const char* name) {
   require(t.dtype == DType::f32, "gemm", std::string(name) + " must be f32, got " + t.describe());
@@ -57,13 +70,15 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   require(ctx.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || k_iterations < 60000, "gemm",
           "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name +
               " (llvmpipe ends loops after 65535 iterations); split K into chunks and add the partial products");
-  auto& p = ctx.pipeline("gemm", {{0, kLanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u}, {4, vec4 ? 1u : 0u}, {5, kCol4}});
+  const ColumnBlock cb = column_block(g.N);
+  auto& p = ctx.pipeline("gemm", {{0, cb.lanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u},
+                                  {4, vec4 ? 1u : 0u}, {5, cb.col4}});
   const GemmPush push{g.M, g.N, g.K, g.lda, g.ldb, g.ldc, g.a_off, g.b_off, g.c_off, g.bias_off, g.sa, g.sb, g.sc};
   const uint32_t comps = vec4 ? 4 : 1;
   const Tensor& bias_t = bias ? *bias : A;
   // K == 0: the product is empty and C = epilogue(bias); the kernel's loops simply do not run.
   rec.dispatch(p, {gpu::in(A, comps), gpu::in(B, comps), gpu::in(bias_t), gpu::out(C)}, push,
-               (g.N + 4 * kCol4 * kLanes - 1) / (4 * kCol4 * kLanes), (g.M + kRows - 1) / kRows, g.batch, "gemm");
+               (g.N + 4 * cb.col4 * cb.lanes - 1) / (4 * cb.col4 * cb.lanes), (g.M + kRows - 1) / kRows, g.batch, "gemm");
 }
 
 void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C, Epilogue epilogue) {
