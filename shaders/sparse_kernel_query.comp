@@ -5,11 +5,15 @@
 // representative", used when the queries are the keys themselves), or with MISS_FLAGS flags[e] =
 // (out[e] < 0). See src/ops/sparse_hash.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
-#include "fast_div.glsl"
 #include "flat_grid.glsl"
 
 layout(constant_id = 1) const bool WRITE_FLAGS = false;
 layout(constant_id = 2) const bool MISS_FLAGS = false;
+// Kernel size as a constant: the divisions by K and K³ below then compile to multiplies (llvmpipe runs a
+// variable integer division lane by lane, which made them most of this kernel's time).
+layout(constant_id = 3) const uint K = 3;
+const uint VOL = K * K * K;
+const int CENTRE = int(K % 2u == 1u ? K / 2u : 0u);
 
 layout(binding = 0) uniform isamplerBuffer Keys;     // RGBA32I, the table's key rows
 layout(binding = 1) uniform usamplerBuffer Table;    // R32UI [capacity]
@@ -20,20 +24,17 @@ layout(std430, binding = 4) writeonly buffer Flags { uint flags[]; };
 #include "sparse_hash.glsl"
 
 layout(push_constant) uniform Push {
-  uint total;  // nq * vol
-  uint vol, vol_magic, vol_shift;
-  uint K;
+  uint total;  // nq * K³
   int step;    // dilation * tensor stride
-  int centre;  // K / 2 for odd K, 0 for even K
   uint mask;   // capacity - 1
 } p;
 
 void main() {
   const uint e = esam_flat_invocation();
   if (e >= p.total) return;
-  const uint o = esam_fast_div(e, p.vol_magic, p.vol_shift), k = e - o * p.vol;
-  const ivec3 i = ivec3(int(k % p.K), int((k / p.K) % p.K), int(k / (p.K * p.K)));
-  const ivec3 c = texelFetch(Queries, int(o)).xyz + (i - p.centre) * p.step;
+  const uint o = e / VOL, k = e - o * VOL;
+  const ivec3 i = ivec3(int(k % K), int((k / K) % K), int(k / (K * K)));
+  const ivec3 c = texelFetch(Queries, int(o)).xyz + (i - CENTRE) * p.step;
   const int r = esam_hash_find(c, p.mask);
   rows[e] = r;
   if (WRITE_FLAGS) flags[e] = (MISS_FLAGS ? r < 0 : r == int(e)) ? 1u : 0u;

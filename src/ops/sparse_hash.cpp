@@ -6,7 +6,6 @@
 
 #include "esam/error.h"
 #include "esam/ops/scan.h"
-#include "ops/fast_div.h"
 #include "ops/kernel_util.h"
 #include "ops/sparse_detail.h"
 
@@ -40,8 +39,8 @@ uint32_t download_u32(gpu::Context& ctx, const Tensor& t) {
 
 namespace {
 struct QueryPush {
-  uint32_t total, vol, vol_magic, vol_shift, K;
-  int32_t step, centre;
+  uint32_t total;
+  int32_t step;
   uint32_t mask;
 };
 struct EmitPush {
@@ -62,13 +61,11 @@ void kernel_query(gpu::Recorder& rec, const CoordHash& h, const Tensor& queries,
     if (flags) rec.fill(*flags, miss_flags ? 1u : 0u);
     return;
   }
-  const auto div = ops::detail::fast_div(uint32_t(vol));
-  const QueryPush push{uint32_t(nq * vol), uint32_t(vol), div.magic, div.shift, K, step,
-                       int32_t(K % 2 ? K / 2 : 0), h.capacity - 1};
+  const QueryPush push{uint32_t(nq * vol), step, h.capacity - 1};
   const Tensor dummy = flags ? *flags : rec.scratch(DType::u32, {1});
   dispatch_1d(rec, "sparse_kernel_query",
               {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(queries, 4), gpu::out(out), gpu::out(dummy)}, push,
-              nq * vol, where, {{1, flags ? 1u : 0u}, {2, miss_flags ? 1u : 0u}});
+              nq * vol, where, {{1, flags ? 1u : 0u}, {2, miss_flags ? 1u : 0u}, {3, K}});
 }
 
 void unique_coords(gpu::Recorder& rec, const Tensor& coords, const Tensor& unique_out, const Tensor& inverse,
