@@ -77,7 +77,8 @@ io::PointCloud bench_frame(size_t n) {
 }
 
 // GPU time of a kernel-map build in a fresh manager (a frame builds each map once, then reuses it): the best
-// of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first dispatch).
+// of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first dispatch). A build that
+// submits itself (down-sampling) leaves nothing recorded, so the run here keeps its timings.
 template <class Build>
 double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
   double best = 1e300;
@@ -124,15 +125,10 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   std::vector<gpu::Tensor> level_coords = {vox.voxels.coords};
   std::vector<double> down_build_us = {0};
   for (int l = 1; l < 5; ++l) {
-    // Cold builds in fresh managers, best of reps after a warm-up (like the convs); cm keeps the last.
-    double best = 1e300;
-    for (int r = 0; r < o.reps + 1; ++r) {
-      sparse::CoordinateManager fresh(ctx);
+    down_build_us.push_back(best_cold_build_us(rec, o.reps, [&](sparse::CoordinateManager& fresh) {
       fresh.downsample(rec, level_coords.back(), 1u << (l - 1));
-      if (r > 0) best = std::min(best, gpu_total_us(rec));
-    }
+    }));
     const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
-    down_build_us.push_back(best);
     level_coords.push_back(d.coords);
   }
   std::printf("\nspconv on %zu points -> voxels per stride 1/2/4/8/16: %lld / %lld / %lld / %lld / %lld "

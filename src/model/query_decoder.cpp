@@ -94,24 +94,26 @@ Tensor attention(const Ctx& c, const std::string& prefix, const Tensor& x, const
 }
 
 // The hidden layer of x_pts_mask with a ones column, [N, d + 4] = [ReLU(Lin1([x, y, z, F_P])), 1, 0, 0, 0]
-// (DecoderResult::point_hidden), in `arena`: post-processing needs it. The first linear gets 4 extra output
-// rows (zero weights; bias 1 for the ones column, 0 after it). With C % 4 == 0 the input is laid out
-// [x, y, z, 0, F_P] against a weight with a zero column, for the RGBA GEMM path.
+// (DecoderResult::point_hidden), in `arena`: post-processing needs it. The bias gets 4 extra entries
+// [1, 0, 0, 0] for the ones column. With C % 4 == 0 the input is laid out [x, y, z, 0, F_P] against a
+// weight with a zero column, for the RGBA GEMM path.
 Tensor point_hidden(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Tensor& point_feats) {
   const int64_t N = point_feats.shape[0], C = point_feats.shape[1], d = c.d, dh = d + 4;
   const bool vec4 = C % 4 == 0;
   const int64_t in = vec4 ? C + 4 : C + 3;
-  const auto& w0 = c.weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
-  const auto& b0 = c.weights.host("decoder.x_pts_mask.0.bias", {d});
-  std::vector<float> w(size_t(dh * in), 0.f), b(size_t(dh), 0.f);
-  for (int64_t o = 0; o < d; ++o) {
-    for (int64_t i = 0; i < C + 3; ++i) w[size_t(o * in + (vec4 && i >= 3 ? i + 1 : i))] = w0.data[size_t(o * (C + 3) + i)];
-    b[size_t(o)] = b0.data[size_t(o)];
-  }
-  b[size_t(d)] = 1.f;
   auto& ctx = c.rec.context();
-  const Tensor& w_aug = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.weight#hidden", {dh, in}, w);
-  const Tensor& b_aug = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.bias#hidden", {dh}, b);
+  const Tensor& w_in = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.weight#hidden", {d, in}, [&] {
+    const auto& w0 = c.weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
+    std::vector<float> w(size_t(d * in), 0.f);
+    for (int64_t o = 0; o < d; ++o)
+      for (int64_t i = 0; i < C + 3; ++i) w[size_t(o * in + (vec4 && i >= 3 ? i + 1 : i))] = w0.data[size_t(o * (C + 3) + i)];
+    return w;
+  });
+  const Tensor& b_aug = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.bias#hidden", {dh}, [&] {
+    std::vector<float> b = c.weights.host("decoder.x_pts_mask.0.bias", {d}).data;
+    b.insert(b.end(), {1.f, 0.f, 0.f, 0.f});
+    return b;
+  });
   Tensor p_feat;
   if (vec4) {
     p_feat = c.rec.scratch(DType::f32, {N, in});
@@ -128,13 +130,13 @@ Tensor point_hidden(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Te
   g.K = uint32_t(in);
   g.ldc = uint32_t(dh);
   g.epilogue = ops::Epilogue::relu;
-  ops::gemm_strided(c.rec, p_feat, w_aug, &b_aug, h, g);
+  ops::gemm_strided(c.rec, p_feat, w_in, &b_aug, h, g);
   ops::GemmArgs ones = g;
   ones.N = 4;
   ones.K = 0;
   ones.c_off = uint32_t(d);
   ones.bias_off = uint32_t(d);
-  ops::gemm_strided(c.rec, p_feat, w_aug, &b_aug, h, ones);
+  ops::gemm_strided(c.rec, p_feat, w_in, &b_aug, h, ones);
   return h;
 }
 
@@ -238,13 +240,15 @@ void point_mask_logits(gpu::Recorder& rec, const Weights& weights, const ModelCo
   require(dec.point_hidden.shape.size() == 2 && dec.point_hidden.shape[1] == dh, where,
           "point_hidden must be [N, " + std::to_string(dh) + "], got " + dec.point_hidden.describe());
   // B = [W2ᵀ; b2; 0; 0; 0] ([d + 4, d]), so q · Bᵀ = [q · W2, q · b2, 0, 0, 0].
-  const auto& w2 = weights.host("decoder.x_pts_mask.2.weight", {d, d});
-  const auto& b2 = weights.host("decoder.x_pts_mask.2.bias", {d});
-  std::vector<float> fold(size_t(dh * d), 0.f);
-  for (int64_t i = 0; i < d; ++i)
-    for (int64_t j = 0; j < d; ++j) fold[size_t(i * d + j)] = w2.data[size_t(j * d + i)];
-  for (int64_t j = 0; j < d; ++j) fold[size_t(d * d + j)] = b2.data[size_t(j)];
-  const Tensor& B = weights.device_derived(rec.context(), "decoder.x_pts_mask.2.weight#folded", {dh, d}, fold);
+  const Tensor& B = weights.device_derived(rec.context(), "decoder.x_pts_mask.2.weight#folded", {dh, d}, [&] {
+    const auto& w2 = weights.host("decoder.x_pts_mask.2.weight", {d, d});
+    const auto& b2 = weights.host("decoder.x_pts_mask.2.bias", {d});
+    std::vector<float> fold(size_t(dh * d), 0.f);
+    for (int64_t i = 0; i < d; ++i)
+      for (int64_t j = 0; j < d; ++j) fold[size_t(i * d + j)] = w2.data[size_t(j * d + i)];
+    for (int64_t j = 0; j < d; ++j) fold[size_t(d * d + j)] = b2.data[size_t(j)];
+    return fold;
+  });
   Tensor qf = rec.scratch(DType::f32, {Q, dh});
   ops::gemm(rec, queries, B, nullptr, qf);
   ops::gemm(rec, qf, dec.point_hidden, nullptr, logits);

@@ -192,8 +192,14 @@ const gpu::Tensor& Weights::device(gpu::Context& ctx, const std::string& key, co
 
 const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string& name, const std::vector<int64_t>& shape,
                                            const std::vector<float>& data) const {
+  return device_derived(ctx, name, shape, [&] { return data; });
+}
+
+const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string& name, const std::vector<int64_t>& shape,
+                                           const std::function<std::vector<float>()>& make) const {
   auto it = device_.find(name);
   if (it != device_.end()) return it->second;
+  const std::vector<float> data = make();
   gpu::Shape s(shape.begin(), shape.end());
   gpu::Tensor t = ctx.weights().tensor(gpu::DType::f32, s);
   require(int64_t(data.size()) == t.numel(), "Weights::device_derived", name + ": data/shape mismatch");

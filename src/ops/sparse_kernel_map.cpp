@@ -54,8 +54,8 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
 }
 
 // Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes measured faster than 64 or 256
-// there). With at most kFusedDownMax rows and the probe budget a lane stays under ~45,000 loop iterations, inside llvmpipe's
-// 65,535 per invocation.
+// there). With at most kFusedDownMax rows and the probe budget a lane stays under ~45,000 loop iterations,
+// inside llvmpipe's 65,535 per invocation.
 constexpr uint32_t kFusedDownLanes = 8;
 
 }  // namespace
@@ -131,7 +131,6 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
   d.map.neighbors = detail::first_rows(neighbors, n_out);
   return d;
 }
-
 
 KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coarse_coords, const Tensor& fine_coords,
                        uint32_t fine_stride) {

@@ -2,6 +2,7 @@
 // Model weights: tensors by official state_dict key (spec §10), read from a safetensors file, kept on the
 // host as fp32 (or int64 for counters) and uploaded to the device on demand into the context's weights arena.
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -39,6 +40,9 @@ class Weights {
   // Uploads arbitrary derived host data once under a name (e.g. a folded BatchNorm "<bn>#scale").
   const gpu::Tensor& device_derived(gpu::Context& ctx, const std::string& name, const std::vector<int64_t>& shape,
                                     const std::vector<float>& data) const;
+  // The same, with the data computed only on the first call: for derivations done on every frame's path.
+  const gpu::Tensor& device_derived(gpu::Context& ctx, const std::string& name, const std::vector<int64_t>& shape,
+                                    const std::function<std::vector<float>()>& make) const;
   const std::map<std::string, HostTensor>& tensors() const { return tensors_; }
   const std::string& source() const { return source_; }
 
