@@ -12,7 +12,6 @@
 #extension GL_EXT_control_flow_attributes : require
 
 layout(local_size_x_id = 0, local_size_y_id = 1) in;  // x: lanes along Cout; y: row pools (1 on lavapipe)
-layout(constant_id = 2) const uint P = 128;            // output rows per invocation (pool)
 layout(constant_id = 3) const uint S = 12;             // pairs per slot group (register block rows)
 layout(constant_id = 11) const uint R = 4;             // pairs per group for the rest of a k's list (<= S)
 layout(constant_id = 4) const uint TN4 = 2;            // groups of 4 output columns per invocation
@@ -35,6 +34,7 @@ layout(std430, binding = 7) buffer Out { vec4 O4[]; };  // [n_out, Cout] (range 
 
 layout(push_constant) uniform Push {
   uint n_out, cin, cout, volume;
+  uint pool;  // P: output rows per invocation (a push constant, so balanced pools of any size share one pipeline)
 } p;
 
 int col4[TN4];  // texel column of group g (clamped into the row; writes skip the clamped groups)
@@ -123,7 +123,7 @@ void main() {
   if (n0 >= p.cout) return;
   const uint block = (gl_WorkGroupID.y + gl_WorkGroupID.z * gl_NumWorkGroups.y) * gl_WorkGroupSize.y +
                      gl_LocalInvocationID.y;
-  const uint m0 = block * P;
+  const uint P = p.pool, m0 = block * P;
   if (m0 >= p.n_out) return;
   const uint rows = min(P, p.n_out - m0);
 

@@ -4,7 +4,6 @@
 // loops over present pairs only: llvmpipe executes `if` bodies under a mask even when no lane is active,
 // so a skipped pair would still cost its FMAs (shared/notes/lavapipe.md §4b; measured in sparse_conv.cpp).
 layout(local_size_x_id = 0) in;
-layout(constant_id = 1) const uint P = 128;  // rows per block (the convolution's pool)
 
 layout(binding = 0) uniform isamplerBuffer nbr;  // i32 [n_out, volume]
 layout(std430, binding = 1) writeonly buffer Pairs { ivec2 pairs[]; };  // [blocks, volume, P] (src, row)
@@ -12,12 +11,13 @@ layout(std430, binding = 2) writeonly buffer Counts { int counts[]; };  // [bloc
 
 layout(push_constant) uniform Push {
   uint n_out, volume, blocks, identity;
+  uint pool;  // P: rows per block (the convolution's pool)
 } p;
 
 void main() {
   const uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
   if (id >= p.blocks * p.volume) return;
-  const uint b = id / p.volume, k = id - b * p.volume;
+  const uint P = p.pool, b = id / p.volume, k = id - b * p.volume;
   const uint m0 = b * P, rows = min(P, p.n_out - m0);
   int n = 0;
   for (uint r = 0u; r < rows; ++r) {

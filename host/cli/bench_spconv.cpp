@@ -141,6 +141,10 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
 
   nlohmann::json rows = nlohmann::json::array();
   for (const Layer& L : kLayers) {
+    if (!o.layers.empty() && std::none_of(o.layers.begin(), o.layers.end(), [&](const std::string& want) {
+          return std::string(L.name).find(want) != std::string::npos;
+        }))
+      continue;
     const uint32_t stride = 1u << L.level;
     const gpu::Tensor& out_coords = level_coords[size_t(L.level)];
     const sparse::KernelMap* map = nullptr;

@@ -58,6 +58,8 @@ const Command bench_command(20, [](CLI::App& app) -> Command::Run {
       ->check(CLI::IsMember({"gemm", "copy", "dispatch", "sort", "spconv", "model", "all"}));
   sub->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   sub->add_option("--reps", o->reps, "Timed repetitions per case (best is reported)")->check(CLI::Range(1, 1000));
+  sub->add_option("--layers", o->layers, "spconv: only the layers whose name contains one of these strings (tuning sweeps)")
+      ->delimiter(',');
   sub->add_flag("--quick", o->quick, "Small sizes: a smoke test, not a measurement");
   sub->add_option("--weights", o->weights_path, "model: weights file (safetensors, official keys)");
   sub->add_option("--frames", o->frames_dir, "model: recording to take two frames from (default livingroom1-micro)");

@@ -28,6 +28,7 @@ struct BenchOptions {
   std::string json_path;
   bool quick = false;  // small sizes (smoke test)
   int reps = 5;
+  std::vector<std::string> layers;  // spconv: only the layers whose name contains one of these (default all)
   // bench model
   std::string weights_path;  // --weights
   std::string frames_dir;    // --frames: recording to take the two frames from (default livingroom1-micro)

@@ -18,11 +18,11 @@ using gpu::Tensor;
 namespace {
 
 struct ConvPush {
-  uint32_t n_out, cin, cout, volume;
+  uint32_t n_out, cin, cout, volume, pool;
 };
 
 struct PairsPush {
-  uint32_t n_out, volume, blocks, identity;
+  uint32_t n_out, volume, blocks, identity, pool;
 };
 
 // Register block, tuned on lavapipe. Developer overrides for tuning sweeps (0 = automatic).
@@ -91,6 +91,15 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   // while the large stride-1/2 layers keep 12).
   if (!std::getenv("ESAM_SPCONV_SLOTS")) b.slots = std::min(b.slots, std::max(4u, b.pool / 2));
   b.rest = std::min(b.slots, kRest);
+  // Equal pools. CPU drivers hand workgroups to their threads one at a time, so a dispatch of a few workgroups
+  // ends with its slowest thread: 392 rows in pools of 128 are 3 full workgroups and one of 8, i.e. two rounds
+  // on 2 threads for 1.5 rounds of work. Few workgroups are therefore rounded up to a multiple of 4 (1, 2 and 4
+  // threads divide it) and the rows spread evenly over them; the pool only shrinks, so the loop budget holds.
+  if (!kPool && n_out > 0) {
+    uint64_t blocks = ops::detail::ceil_div(n_out, b.pool);
+    if (cpu && blocks * col_groups < 32) blocks = std::min<uint64_t>(n_out, (blocks + 3) / 4 * 4);
+    b.pool = uint32_t(ops::detail::ceil_div(n_out, blocks));
+  }
   return b;
 }
 
@@ -168,9 +177,9 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const Tensor pairs = rec.scratch(DType::i32, {int64_t(blocks * volume * b.pool), 2});
   const Tensor counts = rec.scratch(DType::i32, {int64_t(blocks * volume)});
   {
-    auto& pp = rec.context().pipeline("sparse_conv_pairs", {{0, kPairsWorkgroup}, {1, b.pool}});
+    auto& pp = rec.context().pipeline("sparse_conv_pairs", {{0, kPairsWorkgroup}});
     const auto g = ops::detail::flat_grid(ops::detail::ceil_div(blocks * volume, kPairsWorkgroup), where);
-    const PairsPush push{uint32_t(n_out), uint32_t(volume), uint32_t(blocks), map.identity ? 1u : 0u};
+    const PairsPush push{uint32_t(n_out), uint32_t(volume), uint32_t(blocks), map.identity ? 1u : 0u, b.pool};
     // An identity map has no table; the binding then gets the counts (never read).
     rec.dispatch(pp, {gpu::in(map.identity ? counts : map.neighbors), gpu::out(pairs), gpu::out(counts)}, push, g.x,
                  g.y, 1, "sparse_conv_pairs");
@@ -178,7 +187,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
 
   // Pass 2: the convolution over present pairs with the fused epilogue.
   auto& p = rec.context().pipeline(
-      "sparse_conv", {{0, b.lanes}, {1, row_groups}, {2, b.pool}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
+      "sparse_conv", {{0, b.lanes}, {1, row_groups}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
   // Bindings the variant does not read get the weight tensor (never fetched); an empty input has no
@@ -190,7 +199,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const Tensor& residual = epi.residual ? *epi.residual : weight;
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
-  const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume)};
+  const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   rec.dispatch(p,
                {gpu::in(feats, ci), gpu::in(weight, co), gpu::in(pairs, 2), gpu::in(counts), gpu::in(scale, co),
                 gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats)},
