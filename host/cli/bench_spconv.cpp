@@ -179,13 +179,17 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     for (int r = 0; r < o.reps + 1; ++r) sparse::sparse_conv(rec, in, *map, w, out);
     rec.run();
     // One conv = its pair-list pre-pass (sparse_conv_pairs) + the conv kernel; best over the timed reps.
-    double conv_us = 1e30, acc = 0;
+    double conv_us = 1e30, acc = 0, prepass_us = 1e30, prepass = 0;
     int seen = 0;
     for (const auto& t : rec.timings()) {
       acc += t.gpu_us;
+      if (t.label == "sparse_conv_pairs") prepass += t.gpu_us;
       if (t.label != "sparse_conv") continue;
-      if (seen++ > 0) conv_us = std::min(conv_us, acc);  // the first rep carried the JIT
-      acc = 0;
+      if (seen++ > 0) {  // the first rep carried the JIT
+        conv_us = std::min(conv_us, acc);
+        prepass_us = std::min(prepass_us, prepass);
+      }
+      acc = prepass = 0;
     }
     const double gflops = 2.0 * double(pairs) * L.cin * L.cout / (conv_us * 1e3);
     char ch[16];
@@ -194,7 +198,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
                 (unsigned long long)pairs, map_us * 1e-3, conv_us * 1e-3, gflops, gflops / dense_gflops);
     rows.push_back({{"layer", L.name}, {"stride", stride}, {"K", L.K}, {"dilation", L.dilation}, {"cin", L.cin},
                     {"cout", L.cout}, {"voxels", map->n_out}, {"pairs", pairs}, {"map_ms", map_us * 1e-3},
-                    {"conv_ms", conv_us * 1e-3}, {"gflops", gflops}, {"ratio_to_dense", gflops / dense_gflops},
+                    {"conv_ms", conv_us * 1e-3}, {"prepass_ms", prepass_us * 1e-3}, {"gflops", gflops}, {"ratio_to_dense", gflops / dense_gflops},
                     {"map_to_conv", map_us / conv_us}});
   }
   return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
