@@ -113,8 +113,11 @@ TEST(ModelDecoder, AveragePoolingIsThePlainMean) {
 
 TEST(ModelDecoder, QueryDecoderMatchesReference) {
   // C = 18: point features that are not whole RGBA texels take the concat path of the point-mask input.
-  for (auto [N, M, heads, C] : {std::tuple{150u, 1, 4, 16}, {400u, 37, 4, 16}, {300u, 70, 8, 16}, {200u, 11, 4, 18}}) {
-    const auto cfg = ref::tiny_decoder_config(C, 32, heads);
+  // all_sp: superpoint-level masks at every level (the "small-sp" preset), so no point-level head at all.
+  for (auto [N, M, heads, C, all_sp] : {std::tuple{150u, 1, 4, 16, false}, {400u, 37, 4, 16, false}, {300u, 70, 8, 16, false},
+                                        {200u, 11, 4, 18, false}, {300u, 41, 4, 16, true}}) {
+    auto cfg = ref::tiny_decoder_config(C, 32, heads);
+    if (all_sp) cfg.mask_pred_mode = {"SP", "SP", "SP", "SP"};
     const auto w = make_weights(cfg, 7 + uint64_t(M));
     const Frame f = random_frame(N, M, cfg.point_dim(), N + uint64_t(M) * 3);
     const auto u = upload(f, cfg.point_dim());
@@ -127,7 +130,12 @@ TEST(ModelDecoder, QueryDecoderMatchesReference) {
     const auto sp = to_double(test::download<float>(pool.sp_feats));
     const auto gw = to_double(test::download<float>(pool.weights));
     const auto want = ref::query_decoder(w, cfg, sp, gw, f.feats, f.xyz, f.ids, f.M);
-    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " C=" + std::to_string(C);
+    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " C=" + std::to_string(C) +
+                             (all_sp ? " all SP" : "");
+    if (all_sp) {
+      EXPECT_FALSE(dec.point_hidden.view.valid()) << what << ": no point-level head, no point mask features";
+      ASSERT_EQ(dec.mask_logits.back().shape, (gpu::Shape{M, M})) << what;
+    }
     // Each output here is ~10-40 fp32 ops deep (projections, LayerNorms that divide by small deviations,
     // softmaxes, and mask logits that are cancelling 32-term dot products), so the single-op bound of 1e-6
     // is doubled: the worst case measured is 1.07e-6 (mask_logits_1, C = 18); a wrong operation gives > 1e-4.
@@ -192,8 +200,11 @@ TEST(ModelDecoder, MatrixNmsMatchesMatrixForm) {
 TEST(ModelDecoder, PostprocessMatchesReference) {
   // Low thresholds so that several instances survive with random weights.
   // The last case is class-aware (3 classes): top-k over (query, class) pairs, NMS within a label.
-  for (auto [N, M, seed, classes] : {std::tuple{600u, 30, 11u, 1}, {500u, 1, 12u, 1}, {700u, 45, 13u, 1}, {400u, 17, 14u, 3}}) {
+  // all_sp: a superpoint-level last level, whose logits the reference gets broadcast to the points.
+  for (auto [N, M, seed, classes, all_sp] : {std::tuple{600u, 30, 11u, 1, false}, {500u, 1, 12u, 1, false},
+                                             {700u, 45, 13u, 1, false}, {400u, 17, 14u, 3, false}, {600u, 33, 21u, 1, true}}) {
     auto cfg = ref::tiny_decoder_config();
+    if (all_sp) cfg.mask_pred_mode = {"SP", "SP", "SP", "SP"};
     cfg.num_classes = classes;
     cfg.inst_score_thr = 0.05f;
     cfg.npoint_thr = 20;
@@ -205,12 +216,19 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
     const auto dec = model::query_decoder(rec, test::arena(), w, cfg, pool, u.feats, u.xyz);
     const auto got = model::postprocess(rec, w, cfg, dec, pool);
     // The reference post-processes the device's decoder outputs.
-    const auto want = ref::postprocess(w, cfg, to_double(test::download<float>(dec.cls)),
-                                       to_double(test::download<float>(dec.mask_logits.back())),
+    std::vector<double> last = to_double(test::download<float>(dec.mask_logits.back()));
+    if (all_sp) {  // [M, M] superpoint logits -> [M, N]: each point takes its superpoint's column
+      std::vector<double> points(size_t(M) * N);
+      for (size_t q = 0; q < size_t(M); ++q)
+        for (size_t j = 0; j < N; ++j) points[q * N + j] = last[q * size_t(M) + size_t(f.ids[j])];
+      last = std::move(points);
+    }
+    const auto want = ref::postprocess(w, cfg, to_double(test::download<float>(dec.cls)), last,
                                        to_double(test::download<float>(dec.boxes)),
                                        to_double(test::download<float>(pool.sp_xyz)),
                                        to_double(test::download<float>(dec.queries)), size_t(M), N);
-    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " classes=" + std::to_string(classes);
+    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " classes=" + std::to_string(classes) +
+                             (all_sp ? " all SP" : "");
     ASSERT_EQ(got.size(), want.size()) << what;
     EXPECT_EQ(got.num_points, int32_t(N));
     std::vector<double> ws, wb, wm;
@@ -231,6 +249,13 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
     test::expect_close(got.merge_features, wm, 1e-6, what + " merge features");
     if (M > 1) EXPECT_GT(got.size(), 0u) << what << ": the test should keep some instances";
 
+    if (all_sp) {  // every kept mask is a union of whole superpoints
+      for (size_t i = 0; i < got.size(); ++i)
+        for (size_t j = 0; j < N; ++j)
+          ASSERT_EQ(got.masks[i * N + j], got.masks[i * N + size_t(std::find(f.ids.begin(), f.ids.end(), f.ids[j]) - f.ids.begin())])
+              << what << ": instance " << i << " splits a superpoint at point " << j;
+      continue;  // the lean path below is the point-level head's
+    }
     // Without the full last level, post-processing computes the kept rows itself: the same result, bit for bit.
     model::DecoderOptions lean;
     lean.last_level_logits = false;

@@ -50,6 +50,31 @@ TEST(ModelDecoderKernels, AttentionBlockMaskUnblocksFullRows) {
   }
 }
 
+TEST(ModelDecoderKernels, SuperpointColumnsBroadcastToPoints) {
+  // (Q, M, N): one superpoint; one point per superpoint; Q * N not a multiple of the workgroup.
+  for (auto [Q, M, N] : {std::tuple{3u, 1u, 50u}, {6u, 6u, 6u}, {21u, 37u, 1003u}}) {
+    const auto ids = random_ids(N, int32_t(M), Q * 7 + M + N);
+    const auto x = test::random_floats(size_t(Q) * M, 9 + Q + M, -3.f, 3.f);
+    auto X = test::upload(DType::f32, {Q, M}, x);
+    auto S = test::upload(DType::i32, {N}, ids);
+    auto O = test::arena().tensor(DType::f32, {Q, N});
+    gpu::Recorder rec(test::ctx());
+    k::superpoint_columns(rec, X, S, O);
+    rec.run();
+    std::vector<float> want(size_t(Q) * N);
+    for (uint32_t q = 0; q < Q; ++q)
+      for (uint32_t j = 0; j < N; ++j) want[size_t(q) * N + j] = x[size_t(q) * M + size_t(ids[j])];
+    test::expect_equal(test::download<float>(O), want, "Q=" + std::to_string(Q) + " M=" + std::to_string(M) +
+                                                          " N=" + std::to_string(N));
+  }
+  gpu::Recorder rec(test::ctx());
+  auto X = test::arena().tensor(DType::f32, {2, 3});
+  auto S = test::arena().tensor(DType::i32, {5});
+  EXPECT_THROW(k::superpoint_columns(rec, X, S, test::arena().tensor(DType::f32, {2, 4})), Error);
+  EXPECT_THROW(k::superpoint_columns(rec, X, test::arena().tensor(DType::f32, {5}), test::arena().tensor(DType::f32, {2, 5})),
+               Error);
+}
+
 TEST(ModelDecoderKernels, PoolBlockMask) {
   // (Q, N, M): one superpoint; single-point superpoints; Q not a multiple of the workgroup.
   for (auto [Q, N, M] : {std::tuple{5u, 40u, 1u}, {9u, 9u, 9u}, {67u, 500u, 37u}}) {

@@ -7,6 +7,7 @@
 
 #include "esam/error.h"
 #include "esam/gpu/context.h"
+#include "ops/fast_div.h"
 #include "ops/flat_grid.h"
 
 namespace esam::model::kernels {
@@ -103,6 +104,24 @@ void point_mask_input(gpu::Recorder& rec, const Tensor& xyz, const Tensor& feats
   ops::detail::require_u32_elements(uint64_t(N) * uint64_t(C + 4), where, "out " + out.describe());
   struct { uint32_t N, C4; } push{uint32_t(N), uint32_t(C / 4)};
   flat_dispatch(rec, "point_mask_input", {}, {gpu::in(xyz), gpu::in(feats, 4), gpu::out(out)}, push, uint64_t(N), where);
+}
+
+void superpoint_columns(gpu::Recorder& rec, const Tensor& sp_logits, const Tensor& superpoints, const Tensor& out) {
+  const char* where = "superpoint_columns";
+  require(sp_logits.dtype == DType::f32 && sp_logits.shape.size() == 2, where,
+          "sp_logits must be f32 [Q, M], got " + sp_logits.describe());
+  require(superpoints.dtype == DType::i32 && superpoints.shape.size() == 1, where,
+          "superpoints must be i32 [N], got " + superpoints.describe());
+  const int64_t Q = sp_logits.shape[0], M = sp_logits.shape[1], N = superpoints.shape[0];
+  expect(out, DType::f32, {Q, N}, where, "out");
+  const uint64_t total = uint64_t(Q) * uint64_t(N);
+  require(total < (uint64_t(1) << 31), where, "out " + out.describe() + " has more than 2^31 elements");
+  if (total == 0) return;
+  require(M >= 1, where, "sp_logits has no superpoint columns");
+  const auto div = ops::detail::fast_div(uint32_t(N));
+  struct { uint32_t total, N, n_magic, n_shift, M; } push{uint32_t(total), uint32_t(N), div.magic, div.shift, uint32_t(M)};
+  flat_dispatch(rec, "superpoint_columns", {}, {gpu::in(sp_logits), gpu::in(superpoints), gpu::out(out)}, push, total,
+                where);
 }
 
 void attention_block_mask(gpu::Recorder& rec, const Tensor& logits, const Tensor& blocked) {

@@ -21,6 +21,11 @@ void gap_weights(gpu::Recorder& rec, const gpu::Tensor& hidden, const gpu::Tenso
 // out[j] = [x, y, z, 0, feats[j]] for xyz f32 [N, 3] and feats f32 [N, C] with C % 4 == 0; out f32 [N, C + 4].
 void point_mask_input(gpu::Recorder& rec, const gpu::Tensor& xyz, const gpu::Tensor& feats, const gpu::Tensor& out);
 
+// out[q, j] = sp_logits[q, superpoints[j]]: superpoint-level mask logits f32 [Q, M] to points, out f32 [Q, N], for
+// superpoints i32 [N] with ids in [0, M) (a last mask level of mode "SP").
+void superpoint_columns(gpu::Recorder& rec, const gpu::Tensor& sp_logits, const gpu::Tensor& superpoints,
+                        const gpu::Tensor& out);
+
 // blocked[r, c] = sigmoid(logits[r, c]) < 0.5 as u32 0/1, a fully blocked row unblocked entirely (spec §5.2).
 void attention_block_mask(gpu::Recorder& rec, const gpu::Tensor& logits, const gpu::Tensor& blocked);
 

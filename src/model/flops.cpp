@@ -13,11 +13,18 @@ FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
   // point mask head is the hidden layer [N, D + 4] (input padded to a whole texel when P % 4 == 0) and,
   // per point-level head, the queries folded through Lin2 and their product with it (query_decoder.h).
   const double DH = D + 4, point_in = double(c.point_dim() % 4 == 0 ? P + 4 : P + 3);
-  double proj = M * (P * D) + M * (P * D + D * D) * 2 + N * point_in * DH;
+  bool any_point_level = false;
+  for (const auto& m : c.mask_pred_mode) any_point_level |= m == "P";
+  const bool last_point_level = !c.mask_pred_mode.empty() && c.mask_pred_mode.back() == "P";
+  double proj = M * (P * D) + M * (P * D + D * D) * 2 + (any_point_level ? N * point_in * DH : 0);
   double heads = 0;
-  // The last level's point logits are computed only for the top-k queries (in post-processing).
-  for (size_t l = 0; l + 1 < c.mask_pred_mode.size(); ++l)
-    heads += c.mask_pred_mode[l] == "P" ? Q * D * DH + Q * N * DH : Q * D * M;
+  // A point-level last level's logits are computed only for the top-k queries (in post-processing).
+  for (size_t l = 0; l < c.mask_pred_mode.size(); ++l) {
+    if (c.mask_pred_mode[l] == "SP")
+      heads += Q * D * M;
+    else if (l + 1 < c.mask_pred_mode.size())
+      heads += Q * D * DH + Q * N * DH;
+  }
   double layer = Q * D * D + M * 2 * D * D + 2 * Q * M * D + Q * D * D  // cross-attention
                  + Q * 3 * D * D + 2 * Q * Q * D + Q * D * D           // self-attention
                  + 2 * Q * D * F;                                       // FFN
@@ -26,7 +33,7 @@ FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
   f.decoder = 2.0 * (proj + heads + L * layer + last);
   // Post-processing: soft-mask statistics and pairwise soft intersections of the top-k, the merge head.
   const double K0 = double(s.kept_candidates), K = double(s.instances);
-  f.postprocess = 2.0 * (K0 * K0 * N + 2 * K0 * N + K0 * D * DH + K0 * DH * N);
+  f.postprocess = 2.0 * (K0 * K0 * N + 2 * K0 * N + (last_point_level ? K0 * D * DH + K0 * DH * N : 0));
   if (c.merge_head) f.postprocess += 2.0 * K * (D * c.merge_hidden + c.merge_hidden * double(c.merge_dim));
   return f;
 }

@@ -59,6 +59,7 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   r.weights = arena.tensor(DType::f32, {N});
   r.point_order = arena.tensor(DType::i32, {N});
   r.sp_start = arena.tensor(DType::i32, {M + 1});
+  r.superpoints = superpoints;
 
   // Points sorted by superpoint (stable), and where each superpoint starts: for the §5.4 mask pooling.
   Tensor keys = superpoints;

@@ -83,11 +83,20 @@ FrameInstances postprocess(gpu::Recorder& rec, const Weights& weights, const Mod
   const Tensor& logits = dec.mask_logits.back();
   const int64_t Q = dec.cls.shape.at(0), N = pool.weights.numel(), classes = cfg.num_classes;
   const bool full = logits.view.valid();  // else: only the kept rows, from the point mask features
-  require(full ? logits.shape == gpu::Shape{Q, N} : dec.point_hidden.shape.size() == 2 &&
-                                                        dec.point_hidden.shape[0] == N,
-          where,
-          "the last mask level must be point-level: logits [Q, N] = [" + std::to_string(Q) + ", " + std::to_string(N) +
-              "] or point mask features [N, d], got " + (full ? logits.describe() : dec.point_hidden.describe()));
+  // A superpoint-level last level: each point takes its superpoint's logit, then all goes on as for "P".
+  const bool sp_level = !cfg.mask_pred_mode.empty() && cfg.mask_pred_mode.back() == "SP";
+  const int64_t M = pool.sp_start.numel() - 1;
+  if (sp_level)
+    require(full && logits.shape == gpu::Shape{Q, M} && pool.superpoints.numel() == N, where,
+            "the last mask level is superpoint-level: logits must be [Q, M] = [" + std::to_string(Q) + ", " +
+                std::to_string(M) + "] with the points' superpoint ids, got " + logits.describe());
+  else
+    require(full ? logits.shape == gpu::Shape{Q, N} : dec.point_hidden.shape.size() == 2 &&
+                                                          dec.point_hidden.shape[0] == N,
+            where,
+            "the last mask level must be point-level: logits [Q, N] = [" + std::to_string(Q) + ", " +
+                std::to_string(N) + "] or point mask features [N, d], got " +
+                (full ? logits.describe() : dec.point_hidden.describe()));
   require(dec.cls.shape == gpu::Shape{Q, classes + 1}, where, "cls must be [Q, num_classes + 1], got " + dec.cls.describe());
   const int64_t K0 = std::min<int64_t>(cfg.topk_insts, Q * classes);
 
@@ -107,10 +116,15 @@ FrameInstances postprocess(gpu::Recorder& rec, const Weights& weights, const Mod
   Tensor kept_logits = scratch.tensor(DType::f32, {K0, N});
   Tensor kept_queries = scratch.tensor(DType::f32, {K0, dec.queries.shape[1]});
   ops::gather_rows(rec, dec.queries, query, kept_queries);
-  if (full)
+  if (sp_level) {
+    Tensor kept_sp = scratch.tensor(DType::f32, {K0, M});
+    ops::gather_rows(rec, logits, query, kept_sp);
+    kernels::superpoint_columns(rec, kept_sp, pool.superpoints, kept_logits);
+  } else if (full) {
     ops::gather_rows(rec, logits, query, kept_logits);
-  else  // the same GEMM rows the decoder would have computed for these queries
+  } else {  // the same GEMM rows the decoder would have computed for these queries
     point_mask_logits(rec, weights, cfg, dec, kept_queries, kept_logits);
+  }
   Tensor prob = scratch.tensor(DType::f32, {K0, N}), binary = scratch.tensor(DType::u32, {K0, N});
   Tensor stats = scratch.tensor(DType::f32, {K0, 4}), inter = scratch.tensor(DType::f32, {K0, K0});
   kernels::instance_mask_stats(rec, kept_logits, cfg.sp_score_thr, prob, binary, stats);

@@ -10,8 +10,9 @@ on clips of adjacent frames with the adapters and every loss. Queries are a rand
 The run folder gets log.jsonl (one line per logged step: stage, step, losses, seconds), checkpoint.pt (every
 --checkpoint-every steps and at each stage end; --resume continues from it), and at the end weights.safetensors
 in the project's format (tools/reference/esam_ref/weights.py), the file `esam run --weights` reads.
---init W.safetensors starts from a trained file of the same preset and pooling (fine-tuning: fresh optimizer
-and schedule) instead of random weights.
+--init W.safetensors starts from a trained file with the same parameters (the same preset and pooling, or a preset
+that differs only in mask_pred_mode, e.g. small -> small-sp; fine-tuning: fresh optimizer and schedule) instead of
+random weights.
 """
 import argparse
 import json
@@ -171,10 +172,13 @@ def main():
     init_weights(model, a.seed)
     if a.init:
         start = weights_io.load(a.init)
-        if start.cfg.to_json() != cfg.to_json():
-            raise SystemExit(f"--init {a.init}: its configuration differs from preset {a.preset} / pooling {a.pooling}")
-        model.load_state_dict(start.state_dict())
-        print(f"initialised from {a.init}", flush=True)
+        theirs, ours = start.state_dict(), model.state_dict()
+        if {k: tuple(v.shape) for k, v in theirs.items()} != {k: tuple(v.shape) for k, v in ours.items()}:
+            raise SystemExit(f"--init {a.init}: its parameters differ from preset {a.preset} / pooling {a.pooling}")
+        model.load_state_dict(theirs)
+        same = start.cfg.to_json() == cfg.to_json()
+        print(f"initialised from {a.init}" + ("" if same else f" (same parameters; the configuration is preset "
+              f"{a.preset}'s, e.g. its mask_pred_mode {cfg.mask_pred_mode})"), flush=True)
     model.train()
     opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=0.05)
     state = {"stage": 1, "step": 0, "seconds": 0.0}

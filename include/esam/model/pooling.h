@@ -17,6 +17,7 @@ struct PoolingResult {
   gpu::Tensor weights;      // f32 [N]: w_j = 2·sigmoid(·) in (0, 2)
   gpu::Tensor point_order;  // i32 [N]: point indices sorted (stably) by superpoint
   gpu::Tensor sp_start;     // i32 [M + 1]: superpoint s owns point_order[sp_start[s] .. sp_start[s + 1])
+  gpu::Tensor superpoints;  // i32 [N]: the caller's superpoint id of each point (not a copy: the caller's tensor)
 };
 
 // point_feats f32 [N, C] (C = config().point_dim()), xyz f32 [N, 3] (metres), superpoints i32 [N] with ids

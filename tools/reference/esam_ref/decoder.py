@@ -96,11 +96,11 @@ class QueryDecoder(nn.Module):
         M = sp_feats.shape[0]
         kv = self.input_proj(sp_feats)
         mf_sp = self.x_mask(sp_feats)
-        mf_p = self.x_pts_mask(torch.cat([xyz, point_feats], dim=1))
+        modes = self.cfg.mask_pred_mode
+        mf_p = self.x_pts_mask(torch.cat([xyz, point_feats], dim=1)) if "P" in modes else None
         q = self.query_proj(sp_feats if query_index is None else sp_feats[query_index])
         out: Dict[str, torch.Tensor] = {}
         stats: List[Dict[str, int]] = []
-        modes = self.cfg.mask_pred_mode
         for level in range(self.cfg.num_decoder_layers + 1):
             qn = self.out_norm(q)
             logits = qn @ (mf_sp if modes[level] == "SP" else mf_p).t()

@@ -96,8 +96,10 @@ class ESAM(nn.Module):
         with self._stage("decoder"):
             dec = self.decoder(sp_feats, point_feats, xyz, sp, w)
         final = dec[f"mask_logits_{self.cfg.num_decoder_layers}"]
-        if final.shape[1] != xyz.shape[0]:
-            raise ValueError("the last mask_pred_mode level must be point-level ('P')")
+        if self.cfg.mask_pred_mode[-1] == "SP":
+            # Superpoint-level last level (OneFormer3D's masks): each point takes its superpoint's logit, and
+            # post-processing runs on these point-level logits as for a "P" level.
+            final = final[:, sp.long()]
         with self._stage("postprocess"):
             post = postprocess(self.cfg, final, dec["cls_logits"], dec.get("boxes"), sp_xyz)
 

@@ -190,3 +190,25 @@ class EdgeCaseTest(unittest.TestCase):
             self.assertTrue((out["inst_masks"].sum(1) > model.cfg.npoint_thr).all())
             if n <= model.cfg.npoint_thr:
                 self.assertEqual(k, 0)
+
+    def test_superpoint_level_last_masks_are_unions_of_superpoints(self):
+        """mask_pred_mode ending in "SP" (the small-sp preset): the last logits are M x M, and every kept mask
+        takes whole superpoints (each point gets its superpoint's logit before post-processing)."""
+        import dataclasses
+        base = weights.load(os.path.join(FIXTURE, "weights.safetensors"))
+        cfg = dataclasses.replace(base.cfg, mask_pred_mode=["SP"] * (base.cfg.num_decoder_layers + 1),
+                                  inst_score_thr=0.0, npoint_thr=0).validate()
+        model = ESAM(cfg)
+        model.load_state_dict(base.state_dict())
+        model.eval()
+        frame = dumps.read_frame(os.path.join(FIXTURE, "frame_0000"))
+        sp = frame["input_superpoints"]
+        out = model(frame["input_points"], sp)
+        M = int(sp.max()) + 1
+        self.assertEqual(out["mask_logits_3"].shape, (M, M))
+        masks = out["inst_masks"]
+        self.assertGreater(len(masks), 0)
+        for s in range(M):
+            cols = masks[:, sp == s]
+            self.assertTrue((cols == cols[:, :1]).all(), f"superpoint {s} is split by a mask")
+
