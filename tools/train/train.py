@@ -82,11 +82,12 @@ def run_frame(model, scene, i, rng, use_memory, use_box, modes):
     return out, t, q, losses.frame_loss(out, t, q, modes, use_box)
 
 
-def clip_loss(model, scene, start, length, rng, stage):
-    """Stage 1: one frame, no memory. Stage 2: `length` adjacent frames with memory, box and contrastive terms."""
+def clip_loss(model, scene, start, length, rng, stage, stage1_box=False):
+    """Stage 1: one frame, no memory (with stage1_box, and the box term). Stage 2: `length` adjacent frames with
+    memory, box and contrastive terms."""
     modes = model.cfg.mask_pred_mode
     if stage == 1:
-        out, _, _, parts = run_frame(model, scene, start, rng, False, False, modes)
+        out, _, _, parts = run_frame(model, scene, start, rng, False, stage1_box and model.cfg.box_head, modes)
         logged = {k: float(v) for k, v in parts.items()}
         logged["query_spread"] = float(out["queries"].detach().std(dim=0, unbiased=False).mean())  # ~0: collapsed queries
         return sum(parts.values()), logged
@@ -117,13 +118,13 @@ def lr_at(step, steps, base, warmup=50):
 
 
 @torch.no_grad()
-def validate(model, scenes, stage, clip):
+def validate(model, scenes, stage, clip, stage1_box=False):
     model.eval()
     rng = np.random.default_rng(0)
     total, n = 0.0, 0
     for s in scenes:
         for start in range(0, len(s) - clip, max(1, (len(s) - clip) // 3)):
-            loss, _ = clip_loss(model, s, start, clip, rng, stage)
+            loss, _ = clip_loss(model, s, start, clip, rng, stage, stage1_box)
             total, n = total + float(loss), n + 1
     model.train()
     return total / max(1, n)
@@ -141,6 +142,9 @@ def main():
     ap.add_argument("--steps1", type=int, default=2000, help="single-view steps (one frame each)")
     ap.add_argument("--steps2", type=int, default=500, help="sequence steps (one clip each)")
     ap.add_argument("--clip", type=int, default=8, help="adjacent frames per stage-2 clip")
+    ap.add_argument("--stage1-box", action="store_true",
+                    help="also train the box head in stage 1 (the paper adds it in stage 2 only; its 3-D IoU gates "
+                         "every learned merge, and stage 2's few clips leave it untrained)")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
     ap.add_argument("--seed", type=int, default=0)
@@ -213,7 +217,7 @@ def main():
                 g["lr"] = lr_at(step, steps, base_lr)
             scene = train[int(rng.integers(len(train)))]
             start = int(rng.integers(len(scene) - clip + 1))
-            loss, parts = clip_loss(model, scene, start, clip, rng, stage)
+            loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
@@ -225,7 +229,7 @@ def main():
                        **{k: round(v, 5) for k, v in parts.items()}, "lr": opt.param_groups[0]["lr"],
                        "seconds": round(state["seconds"], 1)}
                 if val and (state["step"] % a.val_every == 0 or state["step"] == steps):
-                    row["val_loss"] = round(validate(model, val, stage, clip), 5)
+                    row["val_loss"] = round(validate(model, val, stage, clip, a.stage1_box), 5)
                 log.write(json.dumps(row) + "\n")
                 log.flush()
                 print(json.dumps(row), flush=True)
@@ -239,7 +243,7 @@ def main():
     weights_io.save(out_path + ".tmp", cfg, model.state_dict())
     os.replace(out_path + ".tmp", out_path)
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
-               "init": a.init, "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "init": a.init, "stage1_box": a.stage1_box, "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)

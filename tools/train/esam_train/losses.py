@@ -1,5 +1,6 @@
 """ESAM's losses (paper §3.3, eq. 4): per frame alpha * CE(cls) + BCE + Dice (masks, at every decoder level) +
-beta * IoU(box) + CE(sem); between adjacent frames the contrastive loss on the merge-head features."""
+beta * IoU(box) + CE(sem); between adjacent frames the contrastive loss on the merge-head features. Added to the
+paper's: beta * L1 on the box centre and log size (box_l1_loss), so that boxes learn before they overlap."""
 from typing import Dict, List, Optional
 
 import torch
@@ -28,6 +29,15 @@ def box_iou_loss(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return (1 - inter / union.clamp_min(1e-6)).mean()
 
 
+def box_l1_loss(centre: torch.Tensor, log_size: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """L1 on the box centre (metres) and log size against corner boxes (K x 6): a gradient also for boxes that do
+    not overlap their target, where 1 - IoU has none (as DETR pairs L1 with its IoU term). Sizes below one
+    voxel (2 cm; flat objects) are clamped before the log."""
+    t_centre = (target[:, :3] + target[:, 3:]) / 2
+    t_log = torch.log((target[:, 3:] - target[:, :3]).clamp_min(0.02))
+    return (centre - t_centre).abs().mean() + (log_size - t_log).abs().mean()
+
+
 def query_assignment(t: FrameTargets, query_index: torch.Tensor) -> torch.Tensor:
     """Row in t.instances of each query's instance, -1 for no-object queries."""
     lookup = {int(u): i for i, u in enumerate(t.instances)}
@@ -46,7 +56,7 @@ def frame_loss(out: Dict[str, torch.Tensor], t: FrameTargets, query_index: torch
     if obj.numel() == 0:
         losses.update(bce=zero, dice=zero, sem=zero)
         if use_box:
-            losses["box"] = zero
+            losses["box"] = losses["box_l1"] = zero
         return losses
     rows = assign[obj]
     bce = dice = 0
@@ -64,6 +74,7 @@ def frame_loss(out: Dict[str, torch.Tensor], t: FrameTargets, query_index: torch
         size = torch.exp(r[:, 3:6].clamp(max=4.0))
         pred = torch.cat([centre - size / 2, centre + size / 2], dim=1)
         losses["box"] = BETA * box_iou_loss(pred, t.boxes[rows])
+        losses["box_l1"] = BETA * box_l1_loss(centre, r[:, 3:6], t.boxes[rows])
     return losses
 
 

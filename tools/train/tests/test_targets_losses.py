@@ -44,6 +44,16 @@ class LossTest(unittest.TestCase):
         half = torch.tensor([[0., 0, 0, 1, 1, 0.5]])
         self.assertAlmostEqual(float(losses.box_iou_loss(half, a)), 0.5, places=6)
 
+    def test_box_l1_loss_pulls_disjoint_boxes(self):
+        target = torch.tensor([[0.0, 0.0, 0.0, 1.0, 2.0, 0.005]])      # a flat box: its size clamps to 2 cm
+        exact_log = torch.log(torch.tensor([[1.0, 2.0, 0.02]]))
+        self.assertAlmostEqual(float(losses.box_l1_loss(torch.tensor([[0.5, 1.0, 0.0025]]), exact_log, target)), 0.0, 6)
+        centre = torch.tensor([[5.0, 5.0, 5.0]], requires_grad=True)  # far away: 1 - IoU has no gradient here
+        loss = losses.box_l1_loss(centre, exact_log, target)
+        loss.backward()
+        self.assertGreater(float(loss), 1.0)
+        self.assertTrue((centre.grad > 0).all())
+
     def test_dice(self):
         t = torch.tensor([[1., 0, 1, 0]])
         self.assertLess(float(losses.dice_loss(torch.tensor([[20., -20, 20, -20]]), t)), 1e-6)
