@@ -13,10 +13,8 @@ FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
   // point mask head is the hidden layer [N, D + 4] (input padded to a whole texel when P % 4 == 0) and,
   // per point-level head, the queries folded through Lin2 and their product with it (query_decoder.h).
   const double DH = D + 4, point_in = double(c.point_dim() % 4 == 0 ? P + 4 : P + 3);
-  bool any_point_level = false;
-  for (const auto& m : c.mask_pred_mode) any_point_level |= m == "P";
-  const bool last_point_level = !c.mask_pred_mode.empty() && c.mask_pred_mode.back() == "P";
-  double proj = M * (P * D) + M * (P * D + D * D) * 2 + (any_point_level ? N * point_in * DH : 0);
+  const bool last_point_level = c.last_level_is("P");
+  double proj = M * (P * D) + M * (P * D + D * D) * 2 + (c.any_point_level() ? N * point_in * DH : 0);
   double heads = 0;
   // A point-level last level's logits are computed only for the top-k queries (in post-processing).
   for (size_t l = 0; l < c.mask_pred_mode.size(); ++l) {

@@ -84,7 +84,7 @@ FrameInstances postprocess(gpu::Recorder& rec, const Weights& weights, const Mod
   const int64_t Q = dec.cls.shape.at(0), N = pool.weights.numel(), classes = cfg.num_classes;
   const bool full = logits.view.valid();  // else: only the kept rows, from the point mask features
   // A superpoint-level last level: each point takes its superpoint's logit, then all goes on as for "P".
-  const bool sp_level = !cfg.mask_pred_mode.empty() && cfg.mask_pred_mode.back() == "SP";
+  const bool sp_level = cfg.last_level_is("SP");
   const int64_t M = pool.sp_start.numel() - 1;
   if (sp_level)
     require(full && logits.shape == gpu::Shape{Q, M} && pool.superpoints.numel() == N, where,

@@ -173,10 +173,8 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   c.layer_norm(kv, "input_proj.1", kv);
   ops::unary(rec, ops::Unary::relu, kv, kv);
   const Tensor mf_sp = c.mlp2(sp, "x_mask.0", "x_mask.2", C, d, d);
-  bool any_point_level = false;
-  for (const auto& m : cfg.mask_pred_mode) any_point_level |= m == "P";
   DecoderResult r;
-  if (any_point_level) r.point_hidden = point_hidden(c, arena, xyz, point_feats);
+  if (cfg.any_point_level()) r.point_hidden = point_hidden(c, arena, xyz, point_feats);
   Tensor q = c.mlp2(sp, "query_proj.0", "query_proj.2", C, d, d);
 
   Tensor qn;
@@ -218,7 +216,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     c.add_norm(q, o, "ffn_layers." + li + ".norm");
   }
   r.queries = qn;
-  if (cfg.mask_pred_mode.back() != "P") r.point_hidden = {};
+  if (!cfg.last_level_is("P")) r.point_hidden = {};
 
   // Heads of the last level (§5.2).
   const int64_t ncls = cfg.num_classes + 1, nsem = cfg.num_sem_classes + 1;

@@ -1,6 +1,7 @@
 #pragma once
 // The architecture of one member of the ESAM family, read from a weights file's metadata ("config"):
 // the official ESAM-E / ESAM sizes, or smaller models of the same structure (tests, the trained small model).
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -39,6 +40,10 @@ struct ModelConfig {
   Pooling pooling = Pooling::geometric;  // "pooling" key; absent = geometric (official checkpoints)
 
   int32_t point_dim() const { return planes[7]; }  // backbone output = pooling channels (96)
+  // Mask levels: whether any head is point-level (the x_pts_mask features are then needed), and whether the
+  // last level has the given mode ("SP": its superpoint logits are broadcast to the points).
+  bool any_point_level() const { return std::find(mask_pred_mode.begin(), mask_pred_mode.end(), "P") != mask_pred_mode.end(); }
+  bool last_level_is(const char* mode) const { return !mask_pred_mode.empty() && mask_pred_mode.back() == mode; }
   // Parses the JSON object stored under the "config" metadata key; unknown keys are an error.
   static ModelConfig from_json(const std::string& json);
   std::string to_json() const;

@@ -5,14 +5,13 @@ from esam_ref.config import ModelConfig
 
 # "small": about 2 frames/s on lavapipe at 20,000 points and trainable on 2 CPU cores in about an hour.
 # 15 semantic classes = esam synth's class ids 1..15 (gt/classes.json).
+SMALL = dict(variant="esam-e-small", init_dim=16, planes=[16, 32, 48, 64, 48, 32, 32, 32], layers=[1] * 8,
+             d_model=64, num_heads=4, ffn_dim=128, merge_hidden=128, merge_dim=64, num_sem_classes=15)
 PRESETS = {
-    "small": dict(variant="esam-e-small", init_dim=16, planes=[16, 32, 48, 64, 48, 32, 32, 32], layers=[1] * 8,
-                  d_model=64, num_heads=4, ffn_dim=128, merge_hidden=128, merge_dim=64, num_sem_classes=15),
+    "small": SMALL,
     # "small" with superpoint-level masks at every decoder level (the last level's masks are broadcast to the
     # points): masks follow the 2D masks' boundaries, and training skips the Q x N point-level logits.
-    "small-sp": dict(variant="esam-e-small-sp", init_dim=16, planes=[16, 32, 48, 64, 48, 32, 32, 32], layers=[1] * 8,
-                     d_model=64, num_heads=4, ffn_dim=128, merge_hidden=128, merge_dim=64, num_sem_classes=15,
-                     mask_pred_mode=["SP", "SP", "SP", "SP"]),
+    "small-sp": dict(SMALL, variant="esam-e-small-sp", mask_pred_mode=["SP", "SP", "SP", "SP"]),
     "micro": dict(variant="esam-e-micro", init_dim=8, planes=[8, 16, 16, 32, 32, 16, 16, 16], layers=[1] * 8,
                   d_model=32, num_heads=4, ffn_dim=64, merge_hidden=64, merge_dim=32, num_sem_classes=15),
 }
