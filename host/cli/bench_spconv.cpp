@@ -136,8 +136,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
               (long long)level_coords[2].shape[0], (long long)level_coords[3].shape[0], (long long)level_coords[4].shape[0],
               voxelize_us * 1e-3);
   std::printf("  dense GEMM %ux%ux%u in the same run: %.1f GFLOP/s\n", gM, gK, gN, dense_gflops);
-  std::printf("  %-22s %6s %5s %9s %8s %10s %10s %9s %9s %7s\n", "layer", "stride", "K", "Cin>Cout", "voxels", "pairs",
-              "map ms", "conv ms", "GFLOP/s", "ratio");
+  std::printf("  %-22s %6s %5s %9s %8s %10s %10s %9s %9s %7s %12s\n", "layer", "stride", "K", "Cin>Cout", "voxels",
+              "pairs", "map ms", "conv ms", "GFLOP/s", "ratio", "same-shape");
 
   nlohmann::json rows = nlohmann::json::array();
   for (const Layer& L : kLayers) {
@@ -192,13 +192,30 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       acc = prepass = 0;
     }
     const double gflops = 2.0 * double(pairs) * L.cin * L.cout / (conv_us * 1e3);
+    // The same FLOPs as one dense GEMM [pairs, Cin] x [Cin, Cout]: what the device's dense kernel does at this
+    // layer's short reduction length (Cin instead of the reference shape's 27 * 64).
+    double same_shape_gflops = 0;
+    if (pairs > 0) {
+      gpu::Arena ga_arena(ctx, "same-shape gemm", gpu::MemoryKind::device,
+                          (pairs * (L.cin + L.cout) + uint64_t(L.cin) * L.cout) * 4 + (1ull << 20));
+      auto ga = ga_arena.tensor(gpu::DType::f32, {int64_t(pairs), L.cin});
+      auto gb = ga_arena.tensor(gpu::DType::f32, {L.cout, L.cin});
+      auto gc = ga_arena.tensor(gpu::DType::f32, {int64_t(pairs), L.cout});
+      fill_random(ctx, ga, 5);
+      fill_random(ctx, gb, 6);
+      for (int r = 0; r < o.reps + 1; ++r) ops::gemm(rec, ga, gb, nullptr, gc);
+      rec.run();
+      same_shape_gflops = 2.0 * double(pairs) * L.cin * L.cout / (best_gpu_us(rec, "gemm") * 1e3);
+    }
     char ch[16];
     std::snprintf(ch, sizeof ch, "%u>%u", L.cin, L.cout);
-    std::printf("  %-22s %6u %5u %9s %8u %10llu %10.3f %9.3f %9.1f %7.2f\n", L.name, stride, L.K, ch, map->n_out,
-                (unsigned long long)pairs, map_us * 1e-3, conv_us * 1e-3, gflops, gflops / dense_gflops);
+    std::printf("  %-22s %6u %5u %9s %8u %10llu %10.3f %9.3f %9.1f %7.2f %12.2f\n", L.name, stride, L.K, ch, map->n_out,
+                (unsigned long long)pairs, map_us * 1e-3, conv_us * 1e-3, gflops, gflops / dense_gflops,
+                same_shape_gflops > 0 ? gflops / same_shape_gflops : 0.0);
     rows.push_back({{"layer", L.name}, {"stride", stride}, {"K", L.K}, {"dilation", L.dilation}, {"cin", L.cin},
                     {"cout", L.cout}, {"voxels", map->n_out}, {"pairs", pairs}, {"map_ms", map_us * 1e-3},
                     {"conv_ms", conv_us * 1e-3}, {"prepass_ms", prepass_us * 1e-3}, {"gflops", gflops}, {"ratio_to_dense", gflops / dense_gflops},
+                    {"same_shape_gemm_gflops", same_shape_gflops},
                     {"map_to_conv", map_us / conv_us}});
   }
   return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
