@@ -106,11 +106,14 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   auto Cg = arena.tensor(gpu::DType::f32, {gM, gN});
   fill_random(ctx, A, 1);
   fill_random(ctx, B, 2);
-  // At least 10 timed runs: the ratios below divide by this rate, so it must be the device's best, not a
-  // noisy draw (shared VMs vary by ±30 % from run to run).
-  for (int r = 0; r < std::max(o.reps, 10) + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
-  rec.run();
-  const double dense_gflops = 2.0 * gM * gN * gK / (best_gpu_us(rec, "gemm") * 1e3);
+  // At least 10 timed runs, once before and once after the layers: the ratios divide by the better of the
+  // two, so a VM that slows down during the run cannot flatter them (shared VMs drift by ±30 %).
+  auto measure_dense = [&] {
+    for (int r = 0; r < std::max(o.reps, 10) + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
+    rec.run();
+    return 2.0 * gM * gN * gK / (best_gpu_us(rec, "gemm") * 1e3);
+  };
+  const double dense_before = measure_dense();
 
   auto pts = arena.tensor(gpu::DType::f32, {int64_t(pc.size()), 3});
   auto rgb = arena.tensor(gpu::DType::f32, {int64_t(pc.size()), 3});
@@ -135,9 +138,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
               "(voxelise %.2f ms)\n", pc.size(), (long long)level_coords[0].shape[0], (long long)level_coords[1].shape[0],
               (long long)level_coords[2].shape[0], (long long)level_coords[3].shape[0], (long long)level_coords[4].shape[0],
               voxelize_us * 1e-3);
-  std::printf("  dense GEMM %ux%ux%u in the same run: %.1f GFLOP/s\n", gM, gK, gN, dense_gflops);
-  std::printf("  %-22s %6s %5s %9s %8s %10s %10s %9s %9s %7s %12s\n", "layer", "stride", "K", "Cin>Cout", "voxels",
-              "pairs", "map ms", "conv ms", "GFLOP/s", "ratio", "same-shape");
+  std::printf("  dense GEMM %ux%ux%u before the layers: %.1f GFLOP/s\n", gM, gK, gN, dense_before);
 
   nlohmann::json rows = nlohmann::json::array();
   for (const Layer& L : kLayers) {
@@ -207,18 +208,30 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       rec.run();
       same_shape_gflops = 2.0 * double(pairs) * L.cin * L.cout / (best_gpu_us(rec, "gemm") * 1e3);
     }
-    char ch[16];
-    std::snprintf(ch, sizeof ch, "%u>%u", L.cin, L.cout);
-    std::printf("  %-22s %6u %5u %9s %8u %10llu %10.3f %9.3f %9.1f %7.2f %12.2f\n", L.name, stride, L.K, ch, map->n_out,
-                (unsigned long long)pairs, map_us * 1e-3, conv_us * 1e-3, gflops, gflops / dense_gflops,
-                same_shape_gflops > 0 ? gflops / same_shape_gflops : 0.0);
+    std::printf("  measured %s (%.1f GFLOP/s)\n", L.name, gflops);
+    std::fflush(stdout);
     rows.push_back({{"layer", L.name}, {"stride", stride}, {"K", L.K}, {"dilation", L.dilation}, {"cin", L.cin},
                     {"cout", L.cout}, {"voxels", map->n_out}, {"pairs", pairs}, {"map_ms", map_us * 1e-3},
-                    {"conv_ms", conv_us * 1e-3}, {"prepass_ms", prepass_us * 1e-3}, {"gflops", gflops}, {"ratio_to_dense", gflops / dense_gflops},
-                    {"same_shape_gemm_gflops", same_shape_gflops},
+                    {"conv_ms", conv_us * 1e-3}, {"prepass_ms", prepass_us * 1e-3}, {"gflops", gflops}, {"same_shape_gemm_gflops", same_shape_gflops},
                     {"map_to_conv", map_us / conv_us}});
   }
-  return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
+  const double dense_after = measure_dense(), dense_gflops = std::max(dense_before, dense_after);
+  std::printf("  dense GEMM after the layers: %.1f GFLOP/s; the ratios divide by the better, %.1f\n", dense_after,
+              dense_gflops);
+  std::printf("  %-22s %6s %5s %9s %8s %10s %10s %9s %9s %7s %12s\n", "layer", "stride", "K", "Cin>Cout", "voxels",
+              "pairs", "map ms", "conv ms", "GFLOP/s", "ratio", "same-shape");
+  for (auto& r : rows) {
+    const double gflops = r["gflops"], same = r["same_shape_gemm_gflops"];
+    r["ratio_to_dense"] = gflops / dense_gflops;
+    r["ratio_to_same_shape"] = same > 0 ? gflops / same : 0.0;
+    const std::string ch = std::to_string(int(r["cin"])) + ">" + std::to_string(int(r["cout"]));
+    std::printf("  %-22s %6u %5u %9s %8llu %10llu %10.3f %9.3f %9.1f %7.2f %12.2f\n",
+                r["layer"].get<std::string>().c_str(), unsigned(r["stride"]), unsigned(r["K"]), ch.c_str(),
+                (unsigned long long)r["voxels"], (unsigned long long)r["pairs"], double(r["map_ms"]),
+                double(r["conv_ms"]), gflops, gflops / dense_gflops, double(r["ratio_to_same_shape"]));
+  }
+  return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"dense_gemm_gflops_before", dense_before},
+          {"dense_gemm_gflops_after", dense_after}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
 }
 
 }  // namespace esam::cli
