@@ -2,7 +2,7 @@
 """Scores trained models against the training-free baseline on held-out `esam synth` scenes, through the C++
 tools only (`esam synth`, `esam run`, `esam eval`): the numbers of models/README.md.
 
-    /usr/bin/python3 tools/train/evaluate.py --esam build/esam --seeds 900-902 --frames 60 --work build/eval \
+    /usr/bin/python3 tools/train/evaluate.py --esam build/esam --seeds 900-909 --frames 60 --work build/eval \
         --row "ESAM-VK small=--weights models/esam-small.safetensors" --row "geometric baseline=--merge geometric" \
         [--masks sam-like] [--markdown table.md] [--jobs 2]
 
