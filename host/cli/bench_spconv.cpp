@@ -91,6 +91,13 @@ double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
   return best;
 }
 
+// Best rate of `reps` timed dense GEMMs A [M, K] x B [N, K]^T after a warm-up run (it carries the JIT).
+double dense_gemm_gflops(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor& C, int reps) {
+  for (int r = 0; r < reps + 1; ++r) ops::gemm(rec, A, B, nullptr, C);
+  rec.run();
+  return 2.0 * double(A.shape[0]) * double(B.shape[0]) * double(A.shape[1]) / (best_gpu_us(rec, "gemm") * 1e3);
+}
+
 }  // namespace
 
 nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
@@ -108,11 +115,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   fill_random(ctx, B, 2);
   // At least 10 timed runs, once before and once after the layers: the ratios divide by the better of the
   // two, so a VM that slows down during the run cannot flatter them (shared VMs drift by ±30 %).
-  auto measure_dense = [&] {
-    for (int r = 0; r < std::max(o.reps, 10) + 1; ++r) ops::gemm(rec, A, B, nullptr, Cg);
-    rec.run();
-    return 2.0 * gM * gN * gK / (best_gpu_us(rec, "gemm") * 1e3);
-  };
+  auto measure_dense = [&] { return dense_gemm_gflops(rec, A, B, Cg, std::max(o.reps, 10)); };
   const double dense_before = measure_dense();
 
   auto pts = arena.tensor(gpu::DType::f32, {int64_t(pc.size()), 3});
@@ -204,9 +207,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       auto gc = ga_arena.tensor(gpu::DType::f32, {int64_t(pairs), L.cout});
       fill_random(ctx, ga, 5);
       fill_random(ctx, gb, 6);
-      for (int r = 0; r < o.reps + 1; ++r) ops::gemm(rec, ga, gb, nullptr, gc);
-      rec.run();
-      same_shape_gflops = 2.0 * double(pairs) * L.cin * L.cout / (best_gpu_us(rec, "gemm") * 1e3);
+      same_shape_gflops = dense_gemm_gflops(rec, ga, gb, gc, o.reps);
     }
     std::printf("  measured %s (%.1f GFLOP/s)\n", L.name, gflops);
     std::fflush(stdout);
@@ -228,7 +229,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     std::printf("  %-22s %6u %5u %9s %8llu %10llu %10.3f %9.3f %9.1f %7.2f %12.2f\n",
                 r["layer"].get<std::string>().c_str(), unsigned(r["stride"]), unsigned(r["K"]), ch.c_str(),
                 (unsigned long long)r["voxels"], (unsigned long long)r["pairs"], double(r["map_ms"]),
-                double(r["conv_ms"]), gflops, gflops / dense_gflops, double(r["ratio_to_same_shape"]));
+                double(r["conv_ms"]), gflops, double(r["ratio_to_dense"]), double(r["ratio_to_same_shape"]));
   }
   return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"dense_gemm_gflops_before", dense_before},
           {"dense_gemm_gflops_after", dense_after}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
