@@ -35,7 +35,7 @@ blas.use("openblas")  # re-executes with OpenBLAS when it is installed (netlib B
 from esam_ref import weights as weights_io  # noqa: E402
 from esam_ref.config import ModelConfig  # noqa: E402
 from esam_ref.model import ESAM  # noqa: E402
-from esam_train import data, fast_sparse, losses  # noqa: E402
+from esam_train import augment, data, fast_sparse, losses  # noqa: E402
 from esam_train.forward import detach_memory, frame_forward  # noqa: E402
 from esam_train.presets import PRESETS, make_config  # noqa: E402
 from esam_train.seeds import parse_seeds  # noqa: E402
@@ -74,27 +74,30 @@ def sample_queries(M: int, rng: np.random.Generator) -> torch.Tensor:
     return torch.from_numpy(np.sort(rng.choice(M, size=n, replace=False)))
 
 
-def run_frame(model, scene, i, rng, use_memory, use_box, modes):
+def run_frame(model, scene, i, rng, use_memory, use_box, modes, transform=None):
     pts, sp, M, inst, sem = scene.frame(i)
+    if transform is not None:
+        pts = transform.apply(pts)
     t = frame_targets(pts[:, :3], sp, inst, sem, M)
     q = sample_queries(M, rng)
     out = frame_forward(model, torch.from_numpy(pts), torch.from_numpy(sp), M, use_memory, q)
     return out, t, q, losses.frame_loss(out, t, q, modes, use_box)
 
 
-def clip_loss(model, scene, start, length, rng, stage, stage1_box=False):
+def clip_loss(model, scene, start, length, rng, stage, stage1_box=False, transform=None):
     """Stage 1: one frame, no memory (with stage1_box, and the box term). Stage 2: `length` adjacent frames with
-    memory, box and contrastive terms."""
+    memory, box and contrastive terms. `transform` (augment.Transform) moves every frame of the sample alike."""
     modes = model.cfg.mask_pred_mode
     if stage == 1:
-        out, _, _, parts = run_frame(model, scene, start, rng, False, stage1_box and model.cfg.box_head, modes)
+        out, _, _, parts = run_frame(model, scene, start, rng, False, stage1_box and model.cfg.box_head, modes,
+                                     transform)
         logged = {k: float(v) for k, v in parts.items()}
         logged["query_spread"] = float(out["queries"].detach().std(dim=0, unbiased=False).mean())  # ~0: collapsed queries
         return sum(parts.values()), logged
     model.reset()
     total, logged, prev = 0, {}, None
     for i in range(start, start + length):
-        out, t, q, parts = run_frame(model, scene, i, rng, True, model.cfg.box_head, modes)
+        out, t, q, parts = run_frame(model, scene, i, rng, True, model.cfg.box_head, modes, transform)
         detach_memory(model)
         feats = losses.instance_features(out, t, q) if model.cfg.merge_head else None
         if prev is not None:
@@ -145,6 +148,9 @@ def main():
     ap.add_argument("--stage1-box", action="store_true",
                     help="also train the box head in stage 1 (the paper adds it in stage 2 only; its 3-D IoU gates "
                          "every learned merge, and stage 2's few clips leave it untrained)")
+    ap.add_argument("--augment", action="store_true",
+                    help="random quarter turn about z, mirror, scale 0.9-1.1 and sub-voxel shift per sample "
+                         "(esam_train/augment.py); validation is never augmented")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
     ap.add_argument("--seed", type=int, default=0)
@@ -217,7 +223,8 @@ def main():
                 g["lr"] = lr_at(step, steps, base_lr)
             scene = train[int(rng.integers(len(train)))]
             start = int(rng.integers(len(scene) - clip + 1))
-            loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box)
+            transform = augment.random_transform(rng, cfg.voxel_size) if a.augment else None
+            loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box, transform)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
@@ -243,7 +250,7 @@ def main():
     weights_io.save(out_path + ".tmp", cfg, model.state_dict())
     os.replace(out_path + ".tmp", out_path)
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
-               "init": a.init, "stage1_box": a.stage1_box, "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)
