@@ -153,6 +153,9 @@ def main():
                          "(esam_train/augment.py); validation is never augmented")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
+    ap.add_argument("--warmup2", type=int, default=50,
+                    help="stage-2 warm-up steps (stage 1 always warms up for 50); a stage 2 of few clips needs a "
+                         "shorter one, or its learning rate never decays")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--log-every", type=int, default=25)
@@ -214,13 +217,14 @@ def main():
     log = open(log_path, "a")
     while state["stage"] <= 2:
         stage = state["stage"]
-        steps, base_lr = (a.steps1, a.lr) if stage == 1 else (a.steps2, a.lr2)
+        steps, base_lr, warmup = (a.steps1, a.lr, 50) if stage == 1 else (a.steps2, a.lr2, a.warmup2)
         clip = 1 if stage == 1 else a.clip
+        window = []
         while state["step"] < steps:
             start_time = time.time()
             step = state["step"]
             for g in opt.param_groups:
-                g["lr"] = lr_at(step, steps, base_lr)
+                g["lr"] = lr_at(step, steps, base_lr, warmup)
             scene = train[int(rng.integers(len(train)))]
             start = int(rng.integers(len(scene) - clip + 1))
             transform = augment.random_transform(rng, cfg.voxel_size) if a.augment else None
@@ -231,12 +235,15 @@ def main():
             opt.step()
             state["step"] += 1
             state["seconds"] += time.time() - start_time
+            window.append(float(loss))
             if state["step"] % a.log_every == 0 or state["step"] == steps:
                 row = {"stage": stage, "step": state["step"], "loss": round(float(loss), 5),
+                       "loss_mean": round(sum(window) / len(window), 5),   # over the steps since the last row
                        **{k: round(v, 5) for k, v in parts.items()}, "lr": opt.param_groups[0]["lr"],
                        "seconds": round(state["seconds"], 1)}
                 if val and (state["step"] % a.val_every == 0 or state["step"] == steps):
                     row["val_loss"] = round(validate(model, val, stage, clip, a.stage1_box), 5)
+                window.clear()
                 log.write(json.dumps(row) + "\n")
                 log.flush()
                 print(json.dumps(row), flush=True)
@@ -250,7 +257,7 @@ def main():
     weights_io.save(out_path + ".tmp", cfg, model.state_dict())
     os.replace(out_path + ".tmp", out_path)
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
-               "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1, "steps2": a.steps2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1, "steps2": a.steps2, "warmup2": a.warmup2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)
