@@ -42,6 +42,7 @@ from esam_train.seeds import parse_seeds  # noqa: E402
 from esam_train.targets import frame_targets  # noqa: E402
 
 QUERY_FRACTION = 0.5   # ESAM's query_thr: the share of superpoints used as queries in training
+WARMUP_STEPS = 50      # linear warm-up of stage 1, and of stage 2 unless --warmup2 says otherwise
 
 
 def init_weights(model: ESAM, seed: int) -> None:
@@ -114,7 +115,7 @@ def clip_loss(model, scene, start, length, rng, stage, stage1_box=False, transfo
     return total / length, logged
 
 
-def lr_at(step, steps, base, warmup=50):
+def lr_at(step, steps, base, warmup):
     if step < warmup:
         return base * (step + 1) / warmup
     return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, steps - warmup))))
@@ -153,9 +154,9 @@ def main():
                          "(esam_train/augment.py); validation is never augmented")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
-    ap.add_argument("--warmup2", type=int, default=50,
-                    help="stage-2 warm-up steps (stage 1 always warms up for 50); a stage 2 of few clips needs a "
-                         "shorter one, or its learning rate never decays")
+    ap.add_argument("--warmup2", type=int, default=WARMUP_STEPS,
+                    help=f"stage-2 warm-up steps (stage 1 always warms up for {WARMUP_STEPS}); a stage 2 of few clips "
+                         "needs a shorter one, or its learning rate never decays")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--log-every", type=int, default=25)
@@ -165,6 +166,8 @@ def main():
     ap.add_argument("--init", default="", help="start from this weights file (same preset and pooling) instead of "
                     "random weights: fine-tuning with a fresh optimizer and schedule")
     a = ap.parse_args()
+    if a.warmup2 < 0:
+        ap.error(f"--warmup2 {a.warmup2}: must be 0 or more")
     torch.set_num_threads(a.threads)
     fast_sparse.install()
     os.makedirs(a.out, exist_ok=True)
@@ -217,7 +220,7 @@ def main():
     log = open(log_path, "a")
     while state["stage"] <= 2:
         stage = state["stage"]
-        steps, base_lr, warmup = (a.steps1, a.lr, 50) if stage == 1 else (a.steps2, a.lr2, a.warmup2)
+        steps, base_lr, warmup = (a.steps1, a.lr, WARMUP_STEPS) if stage == 1 else (a.steps2, a.lr2, a.warmup2)
         clip = 1 if stage == 1 else a.clip
         window = []
         while state["step"] < steps:
@@ -257,7 +260,8 @@ def main():
     weights_io.save(out_path + ".tmp", cfg, model.state_dict())
     os.replace(out_path + ".tmp", out_path)
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
-               "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1, "steps2": a.steps2, "warmup2": a.warmup2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1,
+               "steps2": a.steps2, "warmup2": a.warmup2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)
