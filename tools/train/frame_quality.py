@@ -3,6 +3,13 @@
 PyTorch reference, before any merging: for each frame, the GT instances (> 100 points) found by a kept instance
 at IoU >= 0.5 (recall) and the kept instances that match a GT instance (precision).
 
+With --breakdown it also says where the GT instances the kept ones miss are lost, as recall@0.5 of:
+  superpoint bound  each superpoint given to the GT instance covering most of it: the best any union of
+                    whole superpoints can do (the last level's masks are such unions in the SP presets);
+  any query         every query's binary mask (sigmoid > the mask threshold), before top-k and scoring;
+  top-k             the top-k queries by class score, before rescoring, NMS and the score threshold;
+  kept              the instances post-processing keeps (the first line).
+
     /usr/bin/python3 tools/train/frame_quality.py W.safetensors --data build/train_data --seeds 800 [--every 5]
 """
 import argparse
@@ -15,7 +22,8 @@ sys.path.insert(0, os.path.join(HERE, "..", "reference"))
 
 from esam_ref import blas  # noqa: E402
 
-blas.use("openblas")
+if __name__ == "__main__":
+    blas.use("openblas")   # re-executes the script; not when a test imports this module
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -31,11 +39,13 @@ def main():
     ap.add_argument("--seeds", required=True)
     ap.add_argument("--every", type=int, default=5, help="score every n-th frame (all frames run, for the memory)")
     ap.add_argument("--max-frames", type=int, default=0, help="frames per scene (0 = all)")
+    ap.add_argument("--breakdown", action="store_true", help="also the recall of the stages before the kept set")
     a = ap.parse_args()
     torch.set_num_threads(1)
     model = weights.load(a.weights)
     found = total = good = kept = 0
     ious = []
+    stage_found = {"superpoint bound": 0, "any query": 0, "top-k": 0}
     for scene in data.load_scenes(a.data, [int(s) for s in a.seeds.split(",")]):
         model.reset()
         for i in range(min(len(scene), a.max_frames or len(scene))):
@@ -55,8 +65,45 @@ def main():
                 found += int((iou.max(0) >= 0.5).sum())
                 good += int((iou.max(1) >= 0.5).sum())
                 ious += iou.max(1).tolist()
+            if a.breakdown and len(ids):
+                for name, masks in stage_masks(model, out, sp, inst, ids).items():
+                    stage_found[name] += recall_count(masks, gt)
     print(f"recall@0.5 {found}/{total} = {found / max(1, total):.3f}; precision@0.5 {good}/{kept} = "
           f"{good / max(1, kept):.3f}; mean best IoU of kept {np.mean(ious) if ious else 0:.3f}")
+    if a.breakdown:
+        for name, n in stage_found.items():
+            print(f"  {name:16s} recall@0.5 {n}/{total} = {n / max(1, total):.3f}")
+
+
+def recall_count(pred: np.ndarray, gt: np.ndarray) -> int:
+    """GT rows (bool, G x N) matched by some row of pred (bool, P x N) at IoU >= 0.5."""
+    if not len(pred) or not len(gt):
+        return 0
+    pred = pred.astype(np.float32)
+    g = gt.astype(np.float32)
+    inter = pred @ g.T
+    union = pred.sum(1)[:, None] + g.sum(1)[None, :] - inter
+    return int(((inter / np.maximum(union, 1)).max(0) >= 0.5).sum())
+
+
+def stage_masks(model, out, sp, inst, ids):
+    """The candidate masks at each stage before the kept set (see the module docstring)."""
+    cfg = model.cfg
+    M = int(sp.max()) + 1
+    # Superpoint bound: majority GT instance of each superpoint (0 = background wins too).
+    counts = np.zeros((M, int(inst.max()) + 1), np.int64)
+    np.add.at(counts, (sp, inst.astype(np.int64)), 1)
+    owner = counts.argmax(1)
+    bound = np.stack([owner[sp] == u for u in ids])
+    logits = out[f"mask_logits_{cfg.num_decoder_layers}"]
+    if cfg.mask_pred_mode[-1] == "SP":
+        logits = logits[:, sp]
+    binary = 1.0 / (1.0 + np.exp(-logits.astype(np.float64))) > cfg.sp_score_thr
+    cls = out["cls_logits"].astype(np.float64)
+    probs = np.exp(cls - cls.max(1, keepdims=True))
+    probs = (probs / probs.sum(1, keepdims=True))[:, :cfg.num_classes].max(1)
+    top = np.argsort(-probs, kind="stable")[:cfg.topk_insts]
+    return {"superpoint bound": bound, "any query": binary, "top-k": binary[top]}
 
 
 if __name__ == "__main__":

@@ -152,6 +152,9 @@ def main():
     ap.add_argument("--augment", action="store_true",
                     help="random quarter turn about z, mirror, scale 0.9-1.1 and sub-voxel shift per sample "
                          "(esam_train/augment.py); validation is never augmented")
+    ap.add_argument("--frame-weighting", default="uniform", choices=data.FRAME_WEIGHTINGS,
+                    help="stage 1's frame choice: uniform, or 'instances' (a frame's chance proportional to its GT "
+                         "instance count, so multi-object views are drawn more often); stage 2 is always uniform")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
     ap.add_argument("--warmup2", type=int, default=WARMUP_STEPS,
@@ -180,6 +183,7 @@ def main():
         raise SystemExit(f"training and validation seeds overlap: {sorted(set(train_seeds) & set(val_seeds))}")
     train = data.load_scenes(a.data, train_seeds)
     val = data.load_scenes(a.data, val_seeds)
+    sampler = data.FrameSampler(train, a.frame_weighting)
     print(f"{len(train)} training scenes ({sum(map(len, train))} frames), {len(val)} validation; preset {a.preset}, "
           f"pooling {a.pooling}", flush=True)
 
@@ -228,8 +232,7 @@ def main():
             step = state["step"]
             for g in opt.param_groups:
                 g["lr"] = lr_at(step, steps, base_lr, warmup)
-            scene = train[int(rng.integers(len(train)))]
-            start = int(rng.integers(len(scene) - clip + 1))
+            scene, start = sampler.draw(rng, clip)
             transform = augment.random_transform(rng, cfg.voxel_size) if a.augment else None
             loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box, transform)
             opt.zero_grad(set_to_none=True)
