@@ -8,7 +8,8 @@ With --breakdown it also says where the GT instances the kept ones miss are lost
                     whole superpoints can do (the last level's masks are such unions in the SP presets);
   any query         every query's binary mask (sigmoid > the mask threshold), before top-k and scoring;
   top-k             the top-k queries by class score, before rescoring, NMS and the score threshold;
-  kept              the instances post-processing keeps (the first line).
+  kept              the instances post-processing keeps (the first line);
+each also split by the GT instance's size in the frame.
 
     /usr/bin/python3 tools/train/frame_quality.py W.safetensors --data build/train_data --seeds 800 [--every 5]
 """
@@ -45,7 +46,8 @@ def main():
     model = weights.load(a.weights)
     found = total = good = kept = 0
     ious = []
-    stage_found = {"superpoint bound": 0, "any query": 0, "top-k": 0}
+    stages = ("superpoint bound", "any query", "top-k", "kept")
+    by_size = {name: np.zeros((2, len(SIZE_BINS)), np.int64) for name in stages}   # [found, total] per size bin
     for scene in data.load_scenes(a.data, [int(s) for s in a.seeds.split(",")]):
         model.reset()
         for i in range(min(len(scene), a.max_frames or len(scene))):
@@ -66,24 +68,40 @@ def main():
                 good += int((iou.max(1) >= 0.5).sum())
                 ious += iou.max(1).tolist()
             if a.breakdown and len(ids):
-                for name, masks in stage_masks(model, out, sp, inst, ids).items():
-                    stage_found[name] += recall_count(masks, gt)
+                size_bin = np.searchsorted(SIZE_BINS, gt.sum(1), side="right") - 1
+                masks = dict(stage_masks(model, out, sp, inst, ids), kept=pred)
+                for name in stages:
+                    np.add.at(by_size[name][0], size_bin, matched(masks[name], gt))
+                    np.add.at(by_size[name][1], size_bin, 1)
     print(f"recall@0.5 {found}/{total} = {found / max(1, total):.3f}; precision@0.5 {good}/{kept} = "
           f"{good / max(1, kept):.3f}; mean best IoU of kept {np.mean(ious) if ious else 0:.3f}")
     if a.breakdown:
-        for name, n in stage_found.items():
-            print(f"  {name:16s} recall@0.5 {n}/{total} = {n / max(1, total):.3f}")
+        bins = [f"{lo}-{hi - 1}" for lo, hi in zip(SIZE_BINS[:-1], SIZE_BINS[1:])] + [f">={SIZE_BINS[-1]}"]
+        print(f"  {'recall@0.5':16s} {'all':>12s} " + " ".join(f"{b + ' pts':>12s}" for b in bins))
+        for name in stages:
+            f, t = by_size[name]
+            cells = [f"{f.sum()}/{t.sum()}"] + [f"{x}/{y}" for x, y in zip(f, t)]
+            print(f"  {name:16s} " + " ".join(f"{c:>12s}" for c in cells))
 
 
-def recall_count(pred: np.ndarray, gt: np.ndarray) -> int:
-    """GT rows (bool, G x N) matched by some row of pred (bool, P x N) at IoU >= 0.5."""
+# GT instance size bins (points in the frame) of the breakdown; the first starts at the evaluator's floor.
+SIZE_BINS = np.array([101, 500, 1500, 5000])
+
+
+def matched(pred: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """For each GT row (bool, G x N): is it matched by some row of pred (bool, P x N) at IoU >= 0.5?"""
     if not len(pred) or not len(gt):
-        return 0
+        return np.zeros(len(gt), bool)
     pred = pred.astype(np.float32)
     g = gt.astype(np.float32)
     inter = pred @ g.T
     union = pred.sum(1)[:, None] + g.sum(1)[None, :] - inter
-    return int(((inter / np.maximum(union, 1)).max(0) >= 0.5).sum())
+    return (inter / np.maximum(union, 1)).max(0) >= 0.5
+
+
+def recall_count(pred: np.ndarray, gt: np.ndarray) -> int:
+    """How many GT rows `matched` finds."""
+    return int(matched(pred, gt).sum())
 
 
 def stage_masks(model, out, sp, inst, ids):
