@@ -115,6 +115,20 @@ def clip_loss(model, scene, start, length, rng, stage, stage1_box=False, transfo
     return total / length, logged
 
 
+STAGE2_TRAIN = ("all", "merge-head")
+
+
+def set_trainable(model, stage, stage2_train):
+    """Stage 1 and stage 2 'all' train every parameter; stage 2 'merge-head' only the merge head's, and keeps
+    every other module in eval mode, so that no BatchNorm running statistic moves either."""
+    everything = stage == 1 or stage2_train == "all"
+    for name, p in model.named_parameters():
+        p.requires_grad_(everything or name.startswith("merge_head."))
+    model.train(everything)
+    if not everything:
+        model.merge_head.train()
+
+
 def lr_at(step, steps, base, warmup):
     if step < warmup:
         return base * (step + 1) / warmup
@@ -123,6 +137,7 @@ def lr_at(step, steps, base, warmup):
 
 @torch.no_grad()
 def validate(model, scenes, stage, clip, stage1_box=False):
+    modes = [(m, m.training) for m in model.modules()]
     model.eval()
     rng = np.random.default_rng(0)
     total, n = 0.0, 0
@@ -130,7 +145,8 @@ def validate(model, scenes, stage, clip, stage1_box=False):
         for start in range(0, len(s) - clip, max(1, (len(s) - clip) // 3)):
             loss, _ = clip_loss(model, s, start, clip, rng, stage, stage1_box)
             total, n = total + float(loss), n + 1
-    model.train()
+    for m, training in modes:
+        m.train(training)
     return total / max(1, n)
 
 
@@ -155,6 +171,9 @@ def main():
     ap.add_argument("--frame-weighting", default="uniform", choices=data.FRAME_WEIGHTINGS,
                     help="stage 1's frame choice: uniform, or 'instances' (a frame's chance proportional to its GT "
                          "instance count, so multi-object views are drawn more often); stage 2 is always uniform")
+    ap.add_argument("--stage2-train", default="all", choices=STAGE2_TRAIN,
+                    help="what stage 2 trains: all parameters (the paper), or only the merge head (through the "
+                         "contrastive term), so that stage 1's masks, boxes and scores are kept as they are")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
     ap.add_argument("--warmup2", type=int, default=WARMUP_STEPS,
@@ -226,6 +245,7 @@ def main():
         stage = state["stage"]
         steps, base_lr, warmup = (a.steps1, a.lr, WARMUP_STEPS) if stage == 1 else (a.steps2, a.lr2, a.warmup2)
         clip = 1 if stage == 1 else a.clip
+        set_trainable(model, stage, a.stage2_train)
         window = []
         while state["step"] < steps:
             start_time = time.time()
@@ -236,9 +256,10 @@ def main():
             transform = augment.random_transform(rng, cfg.voxel_size) if a.augment else None
             loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box, transform)
             opt.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
-            opt.step()
+            if loss.requires_grad:   # not so for a merge-head-only clip without an instance in two frames
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
+                opt.step()
             state["step"] += 1
             state["seconds"] += time.time() - start_time
             window.append(float(loss))

@@ -49,6 +49,25 @@ class TrainSmokeTest(unittest.TestCase):
             self.assertIn("resumed at stage 3", res.stdout)
             self.assertEqual(len(open(os.path.join(out, "log.jsonl")).readlines()), 4)
 
+    def test_stage2_merge_head_only(self):
+        """--stage2-train merge-head changes the merge head and nothing else (against a run that trains nothing)."""
+        with tempfile.TemporaryDirectory() as tmp:
+            fake_scene(os.path.join(tmp, "1.npz"), 1)
+            base = [sys.executable, os.path.join(HERE, "..", "train.py"), "--data", tmp, "--train-seeds", "1",
+                    "--preset", "micro", "--steps1", "0", "--clip", "3", "--threads", "1", "--warmup2", "0",
+                    "--lr2", "1e-2"]
+            runs = {}
+            for name, extra in (("untrained", ["--steps2", "0"]),
+                                ("merge_head", ["--steps2", "2", "--stage2-train", "merge-head"])):
+                out = os.path.join(tmp, name)
+                res = subprocess.run(base + ["--out", out] + extra, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True)
+                self.assertEqual(res.returncode, 0, res.stdout)
+                runs[name] = weights.load(os.path.join(out, "weights.safetensors")).state_dict()
+            changed = {k for k, v in runs["untrained"].items() if not np.array_equal(v.numpy(), runs["merge_head"][k].numpy())}
+            self.assertTrue(changed, "the merge head did not learn")
+            self.assertTrue(all(k.startswith("merge_head.") for k in changed), sorted(changed))
+
     def test_overlapping_seeds_are_refused(self):
         with tempfile.TemporaryDirectory() as tmp:
             fake_scene(os.path.join(tmp, "1.npz"), 1)
