@@ -252,6 +252,8 @@ TEST(CliRun, BadWeightsAndRules) {
   const std::string tiny = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
   expect_failure(run_esam(rec.run_args("--weights " + tiny + " --merge-terms box,colour")), "--merge-terms", "unknown term 'colour'");
   expect_failure(run_esam(rec.run_args("--merge-terms box")), "--merge-terms", "learned rule only");
+  expect_failure(run_esam(rec.run_args("--score-support -1")), "--score-support", "finite number >= 0");
+  expect_failure(run_esam(rec.run_args("--score-support nan")), "--score-support", "finite number >= 0");
 }
 
 // The learned path end to end with the tiny fixture network (tests/fixtures/model_tiny): every frame

@@ -208,6 +208,36 @@ TEST(MergeOnline, ViewIsStorageOrderUpToTheCapThenBestByScore) {
   EXPECT_EQ(m.view(), (std::vector<uint32_t>{1, 3, 2}));  // > cap: the 3 best, descending
 }
 
+TEST(MergeOnline, ScoreSupportRanksConfirmedInstancesFirst) {
+  // Instance 0 (score 0.6) is seen in three frames, instance 1 (0.9) once. ESAM's score ranks 1 first;
+  // with score_support 2 the reported scores are 0.6·3/5 = 0.36 and 0.9·1/3 = 0.3, so 0 comes first.
+  for (double support : {0.0, 2.0}) {
+    merge::MergerOptions o;
+    o.rule = MergeRule::learned;
+    o.view_cap = 1;
+    o.score_support = support;
+    merge::OnlineMerger m(o, &test::ctx());
+    const auto f = unit({1, 0}), g = unit({0, 1});
+    for (uint32_t frame = 0; frame < 3; ++frame) {
+      FrameBuilder b(4, 2);
+      b.add(0.6f, {0, 0, 0, 1, 1, 1}, f, {0, 1});
+      if (frame == 2) b.add(0.9f, {5, 0, 0, 6, 1, 1}, g, {2, 3});
+      m.merge(b.fi, identity_voxels(4), frame);
+    }
+    ASSERT_EQ(m.instances().size(), 2u);
+    EXPECT_EQ(m.instances()[0].count, 2u);
+    EXPECT_FLOAT_EQ(m.instances()[0].score, 0.6f);  // the running mean itself is unchanged
+    if (support == 0) {
+      EXPECT_EQ(m.reported_score(m.instances()[0]), m.instances()[0].score);  // ESAM's score, bit for bit
+      EXPECT_EQ(m.view(), (std::vector<uint32_t>{1}));
+    } else {
+      EXPECT_FLOAT_EQ(m.reported_score(m.instances()[0]), 0.36f);
+      EXPECT_FLOAT_EQ(m.reported_score(m.instances()[1]), 0.3f);
+      EXPECT_EQ(m.view(), (std::vector<uint32_t>{0}));
+    }
+  }
+}
+
 TEST(MergeOnline, BadFramesAreErrors) {
   auto m = learned_merger();
   FrameBuilder a(5, 2);

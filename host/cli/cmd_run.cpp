@@ -24,6 +24,7 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--format", a->o.format, "Recording layout: esam, redwood, tum, processed (default: detect)");
   sub->add_option("--merge", a->o.merge, "Merging: learned (needs --weights) or geometric (default without weights)");
   sub->add_option("--merge-terms", a->o.merge_terms, "Factors of the learned similarity F·f × IoU: box,feature (default), or box / feature alone (ablations)");
+  sub->add_option("--score-support", a->o.score_support, "ESAM-VK extension: report each instance's score times n/(n+K), n = observations merged into it, so once-seen fragments rank low (default 0: ESAM's running-mean score)");
   sub->add_option("--device", a->o.device, "Vulkan device index or name (learned path)");
   sub->add_option("--seed", a->o.seed, "Run seed (point sampling, k-means)");
   sub->add_option("--every", a->o.every, "Use every N-th frame");

@@ -141,9 +141,17 @@ std::vector<uint32_t> OnlineMerger::view() const {
   std::vector<uint32_t> idx(state_.size());
   std::iota(idx.begin(), idx.end(), 0u);
   if (idx.size() <= options_.view_cap) return idx;
-  std::stable_sort(idx.begin(), idx.end(), [&](uint32_t a, uint32_t b) { return state_[a].score > state_[b].score; });
+  std::vector<float> score(state_.size());
+  for (size_t i = 0; i < state_.size(); ++i) score[i] = reported_score(state_[i]);
+  std::stable_sort(idx.begin(), idx.end(), [&](uint32_t a, uint32_t b) { return score[a] > score[b]; });
   idx.resize(options_.view_cap);
   return idx;
+}
+
+float OnlineMerger::reported_score(const MergedInstance& m) const {
+  if (!(options_.score_support > 0)) return m.score;  // ESAM's score, bit for bit
+  const double n = double(m.count) + 1;
+  return float(double(m.score) * n / (n + options_.score_support));
 }
 
 size_t OnlineMerger::memory_bytes() const {

@@ -28,6 +28,10 @@ struct MergerOptions {
   double min_overlap = 0.25;    // geometric rule: cell overlap needed before two masks can merge
   int overlap_cell = 4;         // geometric rule: coarse cell edge in map voxels (4 × 2 cm = 8 cm)
   double box_margin = 0.05;     // geometric rule: metres added to every side of both boxes before the IoU
+  // ESAM-VK extension, off (0) by default: the reported score of an instance is its running-mean score
+  // times n / (n + score_support), n = the observations merged into it, so that an instance seen once
+  // ranks below one confirmed over many frames. ESAM itself reports the running mean (spec §7.4).
+  double score_support = 0;
 };
 
 struct MergeStats {
@@ -50,8 +54,11 @@ class OnlineMerger {
   // All stored instances, in registration order.
   const std::vector<MergedInstance>& instances() const { return state_; }
   // The returned view (spec §7.4 step 10): storage order when ≤ view_cap instances, otherwise the
-  // view_cap best by score, descending (ties: earlier registration first).
+  // view_cap best by reported_score, descending (ties: earlier registration first).
   std::vector<uint32_t> view() const;
+  // The score an instance is reported (and ranked) with: its running-mean score, times
+  // n / (n + score_support) when score_support > 0 (n = count + 1 observations).
+  float reported_score(const MergedInstance& m) const;
 
   size_t frames_merged() const { return frames_; }
   // Bytes held by the state (voxel lists and attribute vectors, by capacity).

@@ -124,6 +124,9 @@ int run_recording(const RunOptions& o) {
   SessionOptions opt;
   opt.merge = rule;
   parse_merge_terms(o.merge_terms, rule, opt.use_box, opt.use_feature);
+  require(std::isfinite(o.score_support) && o.score_support >= 0, "--score-support",
+          "must be a finite number >= 0 (0: ESAM's running-mean score), got " + std::to_string(o.score_support));
+  opt.score_support = o.score_support;
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;
   opt.frame.pixel_ground_truth = !o.dump_dir.empty();  // --dump writes gt_instance / gt_semantic
@@ -182,6 +185,11 @@ int run_recording(const RunOptions& o) {
   info.merge = rule == merge::MergeRule::learned ? "learned" : "geometric";
   if (rule == merge::MergeRule::learned && !(opt.use_box && opt.use_feature))
     info.merge += opt.use_box ? " (box term only)" : " (feature term only)";
+  if (opt.score_support > 0) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, ", score x n/(n+%g)", opt.score_support);
+    info.merge += buf;
+  }
   info.device = device;
   info.seed = o.seed;
   info.sequence_frames = feeder.size();

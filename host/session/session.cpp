@@ -19,6 +19,7 @@ merge::MergerOptions merger_options(const SessionOptions& o) {
   m.class_aware = o.class_aware;
   m.use_box = o.use_box;
   m.use_feature = o.use_feature;
+  m.score_support = o.score_support;
   return m;
 }
 
@@ -137,7 +138,7 @@ std::vector<output::SceneInstance> Session::instances() const {
     const auto& m = state[id];
     output::SceneInstance s;
     s.id = id;
-    s.score = m.score;
+    s.score = merger_.reported_score(m);
     s.label = m.label;
     s.points = m.voxels;
     s.box = m.box;

@@ -33,6 +33,7 @@ struct SessionOptions {
   int overlap_cell = 4;              // geometric rule: overlap measured on cells of 4³ map voxels
   bool class_aware = false;          // label gating of the learned rule
   bool use_box = true, use_feature = true;  // the learned rule's two factors (ablations switch one off)
+  double score_support = 0;          // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's running-mean score
   float voxel_size = 0.02f;          // scene map grid
   pipeline::FrameOptions frame;      // points per frame, run seed, superpoint settings
 };
