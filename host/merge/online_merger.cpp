@@ -1,6 +1,7 @@
 #include "merge/online_merger.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <string>
 
@@ -13,6 +14,9 @@ OnlineMerger::OnlineMerger(const MergerOptions& options, gpu::Context* ctx) : op
   require(options.rule != MergeRule::learned || ctx, "OnlineMerger", "the learned rule needs a GPU context");
   require(options.view_cap > 0, "OnlineMerger", "view cap must be positive");
   require(options.overlap_cell >= 1, "OnlineMerger", "overlap cell must be at least one voxel");
+  require(std::isfinite(options.score_support) && options.score_support >= 0, "OnlineMerger",
+          "score support (esam run --score-support) must be a finite number >= 0 (0: ESAM's running-mean score), got " +
+              std::to_string(options.score_support));
 }
 
 void OnlineMerger::clear() {

@@ -124,8 +124,6 @@ int run_recording(const RunOptions& o) {
   SessionOptions opt;
   opt.merge = rule;
   parse_merge_terms(o.merge_terms, rule, opt.use_box, opt.use_feature);
-  require(std::isfinite(o.score_support) && o.score_support >= 0, "--score-support",
-          "must be a finite number >= 0 (0: ESAM's running-mean score), got " + std::to_string(o.score_support));
   opt.score_support = o.score_support;
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;

@@ -29,7 +29,7 @@ if __name__ == "__main__":
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from esam_ref import weights  # noqa: E402
+from esam_ref import postprocess, weights  # noqa: E402
 from esam_train import data  # noqa: E402
 
 
@@ -58,9 +58,7 @@ def main():
             ids = [u for u in np.unique(inst) if u > 0 and (inst == u).sum() > 100]
             gt = np.stack([inst == u for u in ids]) if ids else np.zeros((0, len(inst)), bool)
             pred = out["inst_masks"].astype(bool)
-            inter = (pred[:, None, :] & gt[None]).sum(2)
-            union = (pred[:, None, :] | gt[None]).sum(2)
-            iou = inter / np.maximum(union, 1)
+            iou = iou_matrix(pred, gt)
             total += len(ids)
             kept += len(pred)
             if len(ids) and len(pred):
@@ -69,9 +67,10 @@ def main():
                 ious += iou.max(1).tolist()
             if a.breakdown and len(ids):
                 size_bin = np.searchsorted(SIZE_BINS, gt.sum(1), side="right") - 1
-                masks = dict(stage_masks(model, out, sp, inst, ids), kept=pred)
+                hits = {name: matched(masks, gt) for name, masks in stage_masks(model, out, sp, inst, ids).items()}
+                hits["kept"] = iou.max(0) >= 0.5 if len(pred) else np.zeros(len(ids), bool)
                 for name in stages:
-                    np.add.at(by_size[name][0], size_bin, matched(masks[name], gt))
+                    np.add.at(by_size[name][0], size_bin, hits[name])
                     np.add.at(by_size[name][1], size_bin, 1)
     print(f"recall@0.5 {found}/{total} = {found / max(1, total):.3f}; precision@0.5 {good}/{kept} = "
           f"{good / max(1, kept):.3f}; mean best IoU of kept {np.mean(ious) if ious else 0:.3f}")
@@ -88,15 +87,18 @@ def main():
 SIZE_BINS = np.array([101, 500, 1500, 5000])
 
 
+def iou_matrix(pred: np.ndarray, gt: np.ndarray) -> np.ndarray:
+    """IoU of every row of pred (bool, P x N) with every row of gt (bool, G x N), P x G; exact counts."""
+    inter = pred.astype(np.int64) @ gt.astype(np.int64).T
+    union = pred.sum(1)[:, None] + gt.sum(1)[None, :] - inter
+    return inter / np.maximum(union, 1)
+
+
 def matched(pred: np.ndarray, gt: np.ndarray) -> np.ndarray:
     """For each GT row (bool, G x N): is it matched by some row of pred (bool, P x N) at IoU >= 0.5?"""
     if not len(pred) or not len(gt):
         return np.zeros(len(gt), bool)
-    pred = pred.astype(np.float32)
-    g = gt.astype(np.float32)
-    inter = pred @ g.T
-    union = pred.sum(1)[:, None] + g.sum(1)[None, :] - inter
-    return (inter / np.maximum(union, 1)).max(0) >= 0.5
+    return iou_matrix(pred, gt).max(0) >= 0.5
 
 
 def recall_count(pred: np.ndarray, gt: np.ndarray) -> int:
@@ -117,11 +119,8 @@ def stage_masks(model, out, sp, inst, ids):
     if cfg.mask_pred_mode[-1] == "SP":
         logits = logits[:, sp]
     binary = 1.0 / (1.0 + np.exp(-logits.astype(np.float64))) > cfg.sp_score_thr
-    cls = out["cls_logits"].astype(np.float64)
-    probs = np.exp(cls - cls.max(1, keepdims=True))
-    probs = (probs / probs.sum(1, keepdims=True))[:, :cfg.num_classes].max(1)
-    top = np.argsort(-probs, kind="stable")[:cfg.topk_insts]
-    return {"superpoint bound": bound, "any query": binary, "top-k": binary[top]}
+    query, _, _ = postprocess.top_candidates(cfg, torch.from_numpy(out["cls_logits"]))
+    return {"superpoint bound": bound, "any query": binary, "top-k": binary[query.numpy()]}
 
 
 if __name__ == "__main__":

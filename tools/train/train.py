@@ -286,6 +286,7 @@ def main():
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
                "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1,
                "steps2": a.steps2, "warmup2": a.warmup2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
+               "frame_weighting": a.frame_weighting, "stage2_train": a.stage2_train,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)

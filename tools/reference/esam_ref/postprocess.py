@@ -34,18 +34,21 @@ def matrix_nms_linear(masks: torch.Tensor, labels: torch.Tensor, scores: torch.T
     return decayed[resort], order[resort]
 
 
-def postprocess(cfg: ModelConfig, mask_logits: torch.Tensor, cls_logits: torch.Tensor, boxes_raw: torch.Tensor,
-                sp_xyz: torch.Tensor) -> Dict[str, torch.Tensor]:
-    """mask_logits: Q x N final point-level logits. Returns the kept instances (query index, masks, scores,
-    labels, corners) in descending score order."""
-    Q = cls_logits.shape[0]
+def top_candidates(cfg: ModelConfig, cls_logits: torch.Tensor):
+    """Steps 1-2: the top-k (query, class) pairs by class probability. Returns (query, labels, scores)."""
     probs = torch.softmax(cls_logits, dim=1)[:, :cfg.num_classes]       # drop the no-object column
     flat = probs.reshape(-1)
     k = min(cfg.topk_insts, flat.shape[0])
     top = sort_desc(flat)[:k]
-    query = torch.div(top, cfg.num_classes, rounding_mode="floor")
-    labels = top % cfg.num_classes
-    scores = flat[top]
+    return torch.div(top, cfg.num_classes, rounding_mode="floor"), top % cfg.num_classes, flat[top]
+
+
+def postprocess(cfg: ModelConfig, mask_logits: torch.Tensor, cls_logits: torch.Tensor, boxes_raw: torch.Tensor,
+                sp_xyz: torch.Tensor) -> Dict[str, torch.Tensor]:
+    """mask_logits: Q x N final point-level logits. Returns the kept instances (query index, masks, scores,
+    labels, corners) in descending score order."""
+    query, labels, scores = top_candidates(cfg, cls_logits)
+    k = query.shape[0]
     logits = mask_logits[query]
     soft = torch.sigmoid(logits)
     positive = (logits > 0).to(logits.dtype)

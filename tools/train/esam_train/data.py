@@ -26,7 +26,7 @@ class Scene:
         """GT instances with more than `min_points` points in each frame (the evaluator's size floor)."""
         counts = np.zeros(len(self), np.int64)
         for i, inst in enumerate(self.instance):
-            ids, sizes = np.unique(inst[inst > 0], return_counts=True)
+            _, sizes = np.unique(inst[inst > 0], return_counts=True)
             counts[i] = int((sizes > min_points).sum())
         return counts
 
