@@ -254,6 +254,8 @@ TEST(CliRun, BadWeightsAndRules) {
   expect_failure(run_esam(rec.run_args("--merge-terms box")), "--merge-terms", "learned rule only");
   expect_failure(run_esam(rec.run_args("--score-support -1")), "--score-support", "finite number >= 0");
   expect_failure(run_esam(rec.run_args("--score-support nan")), "--score-support", "finite number >= 0");
+  expect_failure(run_esam(rec.run_args("--merge-threshold -0.5")), "--merge-threshold", "finite number >= 0");
+  expect_failure(run_esam(rec.run_args("--mask-vote 2")), "--mask-vote", "fraction in [0, 1]");
 }
 
 // The learned path end to end with the tiny fixture network (tests/fixtures/model_tiny): every frame

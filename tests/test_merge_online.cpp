@@ -238,6 +238,52 @@ TEST(MergeOnline, ScoreSupportRanksConfirmedInstancesFirst) {
   }
 }
 
+TEST(MergeOnline, MergeThresholdClearsWeakPairsBeforeTheAssignment) {
+  // Same boxes (IoU 1), so C = F·f. Stored A, B; new x, y with C(A,x) = 0.5, C(A,y) = 0.45, C(B,x) = 0.1,
+  // C(B,y) < 0 (→ 0). ESAM's rule (T = 0) takes A–y + B–x (sum 0.55 > 0.5). With T = 0.2 the B–x entry is
+  // cleared before the assignment, which then takes A–x, and y is registered: not the same as dropping
+  // B–x after an unthresholded assignment (that would give A–y and a new x).
+  const std::array<float, 6> box{0, 0, 0, 1, 1, 1};
+  const std::vector<float> A{1, 0, 0}, B{0, 0.1155f, std::sqrt(1 - 0.1155f * 0.1155f)};
+  const std::vector<float> x{0.5f, std::sqrt(0.75f), 0}, y{0.45f, -std::sqrt(1 - 0.45f * 0.45f), 0};
+  for (double threshold : {0.0, 0.2}) {
+    merge::MergerOptions o;
+    o.rule = MergeRule::learned;
+    o.merge_threshold = threshold;
+    merge::OnlineMerger m(o, &test::ctx());
+    FrameBuilder f0(8, 3), f1(8, 3);
+    f0.add(0.5f, box, A, {0, 1}).add(0.5f, box, B, {2, 3});
+    f1.add(0.5f, box, x, {4, 5}).add(0.5f, box, y, {6, 7});
+    m.merge(f0.fi, identity_voxels(8), 0);
+    const auto stats = m.merge(f1.fi, identity_voxels(8), 1);
+    const auto& s = m.instances();
+    if (threshold == 0) {
+      ASSERT_EQ(s.size(), 2u);
+      EXPECT_EQ(stats.matched, 2u);
+      EXPECT_EQ(s[0].voxels, (std::vector<uint32_t>{0, 1, 6, 7}));  // A + y
+      EXPECT_EQ(s[1].voxels, (std::vector<uint32_t>{2, 3, 4, 5}));  // B + x
+    } else {
+      ASSERT_EQ(s.size(), 3u);
+      EXPECT_EQ(stats.matched, 1u);
+      EXPECT_EQ(s[0].voxels, (std::vector<uint32_t>{0, 1, 4, 5}));  // A + x
+      EXPECT_EQ(s[1].voxels, (std::vector<uint32_t>{2, 3}));
+      EXPECT_EQ(s[2].voxels, (std::vector<uint32_t>{6, 7}));        // y on its own
+    }
+  }
+}
+
+TEST(MergeOnline, BadOptionsAreErrors) {
+  for (double bad : {-0.1, std::nan("")}) {
+    merge::MergerOptions o;
+    o.rule = MergeRule::geometric;
+    o.merge_threshold = bad;
+    test::expect_error([&] { merge::OnlineMerger m(o, nullptr); }, "--merge-threshold");
+    o.merge_threshold = 0;
+    o.score_support = bad;
+    test::expect_error([&] { merge::OnlineMerger m(o, nullptr); }, "--score-support");
+  }
+}
+
 TEST(MergeOnline, BadFramesAreErrors) {
   auto m = learned_merger();
   FrameBuilder a(5, 2);
@@ -258,7 +304,16 @@ struct RefInstance {
   std::vector<double> feature;
   std::array<double, 6> box;
   uint32_t count;
+  std::map<uint32_t, std::pair<uint32_t, uint32_t>> votes;  // voxel → (hits, seen), for mask voting
 };
+
+// The voted mask from the definition: voxels with hits ≥ fraction · seen.
+std::vector<uint32_t> ref_voted(const RefInstance& r, double fraction) {
+  std::vector<uint32_t> out;
+  for (const auto& [v, hs] : r.votes)
+    if (double(hs.first) >= fraction * double(hs.second)) out.push_back(v);
+  return out;
+}
 
 double ref_iou(const std::array<double, 6>& a, const float* b) {
   double ov = 1, va = 1, vb = 1;
@@ -298,7 +353,9 @@ void ref_merge(std::vector<RefInstance>& state, const model::FrameInstances& fi,
     obs[k].feature.assign(fi.merge_features.begin() + k * D, fi.merge_features.begin() + (k + 1) * D);
     for (int a = 0; a < 6; ++a) obs[k].box[size_t(a)] = fi.boxes[k * 6 + a];
     obs[k].count = 0;
+    for (uint32_t v : obs[k].voxels) obs[k].votes[v] = {1, 1};
   }
+  const std::set<uint32_t> sampled(vox.begin(), vox.end());
   if (first || M == 0 || K == 0) {
     for (auto& o : obs) state.push_back(o);
     return;
@@ -326,6 +383,11 @@ void ref_merge(std::vector<RefInstance>& state, const model::FrameInstances& fi,
       std::set<uint32_t> u(s.voxels.begin(), s.voxels.end());
       u.insert(obs[k].voxels.begin(), obs[k].voxels.end());
       s.voxels.assign(u.begin(), u.end());
+      for (uint32_t v : s.voxels) {
+        auto& hs = s.votes[v];  // a voxel new to the union starts at (0, 0)
+        hs.first += obs[k].votes.count(v) ? 1u : 0u;
+        hs.second += sampled.count(v) ? 1u : 0u;
+      }
     }
   }
   for (size_t k = 0; k < K; ++k) {
@@ -338,9 +400,14 @@ void ref_merge(std::vector<RefInstance>& state, const model::FrameInstances& fi,
 
 TEST(MergeOnline, MatchesBruteForceReferenceOnRandomStreams) {
   SplitMix rng{42};
-  size_t total_matched = 0;
+  size_t total_matched = 0, total_dropped = 0;
   for (int stream = 0; stream < 12; ++stream) {
-    auto m = learned_merger();
+    // Half the streams with mask voting (ESAM-VK extension), the others with ESAM's union.
+    const double vote = stream % 2 ? 0.5 : 0.0;
+    merge::MergerOptions o;
+    o.rule = MergeRule::learned;
+    o.mask_vote = vote;
+    merge::OnlineMerger m(o, &test::ctx());
     std::vector<RefInstance> ref;
     const int32_t N = 40, D = 5;
     for (uint32_t t = 0; t < 6; ++t) {
@@ -368,6 +435,13 @@ TEST(MergeOnline, MatchesBruteForceReferenceOnRandomStreams) {
       for (size_t i = 0; i < ref.size(); ++i) {
         const auto& got = m.instances()[i];
         EXPECT_EQ(got.voxels, ref[i].voxels);
+        if (vote > 0) {
+          const auto voted = ref_voted(ref[i], vote);
+          EXPECT_EQ(m.mask(got), voted);
+          total_dropped += ref[i].voxels.size() - voted.size();
+        } else {
+          EXPECT_EQ(m.mask(got), got.voxels);
+        }
         EXPECT_EQ(got.count, ref[i].count);
         EXPECT_NEAR(got.score, ref[i].score, 1e-6);
         test::expect_close(got.feature, ref[i].feature, 1e-6, "feature");
@@ -377,6 +451,39 @@ TEST(MergeOnline, MatchesBruteForceReferenceOnRandomStreams) {
     }
   }
   EXPECT_GT(total_matched, 10u) << "the random streams should exercise matching";
+  EXPECT_GT(total_dropped, 0u) << "the voted streams should drop some voxels";
+}
+
+TEST(MergeOnline, MaskVoteDropsAVoxelThatOneObservationOfManyHad) {
+  // Frame 0's mask bleeds onto voxels 4, 5; frames 1 and 2 sample them but leave them out, so they have
+  // 1 hit in 3 sightings. Voxel 6 is in frame 2's mask only (1 of 1). Voxel 3 is not sampled in frame 1.
+  for (double vote : {0.0, 0.5, 0.3}) {
+    merge::MergerOptions o;
+    o.rule = MergeRule::learned;
+    o.mask_vote = vote;
+    merge::OnlineMerger m(o, &test::ctx());
+    const std::array<float, 6> box{0, 0, 0, 1, 1, 1};
+    const auto f = unit({1, 0});
+    FrameBuilder a(8, 2), b(8, 2), c(8, 2);
+    a.add(0.5f, box, f, {0, 1, 2, 3, 4, 5});
+    b.add(0.5f, box, f, {0, 1, 2});
+    c.add(0.5f, box, f, {0, 1, 2, 3, 6});
+    std::vector<uint32_t> vb = identity_voxels(8);
+    vb[3] = 7;  // frame 1 samples no point in voxel 3
+    m.merge(a.fi, identity_voxels(8), 0);
+    m.merge(b.fi, vb, 1);
+    m.merge(c.fi, identity_voxels(8), 2);
+    ASSERT_EQ(m.instances().size(), 1u);
+    const auto& inst = m.instances()[0];
+    EXPECT_EQ(inst.voxels, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5, 6}));  // the union is kept either way
+    if (vote == 0) EXPECT_EQ(m.mask(inst), inst.voxels);
+    if (vote == 0.5) EXPECT_EQ(m.mask(inst), (std::vector<uint32_t>{0, 1, 2, 3, 6}));  // 3: 2 of 2
+    if (vote == 0.3) EXPECT_EQ(m.mask(inst), inst.voxels);                            // 4, 5: 1/3 ≥ 0.3
+  }
+  merge::MergerOptions bad;
+  bad.rule = MergeRule::geometric;
+  bad.mask_vote = 1.5;
+  test::expect_error([&] { merge::OnlineMerger m(bad, nullptr); }, "--mask-vote");
 }
 
 // ---- geometric rule ---------------------------------------------------------------------------------

@@ -25,6 +25,8 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--merge", a->o.merge, "Merging: learned (needs --weights) or geometric (default without weights)");
   sub->add_option("--merge-terms", a->o.merge_terms, "Factors of the learned similarity F·f × IoU: box,feature (default), or box / feature alone (ablations)");
   sub->add_option("--score-support", a->o.score_support, "ESAM-VK extension: report each instance's score times n/(n+K), n = observations merged into it, so once-seen fragments rank low (default 0: ESAM's running-mean score)");
+  sub->add_option("--merge-threshold", a->o.merge_threshold, "ESAM-VK extension: merge a stored and a new instance only when their similarity C exceeds T, for either rule (default 0: ESAM's C > 0)");
+  sub->add_option("--mask-vote", a->o.mask_vote, "ESAM-VK extension: report a voxel in an instance's mask only if at least this fraction of the instance's observations that sampled it had it in their mask (default 0: ESAM's union of all merged masks)");
   sub->add_option("--device", a->o.device, "Vulkan device index or name (learned path)");
   sub->add_option("--seed", a->o.seed, "Run seed (point sampling, k-means)");
   sub->add_option("--every", a->o.every, "Use every N-th frame");

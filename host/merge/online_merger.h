@@ -32,6 +32,16 @@ struct MergerOptions {
   // times n / (n + score_support), n = the observations merged into it, so that an instance seen once
   // ranks below one confirmed over many frames. ESAM itself reports the running mean (spec §7.4).
   double score_support = 0;
+  // ESAM-VK extension, off (0) by default: a stored and a new instance merge only when C > merge_threshold.
+  // ESAM keeps every assigned pair with C > 0 (spec §7.4 step 6), so any box overlap with a positive
+  // feature dot product merges; entries at or below T are cleared before the assignment, so it pairs
+  // the rest as if those were absent.
+  double merge_threshold = 0;
+  // ESAM-VK extension, off (0) by default: an instance's reported mask keeps a voxel only if at least this
+  // fraction of the instance's observations that sampled the voxel had it in their mask. ESAM reports the
+  // union of every merged mask (spec §7.4 step 7), so one frame whose mask bled onto a neighbour adds it
+  // for good. Merging itself is unchanged; only the reported masks (OnlineMerger::mask) are voted.
+  double mask_vote = 0;
 };
 
 struct MergeStats {
@@ -59,6 +69,9 @@ class OnlineMerger {
   // The score an instance is reported (and ranked) with: its running-mean score, times
   // n / (n + score_support) when score_support > 0 (n = count + 1 observations).
   float reported_score(const MergedInstance& m) const;
+  // The mask an instance is reported with: its voxel union (ESAM), or with mask_vote > 0 the voxels with
+  // hits ≥ mask_vote · seen. Sorted ascending.
+  std::vector<uint32_t> mask(const MergedInstance& m) const;
 
   size_t frames_merged() const { return frames_; }
   // Bytes held by the state (voxel lists and attribute vectors, by capacity).

@@ -125,6 +125,8 @@ int run_recording(const RunOptions& o) {
   opt.merge = rule;
   parse_merge_terms(o.merge_terms, rule, opt.use_box, opt.use_feature);
   opt.score_support = o.score_support;
+  opt.merge_threshold = o.merge_threshold;
+  opt.mask_vote = o.mask_vote;
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;
   opt.frame.pixel_ground_truth = !o.dump_dir.empty();  // --dump writes gt_instance / gt_semantic
@@ -186,6 +188,16 @@ int run_recording(const RunOptions& o) {
   if (opt.score_support > 0) {
     char buf[96];
     std::snprintf(buf, sizeof buf, ", score x n/(n+%g)", opt.score_support);
+    info.merge += buf;
+  }
+  if (opt.merge_threshold > 0) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, ", pairs with C > %g", opt.merge_threshold);
+    info.merge += buf;
+  }
+  if (opt.mask_vote > 0) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, ", masks voted at %g", opt.mask_vote);
     info.merge += buf;
   }
   info.device = device;

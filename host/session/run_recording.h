@@ -16,6 +16,8 @@ struct RunOptions {
   std::string merge;              // "" = learned with weights, geometric without
   std::string merge_terms = "box,feature";  // the learned rule's factors (ablations: "box" or "feature")
   double score_support = 0;       // reported score × n / (n + K), n = merged observations (0: ESAM's score)
+  double merge_threshold = 0;     // pairs merge only when C > T (0: ESAM's rule)
+  double mask_vote = 0;           // voxels kept in ≥ this fraction of the observations that saw them (0: union)
   std::string device;             // Vulkan device index or name ("" = ESAM_DEVICE or the best)
   uint64_t seed = 0;
   size_t every = 1, max_frames = 0, points = 20000;

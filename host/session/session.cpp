@@ -20,6 +20,8 @@ merge::MergerOptions merger_options(const SessionOptions& o) {
   m.use_box = o.use_box;
   m.use_feature = o.use_feature;
   m.score_support = o.score_support;
+  m.merge_threshold = o.merge_threshold;
+  m.mask_vote = o.mask_vote;
   return m;
 }
 
@@ -140,16 +142,16 @@ std::vector<output::SceneInstance> Session::instances() const {
     s.id = id;
     s.score = merger_.reported_score(m);
     s.label = m.label;
-    s.points = m.voxels;
+    s.points = merger_.mask(m);
     s.box = m.box;
     s.first_frame = m.first_frame;
     s.last_frame = m.last_frame;
     s.aabb = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t v : m.voxels) {
+    for (uint32_t v : s.points) {
       const auto p = map_.position(v);
       for (int a = 0; a < 3; ++a) s.aabb[size_t(a)] = std::min(s.aabb[size_t(a)], p[size_t(a)]), s.aabb[size_t(a) + 3] = std::max(s.aabb[size_t(a) + 3], p[size_t(a)]);
     }
-    if (m.voxels.empty()) s.aabb = m.box;
+    if (s.points.empty()) s.aabb = m.box;
     out.push_back(std::move(s));
   }
   std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) {

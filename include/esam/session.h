@@ -34,6 +34,8 @@ struct SessionOptions {
   bool class_aware = false;          // label gating of the learned rule
   bool use_box = true, use_feature = true;  // the learned rule's two factors (ablations switch one off)
   double score_support = 0;          // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's running-mean score
+  double merge_threshold = 0;        // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's C > 0
+  double mask_vote = 0;              // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's mask union
   float voxel_size = 0.02f;          // scene map grid
   pipeline::FrameOptions frame;      // points per frame, run seed, superpoint settings
 };
