@@ -40,34 +40,7 @@ layout(push_constant) uniform Push {
 int col4[TN4];  // texel column of group g (clamped into the row; writes skip the clamped groups)
 int col[TN];    // scalar column of j (clamped)
 
-// v[n0 + 4g .. n0 + 4g + 3] of row r of a [rows, Cout] tensor.
-vec4 row_cols(samplerBuffer t, int r, uint g) {
-  if (VEC_OUT) return texelFetch(t, r * int(p.cout >> 2) + col4[g]);
-  const int b = r * int(p.cout);
-  return vec4(texelFetch(t, b + col[4u * g]).x, texelFetch(t, b + col[4u * g + 1u]).x,
-              texelFetch(t, b + col[4u * g + 2u]).x, texelFetch(t, b + col[4u * g + 3u]).x);
-}
-
-// Output row m, column group g (valid columns only when Cout % 4 != 0).
-vec4 load_out(uint m, uint n0, uint g) {
-  if (VEC_OUT) return O4[m * (p.cout >> 2) + uint(col4[g])];
-  vec4 v = vec4(0.0);
-  [[unroll]] for (uint q = 0u; q < 4u; ++q) {
-    const uint e = m * p.cout + n0 + 4u * g + q;
-    if (n0 + 4u * g + q < p.cout) v[q] = O4[e >> 2u][e & 3u];
-  }
-  return v;
-}
-void store_out(uint m, uint n0, uint g, vec4 v) {
-  if (VEC_OUT) {
-    if (n0 + 4u * g < p.cout) O4[m * (p.cout >> 2) + uint(col4[g])] = v;
-    return;
-  }
-  [[unroll]] for (uint q = 0u; q < 4u; ++q) {
-    const uint e = m * p.cout + n0 + 4u * g + q;
-    if (n0 + 4u * g + q < p.cout) O4[e >> 2u][e & 3u] = v[q];
-  }
-}
+#include "sparse_conv_io.glsl"
 
 // Adds W[k]-products of the pairs j0 .. j0 + SS - 1 of `list` (n pairs) to their output rows. SS is S or R,
 // a constant once inlined, so the slot loops unroll. Slot s takes pair j0 + s; slots past the count repeat

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "esam/sparse/conv.h"
+#include "esam/sparse/sparse_tile_plan.h"
 #include "harness.h"
 #include "kernel_expect.h"
 #include "ref/sparse_conv_ref.h"
@@ -30,12 +31,20 @@ struct Case {
   uint32_t n_in, n_out, volume, cin, cout;
   double density = 0.3;
   bool identity = false, affine = false, residual = false, relu = false;
+  uint32_t plan = 0;  // > 0: a tile plan with parts of this many offsets (the tile kernel), else the pair lists
 };
+
+// The same case on the tile kernel, with parts of `pv` offsets.
+Case planned(Case c, uint32_t pv) {
+  c.plan = pv;
+  return c;
+}
 
 std::string describe(const Case& c) {
   return "n_in=" + std::to_string(c.n_in) + " n_out=" + std::to_string(c.n_out) + " vol=" + std::to_string(c.volume) +
          " cin=" + std::to_string(c.cin) + " cout=" + std::to_string(c.cout) + (c.identity ? " identity" : "") +
-         (c.affine ? " affine" : "") + (c.residual ? " residual" : "") + (c.relu ? " relu" : "");
+         (c.affine ? " affine" : "") + (c.residual ? " residual" : "") + (c.relu ? " relu" : "") +
+         (c.plan ? " tiles of parts " + std::to_string(c.plan) : "");
 }
 
 // Runs one case on the GPU and returns its output (also checked against the reference).
@@ -66,6 +75,10 @@ std::vector<float> run_case(const Case& c, uint32_t seed) {
   epi.relu = c.relu;
 
   gpu::Recorder rec(test::ctx());
+  if (c.plan) {
+    sparse::plan_tiles(rec, test::arena(), map, c.plan);
+    EXPECT_EQ(map.parts > 0, c.n_out > 0) << describe(c);
+  }
   sparse::sparse_conv(rec, In, map, W, Out, epi);
   rec.run();
   auto got = test::download<float>(Out);
@@ -87,7 +100,11 @@ TEST(KernelSparseConv, OddChannelCountsAllVolumes) {
         // Keep each case near 10^5..10^6 multiply-adds: fewer rows for the wide channel pairs.
         const uint32_t n_out = cin * cout >= 2000 ? 37 : 75;
         const double density = vol == 125 ? 0.12 : vol == 8 ? 0.5 : 0.27;
-        run_case({n_out + 11, n_out, vol, cin, cout, density}, seed += 7);
+        const Case c{n_out + 11, n_out, vol, cin, cout, density};
+        run_case(c, seed += 7);
+        // The tile kernel (half of the channel pairs: each new shape is a pipeline to compile): one part for
+        // K = 2 (as planned by the builders; two parts for odd Cout), z planes for 3³, five parts for 5³.
+        if ((cin + cout) % 2 == 0) run_case(planned(c, vol == 8 ? (cout % 2 ? 4 : 8) : vol == 27 ? 9 : 25), seed += 7);
       }
 }
 
@@ -105,6 +122,8 @@ TEST(KernelSparseConv, EveryEpilogueCombination) {
         Case c{70, 70, identity ? 1u : 27u, vec ? 32u : 5u, vec ? 64u : 67u, 0.3, identity};
         c.affine = e & 1, c.residual = e & 2, c.relu = e & 4;
         run_case(c, seed += 11);
+        // Tiles in three parts: the epilogue must come once, after the last part.
+        if (!identity && (e == 0 || e == 3 || e == 5 || e == 7)) run_case(planned(c, 9), seed += 11);
       }
 }
 
@@ -115,6 +134,11 @@ TEST(KernelSparseConv, DenseNeighbourhoodsAndManyRowBlocks) {
   run_case({200, 150, 27, 128, 96, 0.26, false, true, false, true}, 702);
   // 16 columns per lane (Cout >= 128), with pair lists that end in partial rest groups.
   run_case({260, 230, 27, 64, 128, 0.3, false, true, true, true}, 703);
+  // The tile kernel on the same shapes, and a transposed-like table (one pair per row) of the K = 2 maps.
+  run_case(planned({300, 300, 27, 64, 64, 1.0}, 27), 704);
+  run_case(planned({100, 90, 8, 384, 384, 0.4, false, true, true, true}, 8), 705);
+  run_case(planned({260, 230, 27, 64, 128, 0.3, false, true, true, true}, 9), 706);
+  run_case(planned({500, 410, 8, 96, 96, 0.125}, 8), 707);
 }
 
 TEST(KernelSparseConv, LargeRowPools) {
@@ -128,6 +152,9 @@ TEST(KernelSparseConv, EmptyCases) {
   run_case({20, 0, 27, 32, 32}, 800);            // no outputs: nothing to do
   run_case({0, 17, 27, 8, 12, 0.5, false, true, true, true}, 801);  // no inputs: epilogue of 0
   run_case({40, 33, 27, 16, 16, 0.0, false, true, false, true}, 802);  // a table of -1 only
+  run_case(planned({0, 17, 8, 8, 12, 0.5, false, true, true, true}, 8), 803);
+  run_case(planned({40, 33, 27, 16, 16, 0.0, false, true, false, true}, 9), 804);
+  run_case(planned({20, 0, 8, 32, 32}, 8), 805);
 }
 
 TEST(KernelSparseConv, DeterministicRerun) {
@@ -135,6 +162,7 @@ TEST(KernelSparseConv, DeterministicRerun) {
   auto a = run_case(c, 900);
   auto b = run_case(c, 900);
   test::expect_equal(a, b, "rerun");
+  test::expect_equal(run_case(planned(c, 9), 900), run_case(planned(c, 9), 900), "rerun on tiles");
 }
 
 // A fully occupied X×Y×Z grid; voxel (x, y, z) is row x + X·(y + Y·z). The dense reference uses PyTorch's

@@ -4,6 +4,7 @@
 // same run.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 
@@ -87,6 +88,8 @@ double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
     build(fresh);
     rec.run();
     if (r > 0) best = std::min(best, gpu_total_us(rec));
+    if (r == reps && std::getenv("ESAM_BENCH_BREAKDOWN"))  // developer aid: where a map build's time goes
+      for (auto& t : rec.timings()) std::printf("    map step %-28s %8.1f us\n", t.label.c_str(), t.gpu_us);
   }
   return best;
 }
@@ -182,7 +185,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     fill_random(ctx, w, 4);
     for (int r = 0; r < o.reps + 1; ++r) sparse::sparse_conv(rec, in, *map, w, out);
     rec.run();
-    // One conv = its pair-list pre-pass (sparse_conv_pairs) + the conv kernel; best over the timed reps.
+    // One conv = its pair-list pre-pass (sparse_conv_pairs) or its first parts (sparse_conv_part) + the last
+    // kernel (sparse_conv); best over the timed reps.
     double conv_us = 1e30, acc = 0, prepass_us = 1e30, prepass = 0;
     int seen = 0;
     for (const auto& t : rec.timings()) {

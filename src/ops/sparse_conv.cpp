@@ -1,4 +1,6 @@
-// Sparse convolution op: argument checks, register-block choice and the dispatch of shaders/sparse_conv.comp.
+// Sparse convolution op: argument checks, register-block choice and the dispatch of one of two kernels:
+// shaders/sparse_conv_tiles.comp for maps with a tile plan (the K = 2 maps, see esam/sparse/sparse_tile_plan.h),
+// else shaders/sparse_conv.comp (per-offset pair lists from shaders/sparse_conv_pairs.comp).
 #include "esam/sparse/conv.h"
 
 #include <algorithm>
@@ -21,6 +23,10 @@ struct ConvPush {
   uint32_t n_out, cin, cout, volume, pool;
 };
 
+struct TilesPush {
+  uint32_t n_out, cin, cout, volume, part, part_volume;
+};
+
 struct PairsPush {
   uint32_t n_out, volume, blocks, identity, pool;
 };
@@ -39,6 +45,8 @@ const uint32_t kUnroll = tune("ESAM_SPCONV_UNROLL", 0);       // 4-channel steps
 const uint32_t kRowGroups = tune("ESAM_SPCONV_WG_ROWS", 1);   // row pools per workgroup (>1 for real GPUs)
 const uint32_t kMinGroups = tune("ESAM_SPCONV_MIN_GROUPS", 0);  // keep at least this many workgroups
 const uint32_t kRest = std::max(1u, tune("ESAM_SPCONV_REST", 4));  // pairs per group after the whole groups of S
+const uint32_t kTile = std::max(1u, tune("ESAM_SPCONV_TILE", 12));    // rows per tile (planned maps)
+const bool kNoPlan = tune("ESAM_SPCONV_NO_PLAN", 0) != 0;             // planned maps take the pair-list kernel
 constexpr uint32_t kPairsWorkgroup = 64;
 
 struct Block {
@@ -170,6 +178,34 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   require(!cpu || loop_iterations(volume, cin, b) <= kLoopBudget, where,
           "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
               " exceeds the loop budget of the CPU driver");
+  const uint32_t ci = vec_in ? 4 : 1, co = vec_out ? 4 : 1;
+  const Tensor& scale = epi.scale ? *epi.scale : weight;
+  const Tensor& shift = epi.shift ? *epi.shift : weight;
+  const Tensor& residual = epi.residual ? *epi.residual : weight;
+  if (map.parts > 0 && !kNoPlan) {
+    require(map.part_volume >= 1 && uint64_t(map.parts) * map.part_volume >= volume && map.order.dtype == DType::u32 &&
+                uint64_t(map.order.numel()) == uint64_t(map.parts) * n_out,
+            where, "the kernel map's tile plan does not match the map (" + map.order.describe() + ")");
+    // Tiles of kTile rows; a part's dispatch starts from the sums of the previous ones, so only the last one
+    // applies the epilogue.
+    const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
+    const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(n_out, kTile), where);
+    const Tensor& feats = n_in == 0 ? weight : in_feats;
+    for (uint32_t q = 0; q < map.parts; ++q) {
+      const bool last = q + 1 == map.parts;
+      auto& tp = rec.context().pipeline(
+          "sparse_conv_tiles",
+          {{0, b.lanes}, {3, kTile}, {4, b.col4}, {5, b.unroll}, {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u},
+           {8, last && epi.scale ? 1u : 0u}, {9, last && epi.residual ? 1u : 0u}, {10, last && epi.relu ? 1u : 0u},
+           {11, q > 0 ? 1u : 0u}});
+      const TilesPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), q, map.part_volume};
+      rec.dispatch(tp,
+                   {gpu::in(feats, ci), gpu::in(weight, co), gpu::in(map.neighbors), gpu::in(map.order),
+                    gpu::in(scale, co), gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats)},
+                   push, uint32_t(col_groups), grid.x, grid.y, last ? "sparse_conv" : "sparse_conv_part");
+    }
+    return;
+  }
   const uint32_t row_groups = std::max(1u, kRowGroups);
   const uint64_t blocks = ops::detail::ceil_div(n_out, b.pool);
 
@@ -192,11 +228,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
   // Bindings the variant does not read get the weight tensor (never fetched); an empty input has no
   // present pair, so it is never read either (a texel view must not be empty).
-  const uint32_t ci = vec_in ? 4 : 1, co = vec_out ? 4 : 1;
   const Tensor& feats = n_in == 0 ? weight : in_feats;
-  const Tensor& scale = epi.scale ? *epi.scale : weight;
-  const Tensor& shift = epi.shift ? *epi.shift : weight;
-  const Tensor& residual = epi.residual ? *epi.residual : weight;
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};

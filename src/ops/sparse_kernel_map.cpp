@@ -8,6 +8,7 @@
 
 #include "esam/error.h"
 #include "esam/sparse/sparse_hash.h"
+#include "esam/sparse/sparse_tile_plan.h"
 #include "ops/sparse_detail.h"
 
 namespace esam::sparse {
@@ -28,6 +29,11 @@ struct DownPush {
 struct FusedDownPush {
   uint32_t n;
   int32_t keep, log2s;
+  uint32_t mask;
+};
+struct SubmanifoldPush {
+  uint32_t n;
+  int32_t step;
   uint32_t mask;
 };
 struct UpPush {
@@ -77,7 +83,11 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   m.neighbors = arena.tensor(DType::i32, {int64_t(n), int64_t(m.volume)});
   if (n == 0) return m;
   const CoordHash h = hash_build(rec, coords);
-  detail::kernel_query(rec, h, coords, K, int32_t(dilation * stride), m.neighbors, nullptr, where);
+  // Symmetric lookups (shaders/sparse_submanifold_query.comp): the coordinates of a sparse tensor are unique.
+  rec.fill(m.neighbors, 0xFFFFFFFFu);
+  detail::dispatch_1d(rec, "sparse_submanifold_query", {gpu::in(coords, 4), gpu::in(h.table), gpu::inout(m.neighbors)},
+                      SubmanifoldPush{n, int32_t(dilation * stride), h.capacity - 1}, n, where, {{3, K}});
+  plan_tiles(rec, arena, m, default_tile_part_volume(m.volume));
   return m;
 }
 
@@ -129,6 +139,7 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
   d.coords = detail::first_rows(out_coords, n_out);
   d.map.n_out = n_out;
   d.map.neighbors = detail::first_rows(neighbors, n_out);
+  plan_tiles(rec, arena, d.map, default_tile_part_volume(d.map.volume));
   return d;
 }
 
@@ -146,6 +157,7 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
   if (nf == 0) return m;
   if (nc == 0) {
     rec.fill(m.neighbors, 0xFFFFFFFFu);
+    plan_tiles(rec, arena, m, default_tile_part_volume(m.volume));
     return m;
   }
   const CoordHash h = hash_build(rec, coarse_coords);
@@ -153,6 +165,7 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
   detail::dispatch_1d(rec, "sparse_up_map",
                       {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(fine_coords, 4), gpu::out(m.neighbors)}, push, nf,
                       where);
+  plan_tiles(rec, arena, m, default_tile_part_volume(m.volume));
   return m;
 }
 

@@ -26,6 +26,11 @@ struct KernelMap {
   uint32_t n_in = 0, n_out = 0;
   bool identity = false;
   gpu::Tensor neighbors;  // i32 [n_out, volume] (absent when identity)
+  // Tile plan for the convolution (esam/sparse/sparse_tile_plan.h): the offsets split into `parts` runs of
+  // `part_volume`; order u32 [parts, n_out] holds q · n_out + row for part q, its rows stably sorted by which
+  // of the part's offsets they have. parts = 0: no plan (identity maps, unplanned maps).
+  uint32_t parts = 0, part_volume = 0;
+  gpu::Tensor order;
 };
 
 }  // namespace esam::sparse

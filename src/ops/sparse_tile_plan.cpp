@@ -1,0 +1,63 @@
+// Tile plans: per (part, row) offset masks (shaders/sparse_tile_keys.comp), then a stable radix argsort of
+// (part, mask), which keeps each part's rows together and in their original order within a mask.
+#include "esam/sparse/sparse_tile_plan.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <string>
+
+#include "esam/error.h"
+#include "esam/ops/sort.h"
+#include "ops/sparse_detail.h"
+
+namespace esam::sparse {
+
+namespace {
+struct KeysPush {
+  uint32_t n_out, volume, part_volume, parts;
+};
+// The one-workgroup path: its counting sort runs in one invocation (llvmpipe stops an invocation after 65,535
+// loop iterations, so kTilePlanSmallMax entries and kSmallBins bins stay well under it) and keeps the bins in
+// shared memory (16 KiB of the 32 KiB lavapipe has).
+constexpr uint32_t kSmallBins = 4096;
+}  // namespace
+
+uint32_t default_tile_part_volume(uint32_t volume) {
+  // Developer override for tuning sweeps (e.g. on real GPUs): plan 3³ maps in parts of this many offsets.
+  if (const char* pv = std::getenv("ESAM_SPCONV_PLAN_PV"); pv && volume == 27) return uint32_t(std::strtoul(pv, nullptr, 10));
+  return volume == 8 ? 8 : 0;
+}
+
+void plan_tiles(gpu::Recorder& rec, gpu::Arena& arena, KernelMap& map, uint32_t part_volume, uint32_t small_max) {
+  require(part_volume <= 28, "plan_tiles", "part_volume must be in [0, 28], got " + std::to_string(part_volume));
+  map.parts = map.part_volume = 0;
+  const uint32_t pv = map.identity ? 0 : std::min(part_volume, map.volume);
+  if (pv == 0 || map.n_out == 0) return;
+  const uint32_t parts = (map.volume + pv - 1) / pv;
+  uint32_t part_bits = 0;
+  while ((1u << part_bits) < parts) ++part_bits;
+  require(pv + part_bits <= 32, "plan_tiles",
+          std::to_string(parts) + " parts of " + std::to_string(pv) + " offsets do not fit a 32-bit key");
+  const uint64_t n = uint64_t(map.n_out) * parts;
+  ops::detail::require_u32_elements(n, "plan_tiles", "the plan");
+  const gpu::Tensor keys = rec.scratch(gpu::DType::u32, {int64_t(n)});
+  map.order = arena.tensor(gpu::DType::u32, {int64_t(parts), int64_t(map.n_out)});
+  const KeysPush push{map.n_out, map.volume, pv, parts};
+  const uint64_t bins = uint64_t(parts) << pv;
+  const auto& caps = rec.context().caps();
+  // The one-workgroup kernel needs its workgroup to be exactly one subgroup of a fixed size.
+  const bool one_subgroup = caps.subgroup_shuffle && caps.subgroup_size >= 4 && caps.subgroup_size <= 64 &&
+                            caps.min_subgroup_size == caps.max_subgroup_size;
+  if (caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && one_subgroup && n <= small_max && bins <= kSmallBins) {
+    rec.dispatch(rec.context().pipeline("sparse_tile_plan_small", {{0, caps.subgroup_size}, {1, uint32_t(bins)}}),
+                 {gpu::in(map.neighbors), gpu::inout(keys), gpu::out(map.order)}, push, 1, 1, 1, "sparse_tile_plan_small");
+  } else {
+    detail::dispatch_1d(rec, "sparse_tile_keys", {gpu::in(map.neighbors), gpu::out(keys)}, push, n, "plan_tiles");
+    const gpu::Tensor sorted_keys = rec.scratch(gpu::DType::u32, {int64_t(n)});
+    ops::argsort_u32(rec, keys, sorted_keys, map.order, pv + part_bits);
+  }
+  map.parts = parts;
+  map.part_volume = pv;
+}
+
+}  // namespace esam::sparse
