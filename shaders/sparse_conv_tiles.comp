@@ -9,8 +9,8 @@
 // a part after the first starts from the sums the previous parts stored. So every output element is one fma
 // chain over its present offsets in ascending k, whatever the tiles: deterministic without atomics, and one
 // store per row and part instead of one read-modify-write per pair.
-// The map builders plan the K = 2 maps in one part (on lavapipe this beats the pair-list kernel there, not on
-// 3³ maps; esam/sparse/sparse_tile_plan.h). Rows of a tile share their offsets, so the offset loop is uniform; it walks the set bits of the tile's mask
+// The map builders plan small up-sampling maps, in one part (where this measured faster than the pair-list
+// kernel on lavapipe; esam/sparse/sparse_tile_plan.h). Rows of a tile share their offsets, so the offset loop is uniform; it walks the set bits of the tile's mask
 // (llvmpipe runs an `if` body under a mask even when no lane is active, so skipping must be a loop exit).
 #extension GL_EXT_control_flow_attributes : require
 

@@ -103,7 +103,8 @@ TEST(KernelSparseConv, OddChannelCountsAllVolumes) {
         const Case c{n_out + 11, n_out, vol, cin, cout, density};
         run_case(c, seed += 7);
         // The tile kernel (half of the channel pairs: each new shape is a pipeline to compile): one part for
-        // K = 2 (as planned by the builders; two parts for odd Cout), z planes for 3³, five parts for 5³.
+        // K = 2 (as the builders plan up-sampling maps; two parts for odd Cout), z planes for 3³, five parts
+        // for 5³.
         if ((cin + cout) % 2 == 0) run_case(planned(c, vol == 8 ? (cout % 2 ? 4 : 8) : vol == 27 ? 9 : 25), seed += 7);
       }
 }

@@ -81,24 +81,29 @@ TEST(KernelSparseTilePlan, LongerThanOneStepAndManyEqualKeys) {
   check_plan(4099, 27, 9, 0.3, 92);
 }
 
-TEST(KernelSparseTilePlan, BuildersPlanTheStrideTwoMaps) {
-  const auto c = test::random_coords(700, 5, 2, -20, 30);
-  auto t = test::upload_coords(c);
-  gpu::Recorder rec(test::ctx());
-  auto sub = sparse::submanifold_map(rec, test::arena(), t, 2, 3);
-  auto down = sparse::downsample_map(rec, test::arena(), t, 2);
-  auto up = sparse::upsample_map(rec, test::arena(), down.coords, t, 2);
-  rec.run();
-  EXPECT_EQ(sub.parts, 0u) << "3³ maps keep the pair-list kernel";
-  for (const sparse::KernelMap* m : {&down.map, &up}) {
-    ASSERT_EQ(m->parts, 1u);
-    ASSERT_EQ(m->part_volume, 8u);
-    const auto nbr = test::download<int32_t>(m->neighbors);
-    test::expect_equal(test::download<uint32_t>(m->order), reference_order(nbr, m->n_out, 8, 8), "builder plan");
+TEST(KernelSparseTilePlan, BuildersPlanOnlySmallUpMaps) {
+  for (uint32_t n : {700u, sparse::kTilePlanMaxUpRows + 300}) {
+    const auto c = test::random_coords(n, 5 + n, 2, -30, 40);
+    auto t = test::upload_coords(c);
+    gpu::Recorder rec(test::ctx());
+    auto sub = sparse::submanifold_map(rec, test::arena(), t, 2, 3);
+    auto down = sparse::downsample_map(rec, test::arena(), t, 2);
+    auto up = sparse::upsample_map(rec, test::arena(), down.coords, t, 2);
+    rec.run();
+    EXPECT_EQ(sub.parts, 0u) << "3³ maps keep the pair-list kernel";
+    EXPECT_EQ(down.map.parts, 0u) << "down-sampling maps keep the pair-list kernel";
+    if (n > sparse::kTilePlanMaxUpRows) {
+      EXPECT_EQ(up.parts, 0u) << "large up-sampling maps are not planned";
+      continue;
+    }
+    ASSERT_EQ(up.parts, 1u);
+    ASSERT_EQ(up.part_volume, 8u);
+    const auto nbr = test::download<int32_t>(up.neighbors);
+    test::expect_equal(test::download<uint32_t>(up.order), reference_order(nbr, up.n_out, 8, 8), "builder plan");
   }
 }
 
-TEST(KernelSparseTilePlan, NoPlanForIdentityEmptyOrUnplanned) {
+TEST(KernelSparseTilePlan, NoPlanForIdentityOrEmptyMapsAndBadPartSizes) {
   gpu::Recorder rec(test::ctx());
   sparse::KernelMap identity;
   identity.volume = 1;
@@ -111,9 +116,6 @@ TEST(KernelSparseTilePlan, NoPlanForIdentityEmptyOrUnplanned) {
   empty.neighbors = test::arena().tensor(DType::i32, {0, 8});
   sparse::plan_tiles(rec, test::arena(), empty, 8);
   EXPECT_EQ(empty.parts, 0u);
-  EXPECT_EQ(sparse::default_tile_part_volume(27), 0u);
-  EXPECT_EQ(sparse::default_tile_part_volume(125), 0u);
-  EXPECT_EQ(sparse::default_tile_part_volume(8), 8u);
   sparse::KernelMap m;
   m.volume = 8;
   m.n_out = 3;

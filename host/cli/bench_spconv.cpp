@@ -78,15 +78,19 @@ io::PointCloud bench_frame(size_t n) {
 }
 
 // GPU time of a kernel-map build in a fresh manager (a frame builds each map once, then reuses it): the best
-// of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first dispatch). A build that
-// submits itself (down-sampling) leaves nothing recorded, so the run here keeps its timings.
+// of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first dispatch). Timings
+// accumulate over every batch of the build: a down-sampling build submits itself (its output count sizes the
+// result), then records its tile plan, which the run here executes.
 template <class Build>
 double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
   double best = 1e300;
   for (int r = 0; r < reps + 1; ++r) {
     sparse::CoordinateManager fresh(rec.context());
+    rec.clear_timings();
+    rec.accumulate_timings(true);
     build(fresh);
     rec.run();
+    rec.accumulate_timings(false);
     if (r > 0) best = std::min(best, gpu_total_us(rec));
     if (r == reps && std::getenv("ESAM_BENCH_BREAKDOWN"))  // developer aid: where a map build's time goes
       for (auto& t : rec.timings()) std::printf("    map step %-28s %8.1f us\n", t.label.c_str(), t.gpu_us);

@@ -289,7 +289,7 @@ void Recorder::wait() {
   if (!submitted_) return;
   ESAM_VK_CHECK_CTX(vkWaitForFences(ctx_.device(), 1, &fence_, VK_TRUE, UINT64_MAX), "waiting for the GPU");
   submitted_ = false;
-  timings_.clear();
+  if (!accumulate_timings_) timings_.clear();
   if (queries_used_ > 0) {
     std::vector<uint64_t> ts(queries_used_);
     ESAM_VK_CHECK(vkGetQueryPoolResults(ctx_.device(), queries_, 0, queries_used_, ts.size() * 8, ts.data(), 8,

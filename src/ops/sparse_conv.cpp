@@ -1,5 +1,5 @@
 // Sparse convolution op: argument checks, register-block choice and the dispatch of one of two kernels:
-// shaders/sparse_conv_tiles.comp for maps with a tile plan (the K = 2 maps, see esam/sparse/sparse_tile_plan.h),
+// shaders/sparse_conv_tiles.comp for maps with a tile plan (small up-sampling maps, see esam/sparse/sparse_tile_plan.h),
 // else shaders/sparse_conv.comp (per-offset pair lists from shaders/sparse_conv_pairs.comp).
 #include "esam/sparse/conv.h"
 

@@ -87,7 +87,6 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   rec.fill(m.neighbors, 0xFFFFFFFFu);
   detail::dispatch_1d(rec, "sparse_submanifold_query", {gpu::in(coords, 4), gpu::in(h.table), gpu::inout(m.neighbors)},
                       SubmanifoldPush{n, int32_t(dilation * stride), h.capacity - 1}, n, where, {{3, K}});
-  plan_tiles(rec, arena, m, default_tile_part_volume(m.volume));
   return m;
 }
 
@@ -139,7 +138,6 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
   d.coords = detail::first_rows(out_coords, n_out);
   d.map.n_out = n_out;
   d.map.neighbors = detail::first_rows(neighbors, n_out);
-  plan_tiles(rec, arena, d.map, default_tile_part_volume(d.map.volume));
   return d;
 }
 
@@ -157,7 +155,6 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
   if (nf == 0) return m;
   if (nc == 0) {
     rec.fill(m.neighbors, 0xFFFFFFFFu);
-    plan_tiles(rec, arena, m, default_tile_part_volume(m.volume));
     return m;
   }
   const CoordHash h = hash_build(rec, coarse_coords);
@@ -165,7 +162,8 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
   detail::dispatch_1d(rec, "sparse_up_map",
                       {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(fine_coords, 4), gpu::out(m.neighbors)}, push, nf,
                       where);
-  plan_tiles(rec, arena, m, default_tile_part_volume(m.volume));
+  // One part of the 8 offsets: each fine row has one, so its tile rows share it (sparse_tile_plan.h).
+  plan_tiles(rec, arena, m, nf <= kTilePlanMaxUpRows ? 8 : 0);
   return m;
 }
 

@@ -3,7 +3,6 @@
 #include "esam/sparse/sparse_tile_plan.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <string>
 
 #include "esam/error.h"
@@ -21,12 +20,6 @@ struct KeysPush {
 // shared memory (16 KiB of the 32 KiB lavapipe has).
 constexpr uint32_t kSmallBins = 4096;
 }  // namespace
-
-uint32_t default_tile_part_volume(uint32_t volume) {
-  // Developer override for tuning sweeps (e.g. on real GPUs): plan 3³ maps in parts of this many offsets.
-  if (const char* pv = std::getenv("ESAM_SPCONV_PLAN_PV"); pv && volume == 27) return uint32_t(std::strtoul(pv, nullptr, 10));
-  return volume == 8 ? 8 : 0;
-}
 
 void plan_tiles(gpu::Recorder& rec, gpu::Arena& arena, KernelMap& map, uint32_t part_volume, uint32_t small_max) {
   require(part_volume <= 28, "plan_tiles", "part_volume must be in [0, 28], got " + std::to_string(part_volume));

@@ -72,6 +72,10 @@ class Recorder {
   // Timestamps around every dispatch (also on when the context profiles).
   void set_timing(bool on) { timing_ = on; }
   const std::vector<DispatchTiming>& timings() const { return timings_; }  // of the last waited batch
+  // With accumulation on, each waited batch appends to timings() instead of replacing them (benchmarks of
+  // work that submits several batches itself, e.g. a down-sampling map build).
+  void accumulate_timings(bool on) { accumulate_timings_ = on; }
+  void clear_timings() { timings_.clear(); }
 
   void submit();
   void wait();
@@ -103,7 +107,7 @@ class Recorder {
   uint32_t query_capacity_ = 0, queries_used_ = 0;
   std::vector<std::string> query_labels_;
   std::vector<DispatchTiming> timings_;
-  bool timing_ = false;
+  bool timing_ = false, accumulate_timings_ = false;
   bool recording_ = false, submitted_ = false;
   std::vector<Range> pending_reads_, pending_writes_;
   RecorderStats stats_;

@@ -9,12 +9,14 @@
 
 namespace esam::sparse {
 
-// The part size the map builders plan with: 8 for the K = 2 maps (one part), 0 (no plan) otherwise. On
-// lavapipe the tile kernel beats the pair-list kernel on the stride-2 down- and up-sampling maps (few pairs
-// per row: the pair-list kernel's read-modify-write per pair dominates there), but not on 3³ maps, even in
-// three parts of 9 offsets whose mask-sorted tiles use ~90 % of their fetched rows (`esam bench spconv`:
-// block8 77 ms against 55 ms), so 3³ maps keep the pair-list kernel.
-uint32_t default_tile_part_volume(uint32_t volume);
+// Which maps the builders plan (measured with `esam bench spconv` on lavapipe, the same binary with and
+// without plans): the transposed (up-sampling) maps of at most kTilePlanMaxUpRows fine rows, one part of 8
+// offsets. Their convs ran 11-20 % faster on the tile kernel (convtr4p16s2, convtr5p8s2, 392 and 1,305 rows);
+// at 4,171 and 10,370 rows they ran as fast as on pair lists while the plan's one-workgroup sort cost up to
+// 0.85 ms. The down-sampling convs gained 5-15 %, but their plan then cost more than the gain (30-45 % of
+// the conv instead of 15-27 %), and the 3³ convs ran slower on tiles even in parts of 9 offsets whose
+// mask-sorted tiles use ~90 % of their fetched rows (block8 77 ms against 55 ms), so those maps are not planned.
+constexpr uint32_t kTilePlanMaxUpRows = 2048;
 
 // Records the plan of `map` with parts of `part_volume` offsets (1..28; 0 = no plan) into map.parts /
 // part_volume / order, allocated in `arena`; map.neighbors must be written by then (in this recorder or
