@@ -11,6 +11,8 @@ namespace esam::sparse {
 
 // Submanifold (stride-1) map at tensor stride s: output set = input set, neighbors[o, k] = row of
 // coords[o] + offset_k, or -1. K = 1 gives the identity map (no table). K odd in [1, 7].
+// The coordinates must be unique, as a sparse tensor's are (voxelize and downsample_map make unique sets):
+// each lookup fills the entries of both opposite offsets, and the centre entry is the row itself.
 // The table is allocated in `arena`; only records (no submit).
 KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
                           uint32_t K, uint32_t dilation = 1);
