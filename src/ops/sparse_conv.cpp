@@ -186,6 +186,11 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
     require(map.part_volume >= 1 && uint64_t(map.parts) * map.part_volume >= volume && map.order.dtype == DType::u32 &&
                 uint64_t(map.order.numel()) == uint64_t(map.parts) * n_out,
             where, "the kernel map's tile plan does not match the map (" + map.order.describe() + ")");
+    // llvmpipe's per-invocation loop limit (see loop_iterations): the mask loop, then per offset its Cin loop.
+    const uint64_t steps = (cin + 4 * b.unroll - 1) / (4 * b.unroll);
+    require(!cpu || 2 * map.part_volume + map.part_volume * (steps + 2) + 8 <= kLoopBudget, where,
+            "Cin " + std::to_string(cin) + " with parts of " + std::to_string(map.part_volume) +
+                " offsets exceeds the loop budget of the CPU driver");
     // Tiles of kTile rows; a part's dispatch starts from the sums of the previous ones, so only the last one
     // applies the epilogue.
     const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
