@@ -147,6 +147,9 @@ TEST(KernelSparseConv, LargeRowPools) {
   // partly filled last pool.
   run_case({5000, 4500, 27, 4, 12, 0.26, false, true, true, true}, 750);
   run_case({4500, 4200, 8, 3, 5, 0.5}, 751);
+  // 3³ maps of at least 1,024 rows start from pools of 800 (halved to 4 workgroups, or rounded to 8 and 16).
+  run_case({1500, 1300, 27, 16, 16, 0.26, false, true, true, true}, 752);
+  run_case({4400, 4200, 27, 16, 8, 0.26}, 753);
 }
 
 TEST(KernelSparseConv, EmptyCases) {

@@ -89,8 +89,10 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   // Maps with few pairs per output row (the stride-2 K = 2 maps: one pair of 8 offsets per fine voxel) and
   // inputs with few channels (the 5³ input conv: one Cin step per slot group) want larger pools, so that each
   // k's list fills whole slot groups (`esam bench spconv`, interleaved runs: conv0 -30 %, the transposed
-  // convs -25 %); the 3³ layers keep 128.
-  b.pool = kPool ? kPool : kPoolStart ? kPoolStart : volume == 8 || cin < 16 ? 256 : 128;
+  // convs -25 %). So do the 3³ layers of at least 1,024 rows: pools from 800 (then 327-649 rows once halved to
+  // 4 workgroups and equalised) instead of 128 gave block2 -8 %, the adapter -20 %, block6 -11 to -16 %,
+  // block7 -12 %, block8 -8 to -16 % in interleaved runs; smaller 3³ layers keep 128 (400 there: block4 +28 %).
+  b.pool = kPool ? kPool : kPoolStart ? kPoolStart : volume == 8 || cin < 16 ? 256 : n_out >= 1024 ? 800 : 128;
   while (!kPool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > kLoopBudget) b.pool /= 2;
   while (b.unroll < 8 && loop_iterations(volume, cin, b) > kLoopBudget) b.unroll *= 2;
