@@ -90,8 +90,9 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   // inputs with few channels (the 5³ input conv: one Cin step per slot group) want larger pools, so that each
   // k's list fills whole slot groups (`esam bench spconv`, interleaved runs: conv0 -30 %, the transposed
   // convs -25 %). So do the 3³ layers of at least 1,024 rows: pools from 800 (then 327-649 rows once halved to
-  // 4 workgroups and equalised) instead of 128 gave block2 -8 %, the adapter -20 %, block6 -11 to -16 %,
-  // block7 -12 %, block8 -8 to -16 % in interleaved runs; smaller 3³ layers keep 128 (400 there: block4 +28 %).
+  // 4 workgroups and equalised) instead of 128: medians of 4 runs each in ABBA order, block2 -8 to -13 %, the
+  // adapter -15 %, block6 -8 to -11 %, block7 -7 to -12 %, block8 -6 to -11 % (unchanged layers moved 0-9 %);
+  // smaller 3³ layers keep 128 (400 there made block4 28 % slower).
   b.pool = kPool ? kPool : kPoolStart ? kPoolStart : volume == 8 || cin < 16 ? 256 : n_out >= 1024 ? 800 : 128;
   while (!kPool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > kLoopBudget) b.pool /= 2;
