@@ -15,10 +15,18 @@ namespace {
 struct KeysPush {
   uint32_t n_out, volume, part_volume, parts;
 };
-// The one-workgroup path: its counting sort runs in one invocation (llvmpipe stops an invocation after 65,535
-// loop iterations, so kTilePlanSmallMax entries and kSmallBins bins stay well under it) and keeps the bins in
-// shared memory (16 KiB of the 32 KiB lavapipe has).
+// The one-workgroup path keeps the bins in shared memory (16 KiB of the 32 KiB lavapipe has), and its lanes
+// loop over all entries: llvmpipe silently ends an invocation after 65,535 loop iterations in all, so the
+// path is taken only where a lane's count (below) stays under kSmallLoopBudget.
 constexpr uint32_t kSmallBins = 4096;
+constexpr uint64_t kSmallLoopBudget = 60000;
+
+// Loop iterations of one lane of sparse_tile_plan_small.comp with W lanes: the key loop (and its offset loop),
+// the bin clear, the scan's two segment loops and its prefix, the placement loop (and its rank loop).
+uint64_t small_plan_iterations(uint64_t entries, uint64_t bins, uint64_t part_volume, uint64_t W) {
+  const uint64_t steps = (entries + W - 1) / W, bin_steps = (bins + W - 1) / W;
+  return steps * (part_volume + 2) + 3 * (bin_steps + 1) + W + steps * (W + 2) + 8;
+}
 }  // namespace
 
 void plan_tiles(gpu::Recorder& rec, gpu::Arena& arena, KernelMap& map, uint32_t part_volume, uint32_t small_max) {
@@ -41,7 +49,8 @@ void plan_tiles(gpu::Recorder& rec, gpu::Arena& arena, KernelMap& map, uint32_t 
   // The one-workgroup kernel needs its workgroup to be exactly one subgroup of a fixed size.
   const bool one_subgroup = caps.subgroup_shuffle && caps.subgroup_size >= 4 && caps.subgroup_size <= 64 &&
                             caps.min_subgroup_size == caps.max_subgroup_size;
-  if (caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && one_subgroup && n <= small_max && bins <= kSmallBins) {
+  if (caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && one_subgroup && n <= small_max && bins <= kSmallBins &&
+      small_plan_iterations(n, bins, pv, caps.subgroup_size) <= kSmallLoopBudget) {
     rec.dispatch(rec.context().pipeline("sparse_tile_plan_small", {{0, caps.subgroup_size}, {1, uint32_t(bins)}}),
                  {gpu::in(map.neighbors), gpu::inout(keys), gpu::out(map.order)}, push, 1, 1, 1, "sparse_tile_plan_small");
   } else {
