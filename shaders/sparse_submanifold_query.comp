@@ -4,7 +4,7 @@
 // opposite, so one lookup fills both entries (j = row of c_o + off_k means o = row of c_j + off_{VOL-1-k}):
 // an invocation looks up the lower half of its row's offsets and writes the found partners' upper-half
 // entries; the centre is the row itself. Each entry has one writer. The table must be prefilled with -1.
-// Half the lookups of sparse_kernel_query, and one coordinate fetch per row instead of per entry.
+// Half the lookups of one lookup per entry, and one coordinate fetch per row instead of per entry.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"
 

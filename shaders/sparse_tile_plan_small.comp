@@ -1,6 +1,6 @@
 #version 450
 // Tile plan of a small kernel map in one workgroup that is one subgroup (CPU drivers: one dispatch instead
-// of the ~10 of the key kernel plus a radix argsort): the keys of sparse_tile_keys.comp, counted in shared
+// of the ~10 of the key kernel plus a radix argsort): the keys of sparse_tile_key.glsl, counted in shared
 // memory, an exclusive scan of the counts, then a stable counting sort that places W entries per step
 // (an entry's rank among the step's entries with the same key comes from subgroup shuffles), so the order is
 // exactly the argsort's (by key, then by entry). Subgroup barriers only: workgroup barriers made it 3x slower
@@ -18,6 +18,8 @@ layout(push_constant) uniform Push {
   uint n_out, volume, part_volume, parts;
 } p;
 
+#include "sparse_tile_key.glsl"
+
 shared uint start[BINS];
 shared uint lane_sums[gl_WorkGroupSize.x];
 
@@ -28,12 +30,7 @@ void main() {
   subgroupBarrier();
   const uint total = p.n_out * p.parts;
   for (uint id = lid; id < total; id += W) {
-    const uint q = id / p.n_out, o = id - q * p.n_out;
-    const uint k0 = q * p.part_volume, k1 = min(k0 + p.part_volume, p.volume);
-    uint mask = 0u;
-    for (uint k = k0; k < k1; ++k)
-      if (texelFetch(nbr, int(o * p.volume + k)).x >= 0) mask |= 1u << (k - k0);
-    const uint key = (q << p.part_volume) | mask;
+    const uint key = tile_key(id);
     keys[id] = key;
     atomicAdd(start[key], 1u);
   }

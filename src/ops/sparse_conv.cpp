@@ -181,10 +181,14 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   require(!cpu || loop_iterations(volume, cin, b) <= kLoopBudget, where,
           "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
               " exceeds the loop budget of the CPU driver");
+  // Bindings a variant does not read get the weight tensor (never fetched); an empty input has no present
+  // pair, so it is never read either (a texel view must not be empty).
   const uint32_t ci = vec_in ? 4 : 1, co = vec_out ? 4 : 1;
+  const Tensor& feats = n_in == 0 ? weight : in_feats;
   const Tensor& scale = epi.scale ? *epi.scale : weight;
   const Tensor& shift = epi.shift ? *epi.shift : weight;
   const Tensor& residual = epi.residual ? *epi.residual : weight;
+  const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   if (map.parts > 0 && !kNoPlan) {
     require(map.part_volume >= 1 && uint64_t(map.parts) * map.part_volume >= volume && map.order.dtype == DType::u32 &&
                 uint64_t(map.order.numel()) == uint64_t(map.parts) * n_out,
@@ -196,9 +200,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                 " offsets exceeds the loop budget of the CPU driver");
     // Tiles of kTile rows; a part's dispatch starts from the sums of the previous ones, so only the last one
     // applies the epilogue.
-    const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
     const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(n_out, kTile), where);
-    const Tensor& feats = n_in == 0 ? weight : in_feats;
     for (uint32_t q = 0; q < map.parts; ++q) {
       const bool last = q + 1 == map.parts;
       auto& tp = rec.context().pipeline(
@@ -234,10 +236,6 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
       "sparse_conv", {{0, b.lanes}, {1, row_groups}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
-  // Bindings the variant does not read get the weight tensor (never fetched); an empty input has no
-  // present pair, so it is never read either (a texel view must not be empty).
-  const Tensor& feats = n_in == 0 ? weight : in_feats;
-  const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   rec.dispatch(p,

@@ -31,11 +31,10 @@ void dispatch_1d(gpu::Recorder& rec, const std::string& shader, std::initializer
   rec.dispatch(rec.context().pipeline(shader, spec), args, push, g.x, g.y, 1, shader);
 }
 
-// out[o * K³ + k] = row of h.keys at queries[o] + (i_k - centre) * step (centre = K/2 for odd K, 0 for
-// even K; x fastest), or -1. With `flags`, flags[e] = (out[e] == e) (only meaningful for K = 1), or
-// with miss_flags flags[e] = (out[e] < 0).
-void kernel_query(gpu::Recorder& rec, const CoordHash& h, const gpu::Tensor& queries, uint32_t K, int32_t step,
-                  const gpu::Tensor& out, const gpu::Tensor* flags, const char* where, bool miss_flags = false);
+// out[e] = row of h.keys at queries[e], or -1. With `flags`, flags[e] = (out[e] == e), or with miss_flags
+// flags[e] = (out[e] < 0).
+void lookup_rows(gpu::Recorder& rec, const CoordHash& h, const gpu::Tensor& queries, const gpu::Tensor& out,
+                 const gpu::Tensor* flags, const char* where, bool miss_flags = false);
 
 // Distinct coordinates of `coords` (i32 [n, 4]) in order of first occurrence: writes
 // unique_out[0..count) (i32 [>= n, 4]), inverse[i] = index of row i's coordinate (i32 [n]) and count

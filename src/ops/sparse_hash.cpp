@@ -1,5 +1,5 @@
-// Coordinate hash table (shaders/sparse_hash_insert.comp, sparse_kernel_query.comp) and the helpers
-// of src/ops/sparse_detail.h built on it: kernel-offset queries and unique().
+// Coordinate hash table (shaders/sparse_hash_insert.comp, sparse_hash_lookup.comp) and the helpers
+// of src/ops/sparse_detail.h built on it: coordinate lookups and unique().
 #include "esam/sparse/sparse_hash.h"
 
 #include <bit>
@@ -38,34 +38,29 @@ uint32_t download_u32(gpu::Context& ctx, const Tensor& t) {
 }
 
 namespace {
-struct QueryPush {
-  uint32_t total;
-  int32_t step;
-  uint32_t mask;
+struct LookupPush {
+  uint32_t n, mask;
 };
 struct EmitPush {
   uint32_t n;
 };
 }  // namespace
 
-void kernel_query(gpu::Recorder& rec, const CoordHash& h, const Tensor& queries, uint32_t K, int32_t step,
-                  const Tensor& out, const Tensor* flags, const char* where, bool miss_flags) {
+void lookup_rows(gpu::Recorder& rec, const CoordHash& h, const Tensor& queries, const Tensor& out, const Tensor* flags,
+                 const char* where, bool miss_flags) {
   const uint32_t nq = coord_rows(queries, where, "queries");
-  const uint64_t vol = uint64_t(K) * K * K;
-  require(K >= 1 && K <= 7, where, "kernel size must be in [1, 7], got " + std::to_string(K));
-  require(out.dtype == DType::i32 && uint64_t(out.numel()) == nq * vol, where,
-          "the map output must be i32 with " + std::to_string(nq * vol) + " elements, got " + out.describe());
+  require(out.dtype == DType::i32 && uint64_t(out.numel()) == nq, where,
+          "the lookup output must be i32 with " + std::to_string(nq) + " elements, got " + out.describe());
   if (nq == 0) return;
   if (h.size() == 0) {  // nothing to find
     rec.fill(out, 0xFFFFFFFFu);
     if (flags) rec.fill(*flags, miss_flags ? 1u : 0u);
     return;
   }
-  const QueryPush push{uint32_t(nq * vol), step, h.capacity - 1};
   const Tensor dummy = flags ? *flags : rec.scratch(DType::u32, {1});
-  dispatch_1d(rec, "sparse_kernel_query",
-              {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(queries, 4), gpu::out(out), gpu::out(dummy)}, push,
-              nq * vol, where, {{1, flags ? 1u : 0u}, {2, miss_flags ? 1u : 0u}, {3, K}});
+  dispatch_1d(rec, "sparse_hash_lookup",
+              {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(queries, 4), gpu::out(out), gpu::out(dummy)},
+              LookupPush{nq, h.capacity - 1}, nq, where, {{1, flags ? 1u : 0u}, {2, miss_flags ? 1u : 0u}});
 }
 
 void unique_coords(gpu::Recorder& rec, const Tensor& coords, const Tensor& unique_out, const Tensor& inverse,
@@ -82,7 +77,7 @@ void unique_coords(gpu::Recorder& rec, const Tensor& coords, const Tensor& uniqu
   const CoordHash h = hash_build(rec, coords);
   const Tensor rep = rec.scratch(DType::i32, {n});
   const Tensor flags = rec.scratch(DType::u32, {n});
-  kernel_query(rec, h, coords, 1, 0, rep, &flags, where);
+  lookup_rows(rec, h, coords, rep, &flags, where);
   const Tensor rank = rec.scratch(DType::u32, {n});
   ops::exclusive_scan_u32(rec, flags, rank, &count);
   dispatch_1d(rec, "sparse_unique_emit",
@@ -135,7 +130,7 @@ CoordHash hash_build_checked(gpu::Recorder& rec, gpu::Arena& arena, const Tensor
 }
 
 void hash_lookup(gpu::Recorder& rec, const CoordHash& h, const Tensor& queries, const Tensor& rows_out) {
-  detail::kernel_query(rec, h, queries, 1, 0, rows_out, nullptr, "hash_lookup");
+  detail::lookup_rows(rec, h, queries, rows_out, nullptr, "hash_lookup");
 }
 
 }  // namespace esam::sparse

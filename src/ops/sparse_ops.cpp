@@ -75,7 +75,7 @@ SparseTensor union_op(gpu::Recorder& rec, gpu::Arena& arena, const SparseTensor&
   const CoordHash ha = hash_build(rec, a.coords);
   const Tensor in_a = rec.scratch(DType::i32, {int64_t(nb)});
   const Tensor miss = rec.scratch(DType::u32, {int64_t(nb)});
-  detail::kernel_query(rec, ha, b.coords, 1, 0, in_a, &miss, where, /*miss_flags=*/true);
+  detail::lookup_rows(rec, ha, b.coords, in_a, &miss, where, /*miss_flags=*/true);
   const Tensor new_b = rec.scratch(DType::u32, {int64_t(nb)});
   const Tensor count = rec.scratch(DType::u32, {1});
   ops::compact(rec, miss, new_b, count);
