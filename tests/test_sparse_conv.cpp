@@ -1,6 +1,6 @@
-// Sparse convolution kernel vs the naive reference: random neighbour tables with many absent pairs, odd
-// channel counts, volumes 1/8/27/125, every epilogue; and against a dense conv3d on a full grid, which pins
-// the kernel-offset convention (x fastest, §3.2 of the spec).
+// Sparse convolution kernels (pair lists, tiles, rows for Cin <= 4) vs the naive reference: random neighbour
+// tables with many absent pairs, odd channel counts, volumes 1/8/27/125, every epilogue; and against a dense
+// conv3d on a full grid, which pins the kernel-offset convention (x fastest, §3.2 of the spec).
 #include <algorithm>
 #include <random>
 
@@ -145,11 +145,28 @@ TEST(KernelSparseConv, DenseNeighbourhoodsAndManyRowBlocks) {
 TEST(KernelSparseConv, LargeRowPools) {
   // Enough rows for the largest pool of 128 rows per invocation (small channels keep it cheap), with a
   // partly filled last pool.
-  run_case({5000, 4500, 27, 4, 12, 0.26, false, true, true, true}, 750);
-  run_case({4500, 4200, 8, 3, 5, 0.5}, 751);
+  run_case({5000, 4500, 27, 5, 12, 0.26, false, true, true, true}, 750);  // Cin > 4: not the row kernel
+  run_case({4500, 4200, 8, 6, 5, 0.5}, 751);
   // 3³ maps of at least 1,024 rows start from pools of 800 (halved to 4 workgroups, or rounded to 8 and 16).
   run_case({1500, 1300, 27, 16, 16, 0.26, false, true, true, true}, 752);
   run_case({4400, 4200, 27, 16, 8, 0.26}, 753);
+}
+
+// Cin <= 4 takes the row kernel (shaders/sparse_conv_rows.comp: every offset of the table walked, absent ones
+// adding zero); the channel sweep above covers Cin 1 and 3 at every volume. Here: each epilogue, a last
+// invocation with fewer rows than its block, several column blocks, the 5³ input conv's shape, reruns.
+TEST(KernelSparseConv, RowKernelForFewInputChannels) {
+  uint32_t seed = 1200;
+  for (int e = 0; e < 8; ++e) {  // vec4 and scalar outputs alternate (each variant is a pipeline to compile)
+    Case c{90, 83, 27, e % 2 ? 4u : 2u, e % 4 < 2 ? 64u : 67u, 0.3};
+    c.affine = e & 1, c.residual = e & 2, c.relu = e & 4;
+    run_case(c, seed += 13);
+  }
+  run_case({700, 1001, 125, 3, 32, 0.12, false, true, false, true}, 1300);  // conv0: 5³, RGB -> 32
+  run_case({300, 250, 27, 4, 96, 0.6}, 1301);                            // three blocks of 32 columns
+  run_case({300, 257, 8, 1, 5, 1.0}, 1302);                              // every pair present
+  const Case c{400, 333, 125, 3, 32, 0.12, false, true, true, true};
+  test::expect_equal(run_case(c, 1303), run_case(c, 1303), "rerun on the row kernel");
 }
 
 TEST(KernelSparseConv, EmptyCases) {
@@ -159,6 +176,9 @@ TEST(KernelSparseConv, EmptyCases) {
   run_case(planned({0, 17, 8, 8, 12, 0.5, false, true, true, true}, 8), 803);
   run_case(planned({40, 33, 27, 16, 16, 0.0, false, true, false, true}, 9), 804);
   run_case(planned({20, 0, 8, 32, 32}, 8), 805);
+  run_case({0, 17, 27, 3, 12, 0.5, false, true, true, true}, 806);  // the row kernel with no inputs
+  run_case({40, 33, 125, 3, 32, 0.0, false, true, false, true}, 807);
+  run_case({20, 0, 125, 3, 32}, 808);
 }
 
 TEST(KernelSparseConv, DeterministicRerun) {

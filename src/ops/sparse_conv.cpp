@@ -1,6 +1,7 @@
-// Sparse convolution op: argument checks, register-block choice and the dispatch of one of two kernels:
-// shaders/sparse_conv_tiles.comp for maps with a tile plan (small up-sampling maps, see esam/sparse/sparse_tile_plan.h),
-// else shaders/sparse_conv.comp (per-offset pair lists from shaders/sparse_conv_pairs.comp).
+// Sparse convolution op: argument checks, register-block choice and the dispatch of one of three kernels:
+// shaders/sparse_conv_rows.comp for few input channels (the 5³ input conv), shaders/sparse_conv_tiles.comp for
+// maps with a tile plan (small up-sampling maps, see esam/sparse/sparse_tile_plan.h), else
+// shaders/sparse_conv.comp (per-offset pair lists from shaders/sparse_conv_pairs.comp).
 #include "esam/sparse/conv.h"
 
 #include <algorithm>
@@ -27,6 +28,10 @@ struct TilesPush {
   uint32_t n_out, cin, cout, volume, part, part_volume;
 };
 
+struct RowsPush {
+  uint32_t n_out, cin, cout, volume;
+};
+
 struct PairsPush {
   uint32_t n_out, volume, blocks, identity, pool;
 };
@@ -48,6 +53,13 @@ const uint32_t kRest = std::max(1u, tune("ESAM_SPCONV_REST", 4));  // pairs per 
 const uint32_t kTile = std::max(1u, tune("ESAM_SPCONV_TILE", 12));    // rows per tile (planned maps)
 const bool kNoPlan = tune("ESAM_SPCONV_NO_PLAN", 0) != 0;             // planned maps take the pair-list kernel
 constexpr uint32_t kPairsWorkgroup = 64;
+// The row kernel takes convs of at most this many input channels (ESAM's only one is the 5³ input conv on
+// RGB): R rows x 4·TN4 columns per invocation, lanes along rows. On lavapipe (`esam bench spconv`, conv0,
+// Cout = 32) R = 2 / 4 / 8 / 16 gave 18.6 / 13.2 / 10.6-11.1 / 10.0 ms: CPU drivers take 8; GPUs take 2, for
+// more threads in flight (untuned: no GPU measured).
+const uint32_t kRowsMaxCin = tune("ESAM_SPCONV_ROWS_MAX_CIN", 4);
+const uint32_t kRowsPerLane = tune("ESAM_SPCONV_ROWS_R", 0);
+constexpr uint32_t kRowsWorkgroup = 64;
 
 struct Block {
   uint32_t pool, slots, rest, col4, lanes, unroll;
@@ -188,6 +200,26 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const Tensor& scale = epi.scale ? *epi.scale : weight;
   const Tensor& shift = epi.shift ? *epi.shift : weight;
   const Tensor& residual = epi.residual ? *epi.residual : weight;
+  if (!map.identity && cin <= kRowsMaxCin) {
+    // llvmpipe's per-invocation loop limit (see loop_iterations): the offset loop and its Cin loops.
+    require(!cpu || volume * (cin + 2) + 8 <= kLoopBudget, where,
+            "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
+                " exceeds the loop budget of the CPU driver");
+    const uint32_t rows = kRowsPerLane ? kRowsPerLane : cpu ? 8 : 2;
+    const uint32_t col4 = uint32_t(std::min<uint64_t>(8, ops::detail::ceil_div(cout, 4)));
+    const uint64_t col_blocks = ops::detail::ceil_div(cout, 4ull * col4);
+    const auto grid = ops::detail::flat_grid(
+        ops::detail::ceil_div(ops::detail::ceil_div(n_out, rows), kRowsWorkgroup), where);
+    auto& rp = rec.context().pipeline(
+        "sparse_conv_rows", {{0, kRowsWorkgroup}, {3, rows}, {4, col4}, {7, vec_out ? 1u : 0u},
+                             {8, epi.scale ? 1u : 0u}, {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
+    const RowsPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume)};
+    rec.dispatch(rp,
+                 {gpu::in(feats, 1), gpu::in(weight, co), gpu::in(map.neighbors), gpu::in(scale, co),
+                  gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats)},
+                 push, grid.x, uint32_t(col_blocks), grid.y, where);
+    return;
+  }
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   if (map.parts > 0 && !kNoPlan) {
     require(map.part_volume >= 1 && uint64_t(map.parts) * map.part_volume >= volume && map.order.dtype == DType::u32 &&
