@@ -15,6 +15,8 @@ nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_sort(gpu::Context& ctx, const BenchOptions& o);
 nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o);
+// The sparse-conv kernels on full 27-offset tables (bench_spconv_full.cpp), beside the run's dense GEMM rate.
+nlohmann::json bench_spconv_full_tables(gpu::Context& ctx, const BenchOptions& o, double dense_gflops);
 nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o);
 
 // Uploads uniform random values in [-1, 1) (seeded) into an f32 tensor.

@@ -239,8 +239,12 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
                 (unsigned long long)r["voxels"], (unsigned long long)r["pairs"], double(r["map_ms"]),
                 double(r["conv_ms"]), gflops, double(r["ratio_to_dense"]), double(r["ratio_to_same_shape"]));
   }
-  return {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops}, {"dense_gemm_gflops_before", dense_before},
-          {"dense_gemm_gflops_after", dense_after}, {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
+  nlohmann::json result = {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops},
+                            {"dense_gemm_gflops_before", dense_before}, {"dense_gemm_gflops_after", dense_after},
+                            {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
+  if (o.layers.empty() || std::find(o.layers.begin(), o.layers.end(), "full") != o.layers.end())
+    result["full_tables"] = bench_spconv_full_tables(ctx, o, dense_gflops);
+  return result;
 }
 
 }  // namespace esam::cli
