@@ -21,6 +21,9 @@ layout(constant_id = 7) const bool VEC_OUT = true;     // Cout % 4 == 0: W, scal
 layout(constant_id = 8) const bool AFFINE = false;
 layout(constant_id = 9) const bool RESIDUAL = false;
 layout(constant_id = 10) const bool RELU = false;
+// Every output row has at most one pair (up-sampling maps): rows start as the epilogue of 0 and a pair's
+// slot stores its row's final value, instead of a zero fill, a read-modify-write per pair and an epilogue pass.
+layout(constant_id = 12) const bool SINGLE = false;
 const uint TN = 4u * TN4;
 
 layout(binding = 0) uniform samplerBuffer feats;
@@ -41,6 +44,15 @@ int col4[TN4];  // texel column of group g (clamped into the row; writes skip th
 int col[TN];    // scalar column of j (clamped)
 
 #include "sparse_conv_io.glsl"
+
+vec4 sc[TN4], sh[TN4];  // the affine epilogue's columns (set in main before any slot group)
+
+vec4 epilogue(vec4 v, uint m, uint g) {
+  if (AFFINE) v = v * sc[g] + sh[g];
+  if (RESIDUAL) v += row_cols(residual, int(m), g);
+  if (RELU) v = max(v, vec4(0.0));
+  return v;
+}
 
 // Adds W[k]-products of the pairs j0 .. j0 + SS - 1 of `list` (n pairs) to their output rows. SS is S or R,
 // a constant once inlined, so the slot loops unroll. Slot s takes pair j0 + s; slots past the count repeat
@@ -86,7 +98,8 @@ void slot_group(const uint k, const int list, const int n, const int j0, const u
   [[unroll]] for (uint s = 0u; s < SS; ++s) {
     if (j0 + int(s) < n) {
       const uint m = m0 + uint(dst[s]);
-      [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m, n0, g, load_out(m, n0, g) + acc[s * TN4 + g]);
+      [[unroll]] for (uint g = 0u; g < TN4; ++g)
+        store_out(m, n0, g, SINGLE ? epilogue(acc[s * TN4 + g], m, g) : load_out(m, n0, g) + acc[s * TN4 + g]);
     }
   }
 }
@@ -103,8 +116,13 @@ void main() {
   [[unroll]] for (uint g = 0u; g < TN4; ++g) col4[g] = int(min((n0 >> 2) + g, (p.cout >> 2) - 1u));
   [[unroll]] for (uint j = 0u; j < TN; ++j) col[j] = int(min(n0 + j, p.cout - 1u));
 
+  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+    sc[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
+    sh[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
+  }
   for (uint r = 0u; r < rows; ++r)
-    [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, vec4(0.0));
+    [[unroll]] for (uint g = 0u; g < TN4; ++g)
+      store_out(m0 + r, n0, g, SINGLE ? epilogue(vec4(0.0), m0 + r, g) : vec4(0.0));
 
   for (uint k = 0u; k < p.volume; ++k) {
     const int list = int((block * p.volume + k) * P);
@@ -116,21 +134,8 @@ void main() {
     for (; j0 < n; j0 += int(R)) slot_group(k, list, n, j0, R, m0, n0);
   }
 
-  vec4 sc[TN4], sh[TN4];
-  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-    sc[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
-    sh[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
-  }
-  if (AFFINE || RESIDUAL || RELU) {
-    for (uint r = 0u; r < rows; ++r) {
-      const uint m = m0 + r;
-      [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-        vec4 v = load_out(m, n0, g);
-        if (AFFINE) v = v * sc[g] + sh[g];
-        if (RESIDUAL) v += row_cols(residual, int(m), g);
-        if (RELU) v = max(v, vec4(0.0));
-        store_out(m, n0, g, v);
-      }
-    }
+  if (!SINGLE && (AFFINE || RESIDUAL || RELU)) {
+    for (uint r = 0u; r < rows; ++r)
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, epilogue(load_out(m0 + r, n0, g), m0 + r, g));
   }
 }

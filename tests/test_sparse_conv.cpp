@@ -32,7 +32,19 @@ struct Case {
   double density = 0.3;
   bool identity = false, affine = false, residual = false, relu = false;
   uint32_t plan = 0;  // > 0: a tile plan with parts of this many offsets (the tile kernel), else the pair lists
+  bool single = false;  // at most one pair per row (like an up-sampling map), and the map says so
 };
+
+// A table with at most one present offset per row (every 5th row none), as upsample_map builds.
+std::vector<int32_t> one_pair_map(uint32_t n_out, uint32_t volume, uint32_t n_in, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<uint32_t> k_of(0, volume - 1);
+  std::uniform_int_distribution<int32_t> pick(0, int32_t(n_in) - 1);
+  std::vector<int32_t> nbr(size_t(n_out) * volume, -1);
+  for (uint32_t o = 0; o < n_out; ++o)
+    if (o % 5 != 3 && n_in > 0) nbr[size_t(o) * volume + k_of(rng)] = pick(rng);
+  return nbr;
+}
 
 // The same case on the tile kernel, with parts of `pv` offsets.
 Case planned(Case c, uint32_t pv) {
@@ -44,7 +56,7 @@ std::string describe(const Case& c) {
   return "n_in=" + std::to_string(c.n_in) + " n_out=" + std::to_string(c.n_out) + " vol=" + std::to_string(c.volume) +
          " cin=" + std::to_string(c.cin) + " cout=" + std::to_string(c.cout) + (c.identity ? " identity" : "") +
          (c.affine ? " affine" : "") + (c.residual ? " residual" : "") + (c.relu ? " relu" : "") +
-         (c.plan ? " tiles of parts " + std::to_string(c.plan) : "");
+         (c.plan ? " tiles of parts " + std::to_string(c.plan) : "") + (c.single ? " one pair per row" : "");
 }
 
 // Runs one case on the GPU and returns its output (also checked against the reference).
@@ -55,13 +67,15 @@ std::vector<float> run_case(const Case& c, uint32_t seed) {
   auto shift = test::random_floats(c.cout, seed + 3);
   auto res = test::random_floats(size_t(c.n_out) * c.cout, seed + 4);
   std::vector<int32_t> nbr;
-  if (!c.identity) nbr = random_map(c.n_out, c.volume, c.n_in, c.density, seed + 5);
+  if (!c.identity) nbr = c.single ? one_pair_map(c.n_out, c.volume, c.n_in, seed + 5)
+                                 : random_map(c.n_out, c.volume, c.n_in, c.density, seed + 5);
 
   sparse::KernelMap map;
   map.volume = c.volume;
   map.n_in = c.n_in;
   map.n_out = c.n_out;
   map.identity = c.identity;
+  map.one_pair_per_row = c.single;
   if (!c.identity) map.neighbors = test::upload(DType::i32, {c.n_out, c.volume}, nbr);
   auto In = test::upload(DType::f32, {c.n_in, c.cin}, in);
   auto W = c.identity ? test::upload(DType::f32, {c.cin, c.cout}, w) : test::upload(DType::f32, {c.volume, c.cin, c.cout}, w);
@@ -167,6 +181,26 @@ TEST(KernelSparseConv, RowKernelForFewInputChannels) {
   run_case({300, 257, 8, 1, 5, 1.0}, 1302);                              // every pair present
   const Case c{400, 333, 125, 3, 32, 0.12, false, true, true, true};
   test::expect_equal(run_case(c, 1303), run_case(c, 1303), "rerun on the row kernel");
+}
+
+// Maps with at most one pair per row (up-sampling maps) write each row once: every epilogue, vec4 and scalar
+// columns, pools with partial rest groups, rows without a pair (the epilogue of 0).
+TEST(KernelSparseConv, OnePairPerRowMaps) {
+  uint32_t seed = 1400;
+  for (int e = 0; e < 8; ++e) {
+    Case c{300, 1100, 8, e % 2 ? 96u : 35u, e % 4 < 2 ? 96u : 67u};
+    c.affine = e & 1, c.residual = e & 2, c.relu = e & 4, c.single = true;
+    run_case(c, seed += 17);
+  }
+  Case big{2000, 4171, 8, 16, 24, 0.0, false, true, true, true};
+  big.single = true;
+  run_case(big, 1500);
+  Case none{40, 30, 8, 8, 8, 0.0, false, true, true, true};  // no inputs: every row is the epilogue of 0
+  none.single = true;
+  none.n_in = 0;
+  run_case(none, 1501);
+  const Case again = big;
+  test::expect_equal(run_case(again, 1502), run_case(again, 1502), "rerun with one pair per row");
 }
 
 TEST(KernelSparseConv, EmptyCases) {

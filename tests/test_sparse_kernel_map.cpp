@@ -1,6 +1,8 @@
 // Kernel maps vs the std::map reference: submanifold K = 1, 3 (dilation 1 and 3), 5 at strides 1-8,
 // the stride-2 K = 2 down-sampling (coordinates and map) at strides 1-8, the transposed map onto a
 // given fine set, empty and single-voxel sets, coordinates near ±2^20 and bit-identical reruns.
+#include <algorithm>
+
 #include "esam/sparse/sparse_kernel_map.h"
 #include "kernel_expect.h"
 #include "sparse_test_util.h"
@@ -53,7 +55,12 @@ void check_up(const std::vector<Coord>& coarse, const std::vector<Coord>& fine, 
   rec.run();
   EXPECT_EQ(m.n_in, coarse.size());
   EXPECT_EQ(m.n_out, fine.size()) << what << ": the target set is the given fine set";
-  test::expect_equal(test::download<int32_t>(m.neighbors), ref::upsample(coarse, fine, s), what);
+  const auto got = test::download<int32_t>(m.neighbors);
+  test::expect_equal(got, ref::upsample(coarse, fine, s), what);
+  // The map promises at most one pair per row (the conv then writes each row once).
+  EXPECT_TRUE(m.one_pair_per_row) << what;
+  for (size_t o = 0; o < fine.size(); ++o)
+    EXPECT_LE(std::count_if(got.begin() + o * 8, got.begin() + o * 8 + 8, [](int32_t v) { return v >= 0; }), 1) << what;
 }
 
 }  // namespace

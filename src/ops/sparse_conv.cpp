@@ -52,6 +52,7 @@ const uint32_t kMinGroups = tune("ESAM_SPCONV_MIN_GROUPS", 0);  // keep at least
 const uint32_t kRest = std::max(1u, tune("ESAM_SPCONV_REST", 4));  // pairs per group after the whole groups of S
 const uint32_t kTile = std::max(1u, tune("ESAM_SPCONV_TILE", 12));    // rows per tile (planned maps)
 const bool kNoPlan = tune("ESAM_SPCONV_NO_PLAN", 0) != 0;             // planned maps take the pair-list kernel
+const bool kNoSingle = tune("ESAM_SPCONV_NO_SINGLE", 0) != 0;  // one-pair-per-row maps accumulate like others
 constexpr uint32_t kPairsWorkgroup = 64;
 // The row kernel takes convs of at most this many input channels (ESAM's only one is the 5³ input conv on
 // RGB): R rows x 4·TN4 columns per invocation, lanes along rows. On lavapipe (`esam bench spconv`, conv0,
@@ -104,8 +105,15 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   // convs -25 %). So do the 3³ layers of at least 1,024 rows: pools from 800 (then 327-649 rows once halved to
   // 4 workgroups and equalised) instead of 128: medians of 4 runs each in ABBA order, block2 -8 to -13 %, the
   // adapter -15 %, block6 -8 to -11 %, block7 -7 to -12 %, block8 -6 to -11 % (unchanged layers moved 0-9 %);
-  // smaller 3³ layers keep 128 (400 there made block4 28 % slower).
-  b.pool = kPool ? kPool : kPoolStart ? kPoolStart : volume == 8 || cin < 16 ? 256 : n_out >= 1024 ? 800 : 128;
+  // smaller 3³ layers keep 128 (400 there made block4 28 % slower). The K = 2 maps of at least 1,024 rows
+  // start from 800 too (interleaved runs: convtr7p2s2 -10 %, convtr6p4s2 ~-5 %, the down-sampling convs of
+  // that size unchanged).
+  b.pool = kPool         ? kPool
+           : kPoolStart  ? kPoolStart
+           : cin < 16    ? 256
+           : n_out >= 1024 ? 800
+           : volume == 8 ? 256
+                         : 128;
   while (!kPool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > kLoopBudget) b.pool /= 2;
   while (b.unroll < 8 && loop_iterations(volume, cin, b) > kLoopBudget) b.unroll *= 2;
@@ -267,7 +275,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   auto& p = rec.context().pipeline(
       "sparse_conv", {{0, b.lanes}, {1, row_groups}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
-                      {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
+                      {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
+                      {12, (map.identity || map.one_pair_per_row) && !kNoSingle ? 1u : 0u}});
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   rec.dispatch(p,

@@ -152,6 +152,7 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
   m.n_in = nc;
   m.n_out = nf;
   m.neighbors = arena.tensor(DType::i32, {int64_t(nf), 8});
+  m.one_pair_per_row = true;  // sparse_up_map.comp writes at most one entry per fine row
   if (nf == 0) return m;
   if (nc == 0) {
     rec.fill(m.neighbors, 0xFFFFFFFFu);

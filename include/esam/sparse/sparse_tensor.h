@@ -31,6 +31,10 @@ struct KernelMap {
   // of the part's offsets they have. parts = 0: no plan (identity maps, unplanned maps).
   uint32_t parts = 0, part_volume = 0;
   gpu::Tensor order;
+  // Every output row has at most one present offset (set by upsample_map: one coarse source per fine voxel).
+  // The convolution then writes each row's result once instead of accumulating it; a map that breaks this
+  // promise gets wrong results, so only builders that guarantee it set it.
+  bool one_pair_per_row = false;
 };
 
 }  // namespace esam::sparse
