@@ -33,16 +33,17 @@ struct Case {
   bool identity = false, affine = false, residual = false, relu = false;
   uint32_t plan = 0;  // > 0: a tile plan with parts of this many offsets (the tile kernel), else the pair lists
   bool single = false;  // at most one pair per row (like an up-sampling map), and the map says so
+  bool every_row = false;  // with single: every row has its pair
 };
 
-// A table with at most one present offset per row (every 5th row none), as upsample_map builds.
-std::vector<int32_t> one_pair_map(uint32_t n_out, uint32_t volume, uint32_t n_in, uint32_t seed) {
+// A table with at most one present offset per row (every 5th row none unless every_row), as upsample_map builds.
+std::vector<int32_t> one_pair_map(uint32_t n_out, uint32_t volume, uint32_t n_in, uint32_t seed, bool every_row) {
   std::mt19937 rng(seed);
   std::uniform_int_distribution<uint32_t> k_of(0, volume - 1);
   std::uniform_int_distribution<int32_t> pick(0, int32_t(n_in) - 1);
   std::vector<int32_t> nbr(size_t(n_out) * volume, -1);
   for (uint32_t o = 0; o < n_out; ++o)
-    if (o % 5 != 3 && n_in > 0) nbr[size_t(o) * volume + k_of(rng)] = pick(rng);
+    if ((every_row || o % 5 != 3) && n_in > 0) nbr[size_t(o) * volume + k_of(rng)] = pick(rng);
   return nbr;
 }
 
@@ -67,7 +68,7 @@ std::vector<float> run_case(const Case& c, uint32_t seed) {
   auto shift = test::random_floats(c.cout, seed + 3);
   auto res = test::random_floats(size_t(c.n_out) * c.cout, seed + 4);
   std::vector<int32_t> nbr;
-  if (!c.identity) nbr = c.single ? one_pair_map(c.n_out, c.volume, c.n_in, seed + 5)
+  if (!c.identity) nbr = c.single ? one_pair_map(c.n_out, c.volume, c.n_in, seed + 5, c.every_row)
                                  : random_map(c.n_out, c.volume, c.n_in, c.density, seed + 5);
 
   sparse::KernelMap map;
@@ -195,6 +196,11 @@ TEST(KernelSparseConv, OnePairPerRowMaps) {
   Case big{2000, 4171, 8, 16, 24, 0.0, false, true, true, true};
   big.single = true;
   run_case(big, 1500);
+  for (uint32_t n_out : {96u, 4171u}) {  // every row paired, as in the U-Net's up-sampling maps
+    Case full{500, n_out, 8, 32, 96, 0.0, false, true, true, true};
+    full.single = full.every_row = true;
+    run_case(full, 1600 + n_out);
+  }
   Case none{40, 30, 8, 8, 8, 0.0, false, true, true, true};  // no inputs: every row is the epilogue of 0
   none.single = true;
   none.n_in = 0;
