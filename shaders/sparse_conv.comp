@@ -45,15 +45,6 @@ int col[TN];    // scalar column of j (clamped)
 
 #include "sparse_conv_io.glsl"
 
-vec4 sc[TN4], sh[TN4];  // the affine epilogue's columns (set in main before any slot group)
-
-vec4 epilogue(vec4 v, uint m, uint g) {
-  if (AFFINE) v = v * sc[g] + sh[g];
-  if (RESIDUAL) v += row_cols(residual, int(m), g);
-  if (RELU) v = max(v, vec4(0.0));
-  return v;
-}
-
 // Adds W[k]-products of the pairs j0 .. j0 + SS - 1 of `list` (n pairs) to their output rows. SS is S or R,
 // a constant once inlined, so the slot loops unroll. Slot s takes pair j0 + s; slots past the count repeat
 // the last pair and are not added.
@@ -116,10 +107,7 @@ void main() {
   [[unroll]] for (uint g = 0u; g < TN4; ++g) col4[g] = int(min((n0 >> 2) + g, (p.cout >> 2) - 1u));
   [[unroll]] for (uint j = 0u; j < TN; ++j) col[j] = int(min(n0 + j, p.cout - 1u));
 
-  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-    sc[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
-    sh[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
-  }
+  load_affine();
   for (uint r = 0u; r < rows; ++r)
     [[unroll]] for (uint g = 0u; g < TN4; ++g)
       store_out(m0 + r, n0, g, SINGLE ? epilogue(vec4(0.0), m0 + r, g) : vec4(0.0));

@@ -1,6 +1,6 @@
-// Column-block reads and writes shared by the sparse convolution kernels. The including shader declares
-// VEC_OUT, TN4, TN, the push constant block `p` (with p.cout), the column tables col4[TN4] / col[TN] and the
-// output buffer O4.
+// Column-block reads and writes and the fused epilogue shared by the sparse convolution kernels. The including
+// shader declares VEC_OUT, AFFINE, RESIDUAL, RELU, TN4, TN, the push constant block `p` (with p.cout), the
+// column tables col4[TN4] / col[TN], the scale / shift / residual texel buffers and the output buffer O4.
 
 // v[n0 + 4g .. n0 + 4g + 3] of row r of a [rows, Cout] tensor read through a texel buffer.
 vec4 row_cols(samplerBuffer t, int r, uint g) {
@@ -30,4 +30,22 @@ void store_out(uint m, uint n0, uint g, vec4 v) {
     const uint e = m * p.cout + n0 + 4u * g + q;
     if (n0 + 4u * g + q < p.cout) O4[e >> 2u][e & 3u] = v[q];
   }
+}
+
+// The epilogue's per-column affine (eval-mode BatchNorm folded): load_affine() once per invocation, after
+// the column tables are set; epilogue(v, m, g) then gives relu?(v · scale + shift + residual[m]) of group g.
+vec4 affine_scale[TN4], affine_shift[TN4];
+
+void load_affine() {
+  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+    affine_scale[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
+    affine_shift[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
+  }
+}
+
+vec4 epilogue(vec4 v, uint m, uint g) {
+  if (AFFINE) v = v * affine_scale[g] + affine_shift[g];
+  if (RESIDUAL) v += row_cols(residual, int(m), g);
+  if (RELU) v = max(v, vec4(0.0));
+  return v;
 }

@@ -67,20 +67,9 @@ void main() {
     }
   }
 
-  vec4 sc[TN4], sh[TN4];
-  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-    sc[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
-    sh[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
-  }
+  load_affine();
   [[unroll]] for (uint r = 0u; r < R; ++r) {
     if (m0 + r >= p.n_out) continue;
-    const uint m = m0 + r;
-    [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-      vec4 v = acc[r * TN4 + g];
-      if (AFFINE) v = v * sc[g] + sh[g];
-      if (RESIDUAL) v += row_cols(residual, int(m), g);
-      if (RELU) v = max(v, vec4(0.0));
-      store_out(m, n0, g, v);
-    }
+    [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, epilogue(acc[r * TN4 + g], m0 + r, g));
   }
 }

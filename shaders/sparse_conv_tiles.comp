@@ -121,20 +121,9 @@ void main() {
     }
   }
 
-  vec4 sc[TN4], sh[TN4];
-  [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-    sc[g] = AFFINE ? row_cols(scale, 0, g) : vec4(1.0);
-    sh[g] = AFFINE ? row_cols(shift, 0, g) : vec4(0.0);
-  }
+  load_affine();
   [[unroll]] for (uint s = 0u; s < T; ++s) {
     if (!valid[s]) continue;
-    const uint m = uint(row[s]);
-    [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-      vec4 v = acc[s * TN4 + g];
-      if (AFFINE) v = v * sc[g] + sh[g];
-      if (RESIDUAL) v += row_cols(residual, int(m), g);
-      if (RELU) v = max(v, vec4(0.0));
-      store_out(m, n0, g, v);
-    }
+    [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(uint(row[s]), n0, g, epilogue(acc[s * TN4 + g], uint(row[s]), g));
   }
 }

@@ -197,10 +197,6 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                        (!epi.shift || epi.shift->view.offset % 16 == 0) &&
                        (!epi.residual || epi.residual->view.offset % 16 == 0);
   const bool cpu = rec.context().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
-  const Block b = choose_block(cpu, n_out, cin, cout, volume);
-  require(!cpu || loop_iterations(volume, cin, b) <= kLoopBudget, where,
-          "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
-              " exceeds the loop budget of the CPU driver");
   // Bindings a variant does not read get the weight tensor (never fetched); an empty input has no present
   // pair, so it is never read either (a texel view must not be empty).
   const uint32_t ci = vec_in ? 4 : 1, co = vec_out ? 4 : 1;
@@ -228,6 +224,10 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                  push, grid.x, uint32_t(col_blocks), grid.y, where);
     return;
   }
+  const Block b = choose_block(cpu, n_out, cin, cout, volume);
+  require(!cpu || loop_iterations(volume, cin, b) <= kLoopBudget, where,
+          "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
+              " exceeds the loop budget of the CPU driver");
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   if (map.parts > 0 && !kNoPlan) {
     require(map.part_volume >= 1 && uint64_t(map.parts) * map.part_volume >= volume && map.order.dtype == DType::u32 &&
