@@ -25,4 +25,7 @@ void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed);
 // Best GPU time (µs) of one dispatch labelled `label` among the recorder's last timings.
 double best_gpu_us(const gpu::Recorder& rec, const std::string& label);
 
+// Total GPU time (µs) of every dispatch among the recorder's last timings.
+double gpu_total_us(const gpu::Recorder& rec);
+
 }  // namespace esam::cli

@@ -15,6 +15,12 @@ double best_gpu_us(const gpu::Recorder& rec, const std::string& label) {
   return best;
 }
 
+double gpu_total_us(const gpu::Recorder& rec) {
+  double s = 0;
+  for (auto& t : rec.timings()) s += t.gpu_us;
+  return s;
+}
+
 void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> d(-1.f, 1.f);

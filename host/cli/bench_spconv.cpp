@@ -43,12 +43,6 @@ const Layer kLayers[] = {
     {"block8", 0, 's', 3, 1, 96, 96},
 };
 
-double gpu_total_us(const gpu::Recorder& rec) {
-  double s = 0;
-  for (auto& t : rec.timings()) s += t.gpu_us;
-  return s;
-}
-
 uint64_t count_pairs(gpu::Context& ctx, const sparse::KernelMap& m) {
   if (m.identity) return m.n_out;
   std::vector<int32_t> nb(size_t(m.n_out) * m.volume);

@@ -21,9 +21,7 @@ double best_conv_us(gpu::Recorder& rec, const gpu::Tensor& in, const sparse::Ker
   for (int r = 0; r < reps + 1; ++r) {
     sparse::sparse_conv(rec, in, map, w, out);
     rec.run();
-    double us = 0;
-    for (const auto& t : rec.timings()) us += t.gpu_us;
-    if (r > 0) best = std::min(best, us);
+    if (r > 0) best = std::min(best, gpu_total_us(rec));
   }
   return best;
 }

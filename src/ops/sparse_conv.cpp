@@ -77,6 +77,11 @@ uint64_t loop_iterations(uint64_t volume, uint64_t cin, const Block& b) {
 }
 constexpr uint64_t kLoopBudget = 60000;
 
+// A kernel whose worst-case loop count would pass llvmpipe's limit is refused on CPU drivers.
+void require_loop_budget(bool cpu, uint64_t iterations, const char* where, const std::string& what) {
+  require(!cpu || iterations <= kLoopBudget, where, what + " exceeds the loop budget of the CPU driver");
+}
+
 // Lanes span Cout and share rows; wider column blocks amortise each input fetch over more FMAs, the lane
 // count follows from Cout so that few lanes idle. A large pool keeps the partly filled last slot group of
 // each k rare; it shrinks for small layers (parallelism) and for the loop budget.
@@ -206,9 +211,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const Tensor& residual = epi.residual ? *epi.residual : weight;
   if (!map.identity && cin <= kRowsMaxCin) {
     // llvmpipe's per-invocation loop limit (see loop_iterations): the offset loop and its Cin loops.
-    require(!cpu || volume * (cin + 2) + 8 <= kLoopBudget, where,
-            "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
-                " exceeds the loop budget of the CPU driver");
+    require_loop_budget(cpu, volume * (cin + 2) + 8, where,
+                        "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin));
     const uint32_t rows = kRowsPerLane ? kRowsPerLane : cpu ? 8 : 2;
     const uint32_t col4 = uint32_t(std::min<uint64_t>(8, ops::detail::ceil_div(cout, 4)));
     const uint64_t col_blocks = ops::detail::ceil_div(cout, 4ull * col4);
@@ -225,9 +229,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
     return;
   }
   const Block b = choose_block(cpu, n_out, cin, cout, volume);
-  require(!cpu || loop_iterations(volume, cin, b) <= kLoopBudget, where,
-          "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin) +
-              " exceeds the loop budget of the CPU driver");
+  require_loop_budget(cpu, loop_iterations(volume, cin, b), where,
+                      "kernel volume " + std::to_string(volume) + " with Cin " + std::to_string(cin));
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   if (map.parts > 0 && !kNoPlan) {
     require(map.part_volume >= 1 && uint64_t(map.parts) * map.part_volume >= volume && map.order.dtype == DType::u32 &&
@@ -235,9 +238,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
             where, "the kernel map's tile plan does not match the map (" + map.order.describe() + ")");
     // llvmpipe's per-invocation loop limit (see loop_iterations): the mask loop, then per offset its Cin loop.
     const uint64_t steps = (cin + 4 * b.unroll - 1) / (4 * b.unroll);
-    require(!cpu || 2 * map.part_volume + map.part_volume * (steps + 2) + 8 <= kLoopBudget, where,
-            "Cin " + std::to_string(cin) + " with parts of " + std::to_string(map.part_volume) +
-                " offsets exceeds the loop budget of the CPU driver");
+    require_loop_budget(cpu, 2 * map.part_volume + map.part_volume * (steps + 2) + 8, where,
+                        "Cin " + std::to_string(cin) + " with parts of " + std::to_string(map.part_volume) + " offsets");
     // Tiles of kTile rows; a part's dispatch starts from the sums of the previous ones, so only the last one
     // applies the epilogue.
     const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(n_out, kTile), where);
