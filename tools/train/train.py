@@ -75,30 +75,43 @@ def sample_queries(M: int, rng: np.random.Generator) -> torch.Tensor:
     return torch.from_numpy(np.sort(rng.choice(M, size=n, replace=False)))
 
 
-def run_frame(model, scene, i, rng, use_memory, use_box, modes, transform=None):
+SCORE_TARGETS = ("object", "coverage", "iou-coverage")
+
+
+def object_targets(scene, i, t, score_target):
+    """None for ESAM's hard object target; for 'coverage' and 'iou-coverage', each instance's Scene.coverage in
+    frame i (iou-coverage also multiplies by each query's mask IoU, in losses.frame_loss)."""
+    if score_target == "object":
+        return None
+    cov = scene.coverage(i)
+    return torch.tensor([cov.get(int(u), 0.0) for u in t.instances], dtype=torch.float32)
+
+
+def run_frame(model, scene, i, rng, use_memory, use_box, modes, transform=None, score_target="object"):
     pts, sp, M, inst, sem = scene.frame(i)
     if transform is not None:
         pts = transform.apply(pts)
     t = frame_targets(pts[:, :3], sp, inst, sem, M)
     q = sample_queries(M, rng)
     out = frame_forward(model, torch.from_numpy(pts), torch.from_numpy(sp), M, use_memory, q)
-    return out, t, q, losses.frame_loss(out, t, q, modes, use_box)
+    return out, t, q, losses.frame_loss(out, t, q, modes, use_box, object_targets(scene, i, t, score_target),
+                                        mask_iou_target=score_target == "iou-coverage")
 
 
-def clip_loss(model, scene, start, length, rng, stage, stage1_box=False, transform=None):
+def clip_loss(model, scene, start, length, rng, stage, stage1_box=False, transform=None, score_target="object"):
     """Stage 1: one frame, no memory (with stage1_box, and the box term). Stage 2: `length` adjacent frames with
     memory, box and contrastive terms. `transform` (augment.Transform) moves every frame of the sample alike."""
     modes = model.cfg.mask_pred_mode
     if stage == 1:
         out, _, _, parts = run_frame(model, scene, start, rng, False, stage1_box and model.cfg.box_head, modes,
-                                     transform)
+                                     transform, score_target)
         logged = {k: float(v) for k, v in parts.items()}
         logged["query_spread"] = float(out["queries"].detach().std(dim=0, unbiased=False).mean())  # ~0: collapsed queries
         return sum(parts.values()), logged
     model.reset()
     total, logged, prev = 0, {}, None
     for i in range(start, start + length):
-        out, t, q, parts = run_frame(model, scene, i, rng, True, model.cfg.box_head, modes, transform)
+        out, t, q, parts = run_frame(model, scene, i, rng, True, model.cfg.box_head, modes, transform, score_target)
         detach_memory(model)
         feats = losses.instance_features(out, t, q) if model.cfg.merge_head else None
         if prev is not None:
@@ -136,14 +149,14 @@ def lr_at(step, steps, base, warmup):
 
 
 @torch.no_grad()
-def validate(model, scenes, stage, clip, stage1_box=False):
+def validate(model, scenes, stage, clip, stage1_box=False, score_target="object"):
     modes = [(m, m.training) for m in model.modules()]
     model.eval()
     rng = np.random.default_rng(0)
     total, n = 0.0, 0
     for s in scenes:
         for start in range(0, len(s) - clip, max(1, (len(s) - clip) // 3)):
-            loss, _ = clip_loss(model, s, start, clip, rng, stage, stage1_box)
+            loss, _ = clip_loss(model, s, start, clip, rng, stage, stage1_box, score_target=score_target)
             total, n = total + float(loss), n + 1
     for m, training in modes:
         m.train(training)
@@ -174,6 +187,12 @@ def main():
     ap.add_argument("--stage2-train", default="all", choices=STAGE2_TRAIN,
                     help="what stage 2 trains: all parameters (the paper), or only the merge head (through the "
                          "contrastive term), so that stage 1's masks, boxes and scores are kept as they are")
+    ap.add_argument("--score-target", default="object", choices=SCORE_TARGETS,
+                    help="the classification target of a query with an instance: 1 (object: ESAM's), or how completely "
+                         "the frame shows that instance (coverage: its 5 cm cells seen here over those seen in its best "
+                         "frame of the scene), so that partial views score low, fall under the per-frame score "
+                         "threshold or rank below well-seen objects in ESAM's running-mean score; iou-coverage: "
+                         "coverage times the IoU of the query's own binarised mask with its instance")
     ap.add_argument("--lr", type=float, default=2e-4)
     ap.add_argument("--lr2", type=float, default=1e-4)
     ap.add_argument("--warmup2", type=int, default=WARMUP_STEPS,
@@ -254,7 +273,7 @@ def main():
                 g["lr"] = lr_at(step, steps, base_lr, warmup)
             scene, start = sampler.draw(rng, clip)
             transform = augment.random_transform(rng, cfg.voxel_size) if a.augment else None
-            loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box, transform)
+            loss, parts = clip_loss(model, scene, start, clip, rng, stage, a.stage1_box, transform, a.score_target)
             opt.zero_grad(set_to_none=True)
             if loss.requires_grad:   # not so for a merge-head-only clip without an instance in two frames
                 loss.backward()
@@ -269,7 +288,7 @@ def main():
                        **{k: round(v, 5) for k, v in parts.items()}, "lr": opt.param_groups[0]["lr"],
                        "seconds": round(state["seconds"], 1)}
                 if val and (state["step"] % a.val_every == 0 or state["step"] == steps):
-                    row["val_loss"] = round(validate(model, val, stage, clip, a.stage1_box), 5)
+                    row["val_loss"] = round(validate(model, val, stage, clip, a.stage1_box, a.score_target), 5)
                 window.clear()
                 log.write(json.dumps(row) + "\n")
                 log.flush()
@@ -286,7 +305,7 @@ def main():
     summary = {"preset": a.preset, "pooling": a.pooling, "train_seeds": a.train_seeds, "val_seeds": a.val_seeds,
                "init": a.init, "stage1_box": a.stage1_box, "augment": a.augment, "steps1": a.steps1,
                "steps2": a.steps2, "warmup2": a.warmup2, "clip": a.clip, "seed": a.seed, "threads": a.threads,
-               "frame_weighting": a.frame_weighting, "stage2_train": a.stage2_train,
+               "frame_weighting": a.frame_weighting, "stage2_train": a.stage2_train, "score_target": a.score_target,
                "training_seconds": round(state["seconds"], 1), "config": json.loads(cfg.to_json())}
     json.dump(summary, open(os.path.join(a.out, "training.json"), "w"), indent=1)
     print(f"wrote {out_path} ({state['seconds'] / 60:.1f} min of training)", flush=True)

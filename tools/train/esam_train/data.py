@@ -6,6 +6,19 @@ from typing import List
 import numpy as np
 
 
+COVERAGE_CELL = 0.05   # metres: the grid on which an object's seen surface is counted (density-independent)
+
+
+def _cell_keys(instance: np.ndarray, xyz: np.ndarray) -> np.ndarray:
+    """One int64 per (instance id, 5 cm cell) of the points with an instance (id > 0): id in the top 16 bits, each
+    cell coordinate offset by 2^15 in 16 bits (rooms of up to +-1.6 km)."""
+    m = instance > 0
+    c = np.floor(xyz[m] / COVERAGE_CELL).astype(np.int64) + (1 << 15)
+    if c.size and (c.min() < 0 or c.max() >= (1 << 16)):
+        raise ValueError("points beyond +-1.6 km: outside the coverage grid")
+    return np.unique((instance[m].astype(np.int64) << 48) | (c[:, 0] << 32) | (c[:, 1] << 16) | c[:, 2])
+
+
 class Scene:
     def __init__(self, path: str):
         z = np.load(path)
@@ -29,6 +42,21 @@ class Scene:
             _, sizes = np.unique(inst[inst > 0], return_counts=True)
             counts[i] = int((sizes > min_points).sum())
         return counts
+
+    def coverage(self, i: int) -> dict:
+        """{instance id: how completely frame i shows it}, for the 'coverage' score target: the instance's 5 cm
+        cells seen in frame i over the cells seen in the scene's best frame for it (the frame that shows most of
+        its cells), so the best view of every object has 1 and a view of a third of it about 1/3."""
+        if getattr(self, "_coverage", None) is None:
+            per_frame = []
+            best = {}
+            for f in range(len(self)):
+                ids, n = np.unique(_cell_keys(self.instance[f], self.points[f, :, :3]) >> 48, return_counts=True)
+                per_frame.append(dict(zip(ids.tolist(), n.tolist())))
+                for u, k in per_frame[-1].items():
+                    best[u] = max(best.get(u, 0), k)
+            self._coverage = [{u: k / best[u] for u, k in frame.items()} for frame in per_frame]
+        return self._coverage[i]
 
     def frame(self, i: int):
         sp = self.superpoints[i].astype(np.int64)

@@ -44,12 +44,54 @@ def query_assignment(t: FrameTargets, query_index: torch.Tensor) -> torch.Tensor
     return torch.tensor([lookup.get(int(t.sp_instance[j]), -1) for j in query_index.tolist()], dtype=torch.int64)
 
 
+def soft_object_targets(assign: torch.Tensor, per_query: torch.Tensor, num_logits: int) -> torch.Tensor:
+    """Class-agnostic probability targets (Q x 2): [c, 1 - c] for a query with an instance (c = per_query[q]),
+    [0, 1] (no object) for the others."""
+    if num_logits != 2:
+        raise ValueError(f"a soft object target needs a class-agnostic head (2 logits), not {num_logits}")
+    c = torch.where(assign >= 0, per_query.float(), torch.zeros(assign.shape))
+    return torch.stack([c, 1 - c], dim=1)
+
+
+MASK_THRESHOLD = 0.4   # sp_score_thr: inference binarises mask probabilities here (spec §6)
+
+
+@torch.no_grad()
+def predicted_mask_iou(out: Dict[str, torch.Tensor], t: FrameTargets, obj: torch.Tensor, rows: torch.Tensor,
+                       mode: str) -> torch.Tensor:
+    """IoU in points of each object query's last-level mask, binarised as at inference, with its instance's GT mask
+    (superpoint-level masks weigh each superpoint by its points). No gradient: it is a target."""
+    level = len([k for k in out if k.startswith("mask_logits_")]) - 1
+    pred = (torch.sigmoid(out[f"mask_logits_{level}"][obj]) > MASK_THRESHOLD).float()
+    if mode == "SP":
+        gt, w = t.sp_masks[rows], t.sp_points[None, :]
+    else:
+        gt, w = t.point_masks[rows], torch.ones(1, pred.shape[1])
+    inter = (pred * gt * w).sum(dim=1)
+    union = ((pred + gt).clamp(max=1) * w).sum(dim=1)
+    return inter / union.clamp_min(1e-6)
+
+
 def frame_loss(out: Dict[str, torch.Tensor], t: FrameTargets, query_index: torch.Tensor, modes: List[str],
-               use_box: bool) -> Dict[str, torch.Tensor]:
+               use_box: bool, object_target: Optional[torch.Tensor] = None,
+               mask_iou_target: bool = False) -> Dict[str, torch.Tensor]:
+    """object_target (U, in [0, 1], one per row of t.instances) replaces the object class's hard target 1 of
+    ESAM's CE by a probability (train.py --score-target coverage); None keeps ESAM's hard targets. With
+    mask_iou_target the target of each object query is also multiplied by its own mask's IoU with its instance
+    (predicted_mask_iou; --score-target iou-coverage), so that wrong masks learn to score low."""
     assign = query_assignment(t, query_index)
     cls_logits = out["cls_logits"]
     no_object = cls_logits.shape[1] - 1
-    cls_target = torch.where(assign >= 0, torch.zeros_like(assign), torch.full_like(assign, no_object))
+    if object_target is None and not mask_iou_target:
+        cls_target = torch.where(assign >= 0, torch.zeros_like(assign), torch.full_like(assign, no_object))
+    else:
+        per_query = torch.ones(assign.shape) if object_target is None else \
+            torch.where(assign >= 0, object_target[assign.clamp_min(0)].float(), torch.zeros(assign.shape))
+        if mask_iou_target:
+            obj_q = torch.nonzero(assign >= 0).squeeze(1)
+            if obj_q.numel():
+                per_query[obj_q] = per_query[obj_q] * predicted_mask_iou(out, t, obj_q, assign[obj_q], modes[-1])
+        cls_target = soft_object_targets(assign, per_query, cls_logits.shape[1])
     losses = {"cls": ALPHA * F.cross_entropy(cls_logits, cls_target)}
     obj = torch.nonzero(assign >= 0).squeeze(1)
     zero = cls_logits.sum() * 0

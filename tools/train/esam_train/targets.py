@@ -15,6 +15,7 @@ class FrameTargets:
     sp_masks: torch.Tensor       # U x M float: superpoint belongs to the instance (majority)
     boxes: torch.Tensor          # U x 6 corners of the instance's points in this frame
     semantic: torch.Tensor       # U: semantic class index (class id - 1)
+    sp_points: torch.Tensor      # M: points per superpoint (weights of superpoint-level mask IoUs)
 
 
 def frame_targets(xyz: np.ndarray, superpoints: np.ndarray, instance: np.ndarray, semantic: np.ndarray,
@@ -33,4 +34,6 @@ def frame_targets(xyz: np.ndarray, superpoints: np.ndarray, instance: np.ndarray
         boxes.append(np.concatenate([p.min(axis=0), p.max(axis=0)]))
         sem.append(np.bincount(semantic[inst == u].astype(np.int64)).argmax() - 1)
     boxes = torch.from_numpy(np.array(boxes, dtype=np.float32).reshape(-1, 6))
-    return FrameTargets(sp_instance, instances, point_masks, sp_masks, boxes, torch.tensor(sem, dtype=torch.int64))
+    sp_points = torch.from_numpy(counts.sum(axis=1).astype(np.float32))
+    return FrameTargets(sp_instance, instances, point_masks, sp_masks, boxes, torch.tensor(sem, dtype=torch.int64),
+                        sp_points)

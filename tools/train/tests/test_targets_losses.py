@@ -86,6 +86,51 @@ class LossTest(unittest.TestCase):
             self.assertGreater(float(wrong[k]), 0.4)
 
 
+class ScoreTargetTest(unittest.TestCase):
+    """--score-target: soft object targets, and the IoU of each query's own binarised mask."""
+
+    def test_sp_points(self):
+        xyz, sp, inst, sem = hand_frame()
+        self.assertEqual(frame_targets(xyz, sp, inst, sem, 3).sp_points.tolist(), [4, 2, 2])
+
+    def test_soft_targets(self):
+        assign = torch.tensor([1, -1, 0])
+        c = losses.soft_object_targets(assign, torch.tensor([0.25, 0.0, 0.5]), 2)
+        self.assertEqual(c.tolist(), [[0.25, 0.75], [0.0, 1.0], [0.5, 0.5]])
+        with self.assertRaises(ValueError):
+            losses.soft_object_targets(assign, torch.zeros(3), 5)
+
+    def test_mask_iou_of_superpoint_masks_weighs_points(self):
+        xyz, sp, inst, sem = hand_frame()
+        t = frame_targets(xyz, sp, inst, sem, 3)      # instance rows: 5 -> sp0 (4 points), 9 -> sp2 (2 points)
+        # query 0 (instance 5) predicts sp0 + sp1: IoU 4 / 6; query 1 (instance 9) predicts sp2 exactly; the
+        # probability 0.45 of query 1's sp1 is above the 0.4 binarisation: IoU 2 / 4.
+        logit = lambda p: float(torch.logit(torch.tensor(p)))
+        out = {"mask_logits_0": torch.tensor([[9., 9., -9.], [-9., logit(0.45), 9.]])}
+        iou = losses.predicted_mask_iou(out, t, torch.tensor([0, 1]), torch.tensor([0, 1]), "SP")
+        self.assertTrue(torch.allclose(iou, torch.tensor([4 / 6, 2 / 4])))
+
+    def test_frame_loss_is_lowest_at_the_soft_target(self):
+        xyz, sp, inst, sem = hand_frame()
+        t = frame_targets(xyz, sp, inst, sem, 3)
+        q = torch.tensor([0, 2])                        # instance 5 (row 0), instance 9 (row 1)
+        cover = torch.tensor([0.8, 0.5])
+        masks = 20 * (2 * torch.tensor([[1., 0, 0], [0, 0, 1]]) - 1)   # both masks exact: IoU 1
+
+        def cls_loss(p0, p1, iou):
+            lg = torch.log(torch.tensor([[p0, 1 - p0], [p1, 1 - p1]]))
+            out = {"cls_logits": lg, "mask_logits_0": masks, "sem_logits": torch.zeros(2, 16)}
+            return float(losses.frame_loss(out, t, q, ["SP"], False, cover, mask_iou_target=iou)["cls"])
+
+        best = cls_loss(0.8, 0.5, True)
+        for p0, p1 in ((0.99, 0.5), (0.6, 0.5), (0.8, 0.99), (0.8, 0.3)):
+            self.assertGreater(cls_loss(p0, p1, True), best + 1e-4)
+        self.assertAlmostEqual(cls_loss(0.8, 0.5, False), best, places=6)   # IoU 1: the same targets
+        hard = losses.frame_loss({"cls_logits": torch.log(torch.tensor([[0.99, 0.01], [0.99, 0.01]])),
+                                  "mask_logits_0": masks, "sem_logits": torch.zeros(2, 16)}, t, q, ["SP"], False)
+        self.assertLess(float(hard["cls"]), 0.01)      # no target given: ESAM's hard object class
+
+
 class AveragePoolingTest(unittest.TestCase):
     def test_average_mode_is_the_plain_mean(self):
         gen = torch.Generator().manual_seed(3)
