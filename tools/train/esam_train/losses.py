@@ -85,8 +85,12 @@ def frame_loss(out: Dict[str, torch.Tensor], t: FrameTargets, query_index: torch
     if object_target is None and not mask_iou_target:
         cls_target = torch.where(assign >= 0, torch.zeros_like(assign), torch.full_like(assign, no_object))
     else:
-        per_query = torch.ones(assign.shape) if object_target is None else \
-            torch.where(assign >= 0, object_target[assign.clamp_min(0)].float(), torch.zeros(assign.shape))
+        if object_target is None:
+            per_query = torch.ones(assign.shape)
+        elif object_target.numel() == 0:       # a frame without instances: every query is no-object
+            per_query = torch.zeros(assign.shape)
+        else:
+            per_query = torch.where(assign >= 0, object_target[assign.clamp_min(0)].float(), torch.zeros(assign.shape))
         if mask_iou_target:
             obj_q = torch.nonzero(assign >= 0).squeeze(1)
             if obj_q.numel():

@@ -130,6 +130,14 @@ class ScoreTargetTest(unittest.TestCase):
                                   "mask_logits_0": masks, "sem_logits": torch.zeros(2, 16)}, t, q, ["SP"], False)
         self.assertLess(float(hard["cls"]), 0.01)      # no target given: ESAM's hard object class
 
+    def test_frame_without_instances(self):
+        xyz, sp, _, sem = hand_frame()
+        t = frame_targets(xyz, sp, np.zeros(8, np.int16), sem, 3)
+        out = {"cls_logits": torch.tensor([[-5., 5.], [-5., 5.]]), "mask_logits_0": torch.zeros(2, 3)}
+        for iou in (False, True):
+            parts = losses.frame_loss(out, t, torch.tensor([0, 2]), ["SP"], False, torch.zeros(0), mask_iou_target=iou)
+            self.assertLess(float(parts["cls"]), 0.01)  # both queries no-object
+
 
 class AveragePoolingTest(unittest.TestCase):
     def test_average_mode_is_the_plain_mean(self):
