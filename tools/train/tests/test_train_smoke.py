@@ -33,7 +33,8 @@ class TrainSmokeTest(unittest.TestCase):
             out = os.path.join(tmp, "run")
             cmd = [sys.executable, os.path.join(HERE, "..", "train.py"), "--data", tmp, "--train-seeds", "1",
                    "--val-seeds", "2", "--out", out, "--preset", "micro", "--steps1", "3", "--steps2", "1",
-                   "--clip", "2", "--augment", "--threads", "1", "--log-every", "1", "--val-every", "3", "--checkpoint-every", "1"]
+                   "--clip", "2", "--augment", "--threads", "1", "--log-every", "1", "--val-every", "3", "--checkpoint-every", "1",
+                   "--score-target", "iou-coverage"]
             res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             self.assertEqual(res.returncode, 0, res.stdout)
             rows = [json.loads(line) for line in open(os.path.join(out, "log.jsonl"))]
