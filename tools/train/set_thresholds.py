@@ -27,13 +27,25 @@ def main():
     a = ap.parse_args()
     if os.path.abspath(a.src) == os.path.abspath(a.dst):
         ap.error("the output must be a new file (the input is kept)")
-    model = weights_io.load(a.src)
     changes = {k: v for k, v in (("inst_score_thr", a.inst_score_thr), ("sp_score_thr", a.sp_score_thr),
                                   ("topk_insts", a.topk_insts), ("npoint_thr", a.npoint_thr)) if v is not None}
     if not changes:
         ap.error("nothing to change: give at least one threshold")
+    for k in ("inst_score_thr", "sp_score_thr"):
+        if k in changes and not (0.0 <= changes[k] < 1.0):   # NaN fails too
+            ap.error(f"--{k.replace('_', '-')} must be in [0, 1), got {changes[k]}")
+    for k in ("topk_insts", "npoint_thr"):
+        if k in changes and changes[k] < (1 if k == "topk_insts" else 0):
+            ap.error(f"--{k.replace('_', '-')} must be {'>= 1' if k == 'topk_insts' else '>= 0'}, got {changes[k]}")
+    if not os.path.isfile(a.src):
+        ap.error(f"{a.src}: no such file")
+    try:
+        model = weights_io.load(a.src)
+    except ValueError as e:
+        raise SystemExit(f"set_thresholds.py: {e}")
     cfg = dataclasses.replace(model.cfg, **changes).validate()
-    weights_io.save(a.dst, cfg, model.state_dict())
+    weights_io.save(a.dst + ".tmp", cfg, model.state_dict())   # never a half-written file under the real name
+    os.replace(a.dst + ".tmp", a.dst)
     print(f"wrote {a.dst}: " + ", ".join(f"{k} {getattr(model.cfg, k)} -> {v}" for k, v in changes.items()))
 
 
