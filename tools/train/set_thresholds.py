@@ -16,6 +16,10 @@ sys.path.insert(0, os.path.join(HERE, "..", "reference"))
 from esam_ref import weights as weights_io  # noqa: E402
 
 
+PROBABILITIES = ("inst_score_thr", "sp_score_thr")
+MINIMUM = {"topk_insts": 1, "npoint_thr": 0}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("src")
@@ -31,12 +35,12 @@ def main():
                                   ("topk_insts", a.topk_insts), ("npoint_thr", a.npoint_thr)) if v is not None}
     if not changes:
         ap.error("nothing to change: give at least one threshold")
-    for k in ("inst_score_thr", "sp_score_thr"):
-        if k in changes and not (0.0 <= changes[k] < 1.0):   # NaN fails too
-            ap.error(f"--{k.replace('_', '-')} must be in [0, 1), got {changes[k]}")
-    for k in ("topk_insts", "npoint_thr"):
-        if k in changes and changes[k] < (1 if k == "topk_insts" else 0):
-            ap.error(f"--{k.replace('_', '-')} must be {'>= 1' if k == 'topk_insts' else '>= 0'}, got {changes[k]}")
+    for k, v in changes.items():
+        flag = "--" + k.replace("_", "-")
+        if k in PROBABILITIES and not (0.0 <= v < 1.0):   # NaN fails too
+            ap.error(f"{flag} must be in [0, 1), got {v}")
+        if k in MINIMUM and v < MINIMUM[k]:
+            ap.error(f"{flag} must be >= {MINIMUM[k]}, got {v}")
     if not os.path.isfile(a.src):
         ap.error(f"{a.src}: no such file")
     try:

@@ -27,6 +27,7 @@ class Scene:
         self.superpoints = z["superpoints"]  # F x N int32
         self.instance = z["instance"]        # F x N int16
         self.semantic = z["semantic"]        # F x N uint8
+        self._coverage = None                # coverage(): computed at its first call
         if not (self.points.shape[:2] == self.superpoints.shape == self.instance.shape == self.semantic.shape):
             raise ValueError(f"{path}: arrays of different shapes")
         if self.points.dtype != np.float32 or self.points.shape[2] != 6:
@@ -47,7 +48,7 @@ class Scene:
         """{instance id: how completely frame i shows it}, for the 'coverage' score target: the instance's 5 cm
         cells seen in frame i over the cells seen in the scene's best frame for it (the frame that shows most of
         its cells), so the best view of every object has 1 and a view of a third of it about 1/3."""
-        if getattr(self, "_coverage", None) is None:
+        if self._coverage is None:
             per_frame = []
             best = {}
             for f in range(len(self)):

@@ -44,12 +44,11 @@ def query_assignment(t: FrameTargets, query_index: torch.Tensor) -> torch.Tensor
     return torch.tensor([lookup.get(int(t.sp_instance[j]), -1) for j in query_index.tolist()], dtype=torch.int64)
 
 
-def soft_object_targets(assign: torch.Tensor, per_query: torch.Tensor, num_logits: int) -> torch.Tensor:
-    """Class-agnostic probability targets (Q x 2): [c, 1 - c] for a query with an instance (c = per_query[q]),
-    [0, 1] (no object) for the others."""
+def soft_object_targets(c: torch.Tensor, num_logits: int) -> torch.Tensor:
+    """Class-agnostic probability targets (Q x 2) from each query's object probability c: [c, 1 - c]
+    (c = 0 for a no-object query)."""
     if num_logits != 2:
         raise ValueError(f"a soft object target needs a class-agnostic head (2 logits), not {num_logits}")
-    c = torch.where(assign >= 0, per_query.float(), torch.zeros(assign.shape))
     return torch.stack([c, 1 - c], dim=1)
 
 
@@ -57,12 +56,11 @@ MASK_THRESHOLD = 0.4   # sp_score_thr: inference binarises mask probabilities he
 
 
 @torch.no_grad()
-def predicted_mask_iou(out: Dict[str, torch.Tensor], t: FrameTargets, obj: torch.Tensor, rows: torch.Tensor,
-                       mode: str) -> torch.Tensor:
-    """IoU in points of each object query's last-level mask, binarised as at inference, with its instance's GT mask
-    (superpoint-level masks weigh each superpoint by its points). No gradient: it is a target."""
-    level = len([k for k in out if k.startswith("mask_logits_")]) - 1
-    pred = (torch.sigmoid(out[f"mask_logits_{level}"][obj]) > MASK_THRESHOLD).float()
+def predicted_mask_iou(logits: torch.Tensor, t: FrameTargets, rows: torch.Tensor, mode: str) -> torch.Tensor:
+    """IoU in points of each object query's last-level mask (its logits, one row per query), binarised as at
+    inference, with its instance's GT mask (row `rows` of t; superpoint-level masks weigh each superpoint by
+    its points). No gradient: it is a target."""
+    pred = (torch.sigmoid(logits) > MASK_THRESHOLD).float()
     if mode == "SP":
         gt, w = t.sp_masks[rows], t.sp_points[None, :]
     else:
@@ -80,31 +78,25 @@ def frame_loss(out: Dict[str, torch.Tensor], t: FrameTargets, query_index: torch
     mask_iou_target the target of each object query is also multiplied by its own mask's IoU with its instance
     (predicted_mask_iou; --score-target iou-coverage), so that wrong masks learn to score low."""
     assign = query_assignment(t, query_index)
+    obj = torch.nonzero(assign >= 0).squeeze(1)
+    rows = assign[obj]
     cls_logits = out["cls_logits"]
     no_object = cls_logits.shape[1] - 1
     if object_target is None and not mask_iou_target:
         cls_target = torch.where(assign >= 0, torch.zeros_like(assign), torch.full_like(assign, no_object))
     else:
-        if object_target is None:
-            per_query = torch.ones(assign.shape)
-        elif object_target.numel() == 0:       # a frame without instances: every query is no-object
-            per_query = torch.zeros(assign.shape)
-        else:
-            per_query = torch.where(assign >= 0, object_target[assign.clamp_min(0)].float(), torch.zeros(assign.shape))
-        if mask_iou_target:
-            obj_q = torch.nonzero(assign >= 0).squeeze(1)
-            if obj_q.numel():
-                per_query[obj_q] = per_query[obj_q] * predicted_mask_iou(out, t, obj_q, assign[obj_q], modes[-1])
-        cls_target = soft_object_targets(assign, per_query, cls_logits.shape[1])
+        c = torch.zeros(assign.shape)
+        c[obj] = 1.0 if object_target is None else object_target[rows].float()
+        if mask_iou_target and obj.numel():
+            c[obj] *= predicted_mask_iou(out[f"mask_logits_{len(modes) - 1}"][obj], t, rows, modes[-1])
+        cls_target = soft_object_targets(c, cls_logits.shape[1])
     losses = {"cls": ALPHA * F.cross_entropy(cls_logits, cls_target)}
-    obj = torch.nonzero(assign >= 0).squeeze(1)
     zero = cls_logits.sum() * 0
     if obj.numel() == 0:
         losses.update(bce=zero, dice=zero, sem=zero)
         if use_box:
             losses["box"] = losses["box_l1"] = zero
         return losses
-    rows = assign[obj]
     bce = dice = 0
     for level, mode in enumerate(modes):
         logits = out[f"mask_logits_{level}"][obj]

@@ -94,11 +94,10 @@ class ScoreTargetTest(unittest.TestCase):
         self.assertEqual(frame_targets(xyz, sp, inst, sem, 3).sp_points.tolist(), [4, 2, 2])
 
     def test_soft_targets(self):
-        assign = torch.tensor([1, -1, 0])
-        c = losses.soft_object_targets(assign, torch.tensor([0.25, 0.0, 0.5]), 2)
+        c = losses.soft_object_targets(torch.tensor([0.25, 0.0, 0.5]), 2)
         self.assertEqual(c.tolist(), [[0.25, 0.75], [0.0, 1.0], [0.5, 0.5]])
         with self.assertRaises(ValueError):
-            losses.soft_object_targets(assign, torch.zeros(3), 5)
+            losses.soft_object_targets(torch.zeros(3), 5)
 
     def test_mask_iou_of_superpoint_masks_weighs_points(self):
         xyz, sp, inst, sem = hand_frame()
@@ -106,8 +105,8 @@ class ScoreTargetTest(unittest.TestCase):
         # query 0 (instance 5) predicts sp0 + sp1: IoU 4 / 6; query 1 (instance 9) predicts sp2 exactly; the
         # probability 0.45 of query 1's sp1 is above the 0.4 binarisation: IoU 2 / 4.
         logit = lambda p: float(torch.logit(torch.tensor(p)))
-        out = {"mask_logits_0": torch.tensor([[9., 9., -9.], [-9., logit(0.45), 9.]])}
-        iou = losses.predicted_mask_iou(out, t, torch.tensor([0, 1]), torch.tensor([0, 1]), "SP")
+        logits = torch.tensor([[9., 9., -9.], [-9., logit(0.45), 9.]])
+        iou = losses.predicted_mask_iou(logits, t, torch.tensor([0, 1]), "SP")
         self.assertTrue(torch.allclose(iou, torch.tensor([4 / 6, 2 / 4])))
 
     def test_frame_loss_is_lowest_at_the_soft_target(self):
