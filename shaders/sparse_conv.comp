@@ -60,29 +60,35 @@ void slot_group(const uint k, const int list, const int n, const int j0, const u
   vec4 acc[S * TN4];  // acc[s * TN4 + g]: partial sum of slot s, column group g
   [[unroll]] for (uint i = 0u; i < SS * TN4; ++i) acc[i] = vec4(0.0);
   for (int st = 0; st < steps; ++st) {
-    [[unroll]] for (uint u = 0u; u < U; ++u) {
-      const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
-      vec4 w[4u * TN4];  // w[q * TN4 + g] = W[k][c + q][columns of group g] (rows past Cin clamped)
+    // W rows of the U steps first, then per slot its U input texels and one accumulator update per column
+    // group over all 4·U channels: llvmpipe turns every assignment inside a loop into a masked select and,
+    // with this many accumulators, a spill store, so fewer updates per FMA is most of the speed here.
+    vec4 w[U * 4u * TN4];  // w[(u * 4 + q) * TN4 + g] = W[k][c_u + q][columns of group g] (rows past Cin clamped)
+    [[unroll]] for (uint u = 0u; u < U; ++u)
       [[unroll]] for (uint q = 0u; q < 4u; ++q)
         [[unroll]] for (uint g = 0u; g < TN4; ++g)
-          w[q * TN4 + g] = row_cols(weight, int(k) * cin + min(c + int(q), cin - 1), g);
-      [[unroll]] for (uint s = 0u; s < SS; ++s) {
-        vec4 a;
+          w[(u * 4u + q) * TN4 + g] = row_cols(weight, int(k) * cin + min((st * int(U) + int(u)) * 4 + int(q), cin - 1), g);
+    [[unroll]] for (uint s = 0u; s < SS; ++s) {
+      vec4 a[U];
+      [[unroll]] for (uint u = 0u; u < U; ++u) {
+        const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
         if (VEC_IN) {
-          a = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
-          if (c >= cin) a = vec4(0.0);
+          a[u] = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
+          if (c >= cin) a[u] = vec4(0.0);
         } else {
           [[unroll]] for (int q = 0; q < 4; ++q)
-            a[q] = c + q < cin ? texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x : 0.0;
+            a[u][q] = c + q < cin ? texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x : 0.0;
         }
-        [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-          vec4 t = acc[s * TN4 + g];
-          t = fma(vec4(a.x), w[g], t);
-          t = fma(vec4(a.y), w[TN4 + g], t);
-          t = fma(vec4(a.z), w[2u * TN4 + g], t);
-          t = fma(vec4(a.w), w[3u * TN4 + g], t);
-          acc[s * TN4 + g] = t;
+      }
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+        vec4 t = acc[s * TN4 + g];
+        [[unroll]] for (uint u = 0u; u < U; ++u) {
+          t = fma(vec4(a[u].x), w[(u * 4u) * TN4 + g], t);
+          t = fma(vec4(a[u].y), w[(u * 4u + 1u) * TN4 + g], t);
+          t = fma(vec4(a[u].z), w[(u * 4u + 2u) * TN4 + g], t);
+          t = fma(vec4(a[u].w), w[(u * 4u + 3u) * TN4 + g], t);
         }
+        acc[s * TN4 + g] = t;
       }
     }
   }
