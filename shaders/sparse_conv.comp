@@ -24,6 +24,10 @@ layout(constant_id = 10) const bool RELU = false;
 // Every output row has at most one pair (up-sampling maps): rows start as the epilogue of 0 and a pair's
 // slot stores its row's final value, instead of a zero fill, a read-modify-write per pair and an epilogue pass.
 layout(constant_id = 12) const bool SINGLE = false;
+// CPU drivers: the read of the read-modify-write goes through a texel view of the output (one vectorised fetch
+// instead of llvmpipe's per-lane scalar SSBO loads). A lane reads only what it wrote itself, and a CPU's memory
+// is coherent; GPUs keep the SSBO read (their texel caches need not see this dispatch's writes).
+layout(constant_id = 13) const bool OUT_TEXEL = false;
 const uint TN = 4u * TN4;
 
 layout(binding = 0) uniform samplerBuffer feats;
@@ -34,6 +38,7 @@ layout(binding = 4) uniform samplerBuffer scale;
 layout(binding = 5) uniform samplerBuffer shift;
 layout(binding = 6) uniform samplerBuffer residual;
 layout(std430, binding = 7) buffer Out { vec4 O4[]; };  // [n_out, Cout] (range padded to 16 bytes)
+layout(binding = 8) uniform samplerBuffer out_read;     // OUT_TEXEL: the same buffer, read as RGBA32F
 
 layout(push_constant) uniform Push {
   uint n_out, cin, cout, volume;
@@ -44,6 +49,11 @@ int col4[TN4];  // texel column of group g (clamped into the row; writes skip th
 int col[TN];    // scalar column of j (clamped)
 
 #include "sparse_conv_io.glsl"
+
+vec4 load_acc(uint m, uint n0, uint g) {
+  if (OUT_TEXEL && VEC_OUT) return texelFetch(out_read, int(m * (p.cout >> 2)) + col4[g]);
+  return load_out(m, n0, g);
+}
 
 // Adds W[k]-products of the pairs j0 .. j0 + SS - 1 of `list` (n pairs) to their output rows. SS is S or R,
 // a constant once inlined, so the slot loops unroll. Slot s takes pair j0 + s; slots past the count repeat
@@ -96,7 +106,7 @@ void slot_group(const uint k, const int list, const int n, const int j0, const u
     if (j0 + int(s) < n) {
       const uint m = m0 + uint(dst[s]);
       [[unroll]] for (uint g = 0u; g < TN4; ++g)
-        store_out(m, n0, g, SINGLE ? epilogue(acc[s * TN4 + g], m, g) : load_out(m, n0, g) + acc[s * TN4 + g]);
+        store_out(m, n0, g, SINGLE ? epilogue(acc[s * TN4 + g], m, g) : load_acc(m, n0, g) + acc[s * TN4 + g]);
     }
   }
 }
@@ -130,6 +140,6 @@ void main() {
 
   if (!SINGLE && (AFFINE || RESIDUAL || RELU)) {
     for (uint r = 0u; r < rows; ++r)
-      [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, epilogue(load_out(m0 + r, n0, g), m0 + r, g));
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) store_out(m0 + r, n0, g, epilogue(load_acc(m0 + r, n0, g), m0 + r, g));
   }
 }

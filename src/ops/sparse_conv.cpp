@@ -53,6 +53,7 @@ const uint32_t kRest = std::max(1u, tune("ESAM_SPCONV_REST", 4));  // pairs per 
 const uint32_t kTile = std::max(1u, tune("ESAM_SPCONV_TILE", 12));    // rows per tile (planned maps)
 const bool kNoPlan = tune("ESAM_SPCONV_NO_PLAN", 0) != 0;             // planned maps take the pair-list kernel
 const bool kNoSingle = tune("ESAM_SPCONV_NO_SINGLE", 0) != 0;  // one-pair-per-row maps accumulate like others
+const bool kNoOutTexel = tune("ESAM_SPCONV_NO_OUT_TEXEL", 0) != 0;  // CPU drivers read partial sums as SSBO too
 constexpr uint32_t kPairsWorkgroup = 64;
 // The row kernel takes convs of at most this many input channels (ESAM's only one is the 5³ input conv on
 // RGB): R rows x 4·TN4 columns per invocation, lanes along rows. On lavapipe (`esam bench spconv`, conv0,
@@ -278,12 +279,13 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
       "sparse_conv", {{0, b.lanes}, {1, row_groups}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
-                      {12, (map.identity || map.one_pair_per_row) && !kNoSingle ? 1u : 0u}});
+                      {12, (map.identity || map.one_pair_per_row) && !kNoSingle ? 1u : 0u},
+                      {13, cpu && vec_out && !kNoOutTexel ? 1u : 0u}});
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   rec.dispatch(p,
                {gpu::in(feats, ci), gpu::in(weight, co), gpu::in(pairs, 2), gpu::in(counts), gpu::in(scale, co),
-                gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats)},
+                gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats), gpu::in(out_feats, co)},
                push, uint32_t(col_groups), grid.x, grid.y, where);
 }
 
