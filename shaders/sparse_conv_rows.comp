@@ -16,6 +16,7 @@ layout(constant_id = 7) const bool VEC_OUT = true;  // Cout % 4 == 0: W, scale, 
 layout(constant_id = 8) const bool AFFINE = false;
 layout(constant_id = 9) const bool RESIDUAL = false;
 layout(constant_id = 10) const bool RELU = false;
+layout(constant_id = 11) const uint CIN = 3;        // input channels (the kernel is taken for at most 4)
 const uint TN = 4u * TN4;
 
 layout(binding = 0) uniform samplerBuffer feats;   // R32F [n_in, Cin]
@@ -48,21 +49,24 @@ void main() {
   vec4 acc[R * TN4];  // acc[r * TN4 + g]: row r, column group g
   [[unroll]] for (uint i = 0u; i < R * TN4; ++i) acc[i] = vec4(0.0);
 
-  const int cin = int(p.cin), volume = int(p.volume);
+  // Cin is a constant, so the channel loop unrolls and each accumulator is updated once per offset over all
+  // its channels: llvmpipe makes every update of a loop-carried value a masked select and, with this many
+  // accumulators, a spill store (the same sums in the same order as one update per channel).
+  const int cin = int(CIN), volume = int(p.volume);
   for (int k = 0; k < volume; ++k) {
-    int src[R];
-    bool present[R];
+    vec4 w[CIN * TN4];  // w[c * TN4 + g] = W[k][c][columns of group g]
+    [[unroll]] for (uint c = 0u; c < CIN; ++c)
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) w[c * TN4 + g] = row_cols(weight, k * cin + int(c), g);
     [[unroll]] for (uint r = 0u; r < R; ++r) {
       const int nb = texelFetch(nbr, row[r] * volume + k).x;
-      present[r] = nb >= 0;
-      src[r] = max(nb, 0) * cin;
-    }
-    for (int c = 0; c < cin; ++c) {
-      vec4 w[TN4];
-      [[unroll]] for (uint g = 0u; g < TN4; ++g) w[g] = row_cols(weight, k * cin + c, g);
-      [[unroll]] for (uint r = 0u; r < R; ++r) {
-        const vec4 a = vec4(mix(0.0, texelFetch(feats, src[r] + c).x, present[r]));  // mix(.., bool) selects
-        [[unroll]] for (uint g = 0u; g < TN4; ++g) acc[r * TN4 + g] = fma(a, w[g], acc[r * TN4 + g]);
+      const bool present = nb >= 0;
+      const int src = max(nb, 0) * cin;
+      float a[CIN];
+      [[unroll]] for (uint c = 0u; c < CIN; ++c) a[c] = mix(0.0, texelFetch(feats, src + int(c)).x, present);  // mix(.., bool) selects
+      [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+        vec4 t = acc[r * TN4 + g];
+        [[unroll]] for (uint c = 0u; c < CIN; ++c) t = fma(vec4(a[c]), w[c * TN4 + g], t);
+        acc[r * TN4 + g] = t;
       }
     }
   }

@@ -221,7 +221,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
         ops::detail::ceil_div(ops::detail::ceil_div(n_out, rows), kRowsWorkgroup), where);
     auto& rp = rec.context().pipeline(
         "sparse_conv_rows", {{0, kRowsWorkgroup}, {3, rows}, {4, col4}, {7, vec_out ? 1u : 0u},
-                             {8, epi.scale ? 1u : 0u}, {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u}});
+                             {8, epi.scale ? 1u : 0u}, {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
+                             {11, uint32_t(cin)}});
     const RowsPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume)};
     rec.dispatch(rp,
                  {gpu::in(feats, 1), gpu::in(weight, co), gpu::in(map.neighbors), gpu::in(scale, co),
