@@ -88,34 +88,40 @@ void main() {
       src[s] = max(nb, 0);
     }
     for (int st = 0; st < steps; ++st) {
-      [[unroll]] for (uint u = 0u; u < U; ++u) {
-        const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
-        vec4 w[4u * TN4];  // w[q * TN4 + g] = W[k][c + q][columns of group g] (rows past Cin clamped)
-        // W rows past Cin are zero (the input's clamped reads there are then multiplied by zero).
+      // W rows of the U steps first, then one accumulator update per column group over all 4·U channels
+      // (llvmpipe makes each update of a loop-carried value a masked select and a spill store; the same
+      // products in the same order). W rows past Cin are zero (the input's clamped reads there are then
+      // multiplied by zero).
+      vec4 w[U * 4u * TN4];  // w[(u * 4 + q) * TN4 + g] = W[k][c_u + q][columns of group g]
+      [[unroll]] for (uint u = 0u; u < U; ++u)
         [[unroll]] for (uint q = 0u; q < 4u; ++q) {
-          const bool in_range = c + int(q) < cin;
+          const int cq = (st * int(U) + int(u)) * 4 + int(q);
           [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-            const vec4 wq = row_cols(weight, int(k) * cin + min(c + int(q), cin - 1), g);
-            w[q * TN4 + g] = in_range ? wq : vec4(0.0);
+            const vec4 wq = row_cols(weight, int(k) * cin + min(cq, cin - 1), g);
+            w[(u * 4u + q) * TN4 + g] = cq < cin ? wq : vec4(0.0);
           }
         }
-        [[unroll]] for (uint s = 0u; s < T; ++s) {
-          vec4 a;
+      [[unroll]] for (uint s = 0u; s < T; ++s) {
+        vec4 a[U];
+        [[unroll]] for (uint u = 0u; u < U; ++u) {
+          const int c = (st * int(U) + int(u)) * 4;  // first of 4 input channels; past Cin they read as zero
           if (VEC_IN) {
-            a = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
+            a[u] = texelFetch(feats, src[s] * cin4 + min(c >> 2, cin4 - 1));
           } else {
-            [[unroll]] for (int q = 0; q < 4; ++q) a[q] = texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x;
+            [[unroll]] for (int q = 0; q < 4; ++q) a[u][q] = texelFetch(feats, src[s] * cin + min(c + q, cin - 1)).x;
           }
           const vec4 zero = vec4(0.0);
-          a = have[s] ? a : zero;
-          [[unroll]] for (uint g = 0u; g < TN4; ++g) {
-            vec4 t = acc[s * TN4 + g];
-            t = fma(vec4(a.x), w[g], t);
-            t = fma(vec4(a.y), w[TN4 + g], t);
-            t = fma(vec4(a.z), w[2u * TN4 + g], t);
-            t = fma(vec4(a.w), w[3u * TN4 + g], t);
-            acc[s * TN4 + g] = t;
+          a[u] = have[s] ? a[u] : zero;
+        }
+        [[unroll]] for (uint g = 0u; g < TN4; ++g) {
+          vec4 t = acc[s * TN4 + g];
+          [[unroll]] for (uint u = 0u; u < U; ++u) {
+            t = fma(vec4(a[u].x), w[(u * 4u) * TN4 + g], t);
+            t = fma(vec4(a[u].y), w[(u * 4u + 1u) * TN4 + g], t);
+            t = fma(vec4(a[u].z), w[(u * 4u + 2u) * TN4 + g], t);
+            t = fma(vec4(a[u].w), w[(u * 4u + 3u) * TN4 + g], t);
           }
+          acc[s * TN4 + g] = t;
         }
       }
     }
