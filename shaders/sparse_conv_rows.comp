@@ -28,7 +28,7 @@ layout(binding = 5) uniform samplerBuffer residual;
 layout(std430, binding = 6) buffer Out { vec4 O4[]; };  // [n_out, Cout] (range padded to 16 bytes)
 
 layout(push_constant) uniform Push {
-  uint n_out, cin, cout, volume;
+  uint n_out, cout, volume;  // Cin is the constant CIN
 } p;
 
 int col4[TN4];  // texel column of group g (clamped into the row; writes skip the clamped groups)

@@ -29,7 +29,7 @@ struct TilesPush {
 };
 
 struct RowsPush {
-  uint32_t n_out, cin, cout, volume;
+  uint32_t n_out, cout, volume;  // Cin is a specialisation constant of the row kernel
 };
 
 struct PairsPush {
@@ -223,7 +223,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
         "sparse_conv_rows", {{0, kRowsWorkgroup}, {3, rows}, {4, col4}, {7, vec_out ? 1u : 0u},
                              {8, epi.scale ? 1u : 0u}, {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
                              {11, uint32_t(cin)}});
-    const RowsPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume)};
+    const RowsPush push{uint32_t(n_out), uint32_t(cout), uint32_t(volume)};
     rec.dispatch(rp,
                  {gpu::in(feats, 1), gpu::in(weight, co), gpu::in(map.neighbors), gpu::in(scale, co),
                   gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats)},
