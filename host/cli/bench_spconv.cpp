@@ -71,15 +71,17 @@ io::PointCloud bench_frame(size_t n) {
   return pc;
 }
 
-// GPU time of a kernel-map build in a fresh manager (a frame builds each map once, then reuses it): the best
-// of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first dispatch). Timings
-// accumulate over every batch of the build: a down-sampling build submits itself (its output count sizes the
-// result), then records its tile plan, which the run here executes.
+// GPU time of a kernel-map build as a frame pays it: in a manager reset since its last build (the model keeps
+// one manager and resets it every frame, so each map is built once per frame into memory that earlier frames
+// already touched): the best of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first
+// dispatch). Timings accumulate over every batch of the build, fills included: a down-sampling build submits
+// itself (its output count sizes the result), then records its tile plan, which the run here executes.
 template <class Build>
 double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
   double best = 1e300;
+  sparse::CoordinateManager fresh(rec.context());
   for (int r = 0; r < reps + 1; ++r) {
-    sparse::CoordinateManager fresh(rec.context());
+    fresh.reset();
     rec.clear_timings();
     rec.accumulate_timings(true);
     build(fresh);

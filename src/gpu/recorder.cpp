@@ -250,7 +250,9 @@ void Recorder::copy(const Tensor& src, const Tensor& dst) {
   begin_if_needed();
   track({in(src), out(dst)});
   VkBufferCopy c{src.view.offset, dst.view.offset, src.bytes()};
+  timestamp_begin("copy");  // transfers are timed like dispatches, so no work is left out of a total
   vkCmdCopyBuffer(cb_, src.view.buffer(), dst.view.buffer(), 1, &c);
+  timestamp_end();
   stats_.transfers++;
 }
 
@@ -259,7 +261,9 @@ void Recorder::fill(const Tensor& dst, uint32_t value) {
   if (dst.bytes() == 0) return;
   begin_if_needed();
   track({out(dst)});
+  timestamp_begin("fill");
   vkCmdFillBuffer(cb_, dst.view.buffer(), dst.view.offset, dst.bytes(), value);
+  timestamp_end();
   stats_.transfers++;
 }
 
