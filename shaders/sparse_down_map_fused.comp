@@ -5,18 +5,22 @@
 // multi-dispatch path gives; it exists because a dispatch costs ~0.1 ms on CPU drivers, which is more than
 // the work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so the ranks come from
 // one exclusive sum of per-lane counts and the whole kernel needs four barriers.
+// Only CPU drivers take it (the host checks), and there the buffers are plain host memory, so a lane's
+// stores before a barrier are seen by the other lanes after it without `coherent`, which llvmpipe turns into
+// far costlier accesses (with it, 1.5-2x the kernel's time on the 392- and 1,305-row levels). The empty table
+// and the absent neighbours come from fills before the dispatch.
 #extension GL_EXT_control_flow_attributes : require
 layout(local_size_x_id = 0) in;
 #define ESAM_HASH_NO_FIND
 #include "sparse_hash.glsl"
 
 layout(binding = 0) uniform isamplerBuffer Coords;                          // RGBA32I [n], fine coordinates
-layout(std430, binding = 1) coherent buffer Table { uint table[]; };        // [capacity] scratch: input rows
-layout(std430, binding = 2) coherent buffer Rep { int rep[]; };             // [n] scratch: first row of the parent
-layout(std430, binding = 3) coherent buffer Rank { int rank[]; };           // [n] scratch: output of a first row
+layout(std430, binding = 1) buffer Table { uint table[]; };        // [capacity] scratch: input rows, filled EMPTY
+layout(std430, binding = 2) buffer Rep { int rep[]; };             // [n] scratch: first row of the parent
+layout(std430, binding = 3) buffer Rank { int rank[]; };           // [n] scratch: output of a first row
 layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; };  // [n] (first count rows)
 layout(std430, binding = 5) writeonly buffer Parent { int parent[]; };           // [n]
-layout(std430, binding = 6) coherent buffer Neighbors { int neighbors[]; };      // [n, 8]
+layout(std430, binding = 6) buffer Neighbors { int neighbors[]; };      // [n, 8], filled with -1
 layout(std430, binding = 7) writeonly buffer Count { uint count[]; };            // [1]
 layout(std430, binding = 8) writeonly buffer OverBudget { uint over_budget[]; };  // [1]: 1 = redo on the parallel path
 
@@ -51,7 +55,6 @@ void main() {
   const uint begin = min(p.n, lane * per), end = min(p.n, begin + per);
 
   if (lane == 0u) any_over = 0u;
-  for (uint s = lane; s <= p.mask; s += lanes) table[s] = ESAM_HASH_EMPTY;
   sync();
 
   // Each parent's slot ends up holding its smallest input row, whatever the order of the lanes.
@@ -105,7 +108,6 @@ void main() {
     if (rep[j] != int(j)) continue;
     rank[j] = int(o);
     out_coords[o] = ivec4(parent_of(int(j)), 0);
-    [[unroll]] for (uint k = 0u; k < 8u; ++k) neighbors[o * 8u + k] = -1;
     ++o;
   }
   if (lane == lanes - 1u) count[0] = o;

@@ -120,6 +120,10 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor over_budget = rec.scratch(DType::u32, {1});
+    // The empty table and absent neighbours are fills (a memset on CPU drivers): as per-lane stores in the
+    // kernel's one workgroup they were 9 of its ~16 stores per row.
+    rec.fill(table, 0xFFFFFFFFu);  // ESAM_HASH_EMPTY
+    rec.fill(neighbors, 0xFFFFFFFFu);
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
                                         {{0, kFusedDownLanes}, {1, std::max(1u, tuning.fused_probe_budget)}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
