@@ -28,6 +28,11 @@ layout(constant_id = 12) const bool SINGLE = false;
 // instead of llvmpipe's per-lane scalar SSBO loads). A lane reads only what it wrote itself, and a CPU's memory
 // is coherent; GPUs keep the SSBO read (their texel caches need not see this dispatch's writes).
 layout(constant_id = 13) const bool OUT_TEXEL = false;
+// CPU drivers: each workgroup builds its own block's pair lists (what sparse_conv_pairs.comp does in a
+// dispatch of its own), its lanes taking the offsets in turn, then reads them through the texel views after a
+// barrier (plain host memory, as for OUT_TEXEL). Saves a dispatch (~25 us on llvmpipe), which weighs on small layers.
+// The host takes it only where every lane of the workgroup has columns and one workgroup owns each block.
+layout(constant_id = 14) const bool OWN_LISTS = false;
 const uint TN = 4u * TN4;
 
 layout(binding = 0) uniform samplerBuffer feats;
@@ -39,6 +44,9 @@ layout(binding = 5) uniform samplerBuffer shift;
 layout(binding = 6) uniform samplerBuffer residual;
 layout(std430, binding = 7) buffer Out { vec4 O4[]; };  // [n_out, Cout] (range padded to 16 bytes)
 layout(binding = 8) uniform samplerBuffer out_read;     // OUT_TEXEL: the same buffer, read as RGBA32F
+layout(std430, binding = 9) writeonly buffer PairsOut { ivec2 pairs_out[]; };  // OWN_LISTS: `pairs`, written
+layout(std430, binding = 10) writeonly buffer CountsOut { int counts_out[]; };  // OWN_LISTS: `counts`, written
+layout(binding = 11) uniform isamplerBuffer nbr;  // OWN_LISTS: i32 [n_out, volume] neighbour table
 
 layout(push_constant) uniform Push {
   uint n_out, cin, cout, volume;
@@ -122,6 +130,23 @@ void main() {
 
   [[unroll]] for (uint g = 0u; g < TN4; ++g) col4[g] = int(min((n0 >> 2) + g, (p.cout >> 2) - 1u));
   [[unroll]] for (uint j = 0u; j < TN; ++j) col[j] = int(min(n0 + j, p.cout - 1u));
+
+  if (OWN_LISTS) {  // the same lists, in the same order, as sparse_conv_pairs.comp
+    for (uint k = gl_LocalInvocationID.x; k < p.volume; k += gl_WorkGroupSize.x) {
+      const uint id = block * p.volume + k;
+      int n = 0;
+      for (uint r = 0u; r < rows; ++r) {
+        const int src = texelFetch(nbr, int((m0 + r) * p.volume + k)).x;
+        if (src >= 0) {
+          pairs_out[id * P + uint(n)] = ivec2(src, int(r));
+          ++n;
+        }
+      }
+      counts_out[id] = n;
+    }
+    memoryBarrierBuffer();
+    barrier();
+  }
 
   load_affine();
   for (uint r = 0u; r < rows; ++r)

@@ -19,9 +19,11 @@ set_tests_properties(kernels PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}")
 set_tests_properties(kernels_subgroup4 PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};LP_NATIVE_VECTOR_WIDTH=128")
 set_tests_properties(kernels_subgroup16 PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};LP_NATIVE_VECTOR_WIDTH=512")
 set_tests_properties(kernels_no_push_descriptors PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_NO_PUSH_DESCRIPTORS=1")
-# The sparse conv as GPUs run it: partial sums read back through the SSBO (CPU drivers read a texel view).
-add_test(NAME sparse_conv_ssbo_read COMMAND esam_tests --gtest_filter=KernelSparseConv.*)
-set_tests_properties(sparse_conv_ssbo_read PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV};ESAM_SPCONV_NO_OUT_TEXEL=1")
+# The sparse conv as GPUs run it: pair lists from the pre-pass dispatch and partial sums read back through the
+# SSBO (CPU drivers build the lists in the conv and read a texel view).
+add_test(NAME sparse_conv_gpu_paths COMMAND esam_tests --gtest_filter=KernelSparseConv.*)
+set_tests_properties(sparse_conv_gpu_paths PROPERTIES ENVIRONMENT
+                     "${ESAM_TEST_ENV};ESAM_SPCONV_NO_OUT_TEXEL=1;ESAM_SPCONV_NO_OWN_LISTS=1")
 
 # The CLI: `esam info` and a short benchmark must run and print valid output.
 add_test(NAME cli_info COMMAND esam info --json)

@@ -54,6 +54,7 @@ const uint32_t kTile = std::max(1u, tune("ESAM_SPCONV_TILE", 12));    // rows pe
 const bool kNoPlan = tune("ESAM_SPCONV_NO_PLAN", 0) != 0;             // planned maps take the pair-list kernel
 const bool kNoSingle = tune("ESAM_SPCONV_NO_SINGLE", 0) != 0;  // one-pair-per-row maps accumulate like others
 const bool kNoOutTexel = tune("ESAM_SPCONV_NO_OUT_TEXEL", 0) != 0;  // CPU drivers read partial sums as SSBO too
+const bool kNoOwnLists = tune("ESAM_SPCONV_NO_OWN_LISTS", 0) != 0;  // CPU drivers build pair lists in a pre-pass too
 constexpr uint32_t kPairsWorkgroup = 64;
 // The row kernel takes convs of at most this many input channels (ESAM's only one is the 5³ input conv on
 // RGB): R rows x 4·TN4 columns per invocation, lanes along rows. On lavapipe (`esam bench spconv`, conv0,
@@ -263,10 +264,16 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const uint32_t row_groups = std::max(1u, kRowGroups);
   const uint64_t blocks = ops::detail::ceil_div(n_out, b.pool);
 
-  // Pass 1: the present pairs of every (block of P rows, k), in row order.
+  // The present pairs of every (block of P rows, k), in row order: on CPU drivers each conv workgroup builds
+  // its own block's lists (OWN_LISTS, one dispatch fewer) where every lane has columns, one workgroup owns each
+  // block and the lanes' list loops fit the loop budget; else a pre-pass dispatch builds them all.
   const Tensor pairs = rec.scratch(DType::i32, {int64_t(blocks * volume * b.pool), 2});
   const Tensor counts = rec.scratch(DType::i32, {int64_t(blocks * volume)});
-  {
+  const uint64_t list_loops = (volume + b.lanes - 1) / b.lanes * (b.pool + 2) + 2;
+  const bool own_lists = cpu && !kNoOwnLists && !map.identity && row_groups == 1 && col_groups == 1 &&
+                         cout % (4ull * b.col4 * b.lanes) == 0 &&
+                         loop_iterations(volume, cin, b) + list_loops <= kLoopBudget;
+  if (!own_lists) {
     auto& pp = rec.context().pipeline("sparse_conv_pairs", {{0, kPairsWorkgroup}});
     const auto g = ops::detail::flat_grid(ops::detail::ceil_div(blocks * volume, kPairsWorkgroup), where);
     const PairsPush push{uint32_t(n_out), uint32_t(volume), uint32_t(blocks), map.identity ? 1u : 0u, b.pool};
@@ -275,18 +282,21 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                  g.y, 1, "sparse_conv_pairs");
   }
 
-  // Pass 2: the convolution over present pairs with the fused epilogue.
+  // The convolution over present pairs with the fused epilogue.
   auto& p = rec.context().pipeline(
       "sparse_conv", {{0, b.lanes}, {1, row_groups}, {3, b.slots}, {11, b.rest}, {4, b.col4}, {5, b.unroll},
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
                       {12, (map.identity || map.one_pair_per_row) && !kNoSingle ? 1u : 0u},
-                      {13, cpu && vec_out && !kNoOutTexel ? 1u : 0u}});
+                      {13, cpu && vec_out && !kNoOutTexel ? 1u : 0u}, {14, own_lists ? 1u : 0u}});
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
+  // Without OWN_LISTS the list outputs and the table get the lists themselves (bound, never touched).
+  const Tensor& table = own_lists ? map.neighbors : counts;
   rec.dispatch(p,
                {gpu::in(feats, ci), gpu::in(weight, co), gpu::in(pairs, 2), gpu::in(counts), gpu::in(scale, co),
-                gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats), gpu::in(out_feats, co)},
+                gpu::in(shift, co), gpu::in(residual, co), gpu::inout(out_feats), gpu::in(out_feats, co),
+                gpu::out(pairs), gpu::out(counts), gpu::in(table)},
                push, uint32_t(col_groups), grid.x, grid.y, where);
 }
 
