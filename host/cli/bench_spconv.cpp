@@ -77,14 +77,14 @@ io::PointCloud bench_frame(size_t n) {
 // dispatch). Timings accumulate over every batch of the build, fills included: a down-sampling build submits
 // itself (its output count sizes the result), then records its tile plan, which the run here executes.
 template <class Build>
-double best_cold_build_us(gpu::Recorder& rec, int reps, Build build) {
+double best_frame_build_us(gpu::Recorder& rec, int reps, Build build) {
   double best = 1e300;
-  sparse::CoordinateManager fresh(rec.context());
+  sparse::CoordinateManager manager(rec.context());
   for (int r = 0; r < reps + 1; ++r) {
-    fresh.reset();
+    manager.reset();
     rec.clear_timings();
     rec.accumulate_timings(true);
-    build(fresh);
+    build(manager);
     rec.run();
     rec.accumulate_timings(false);
     if (r > 0) best = std::min(best, gpu_total_us(rec));
@@ -134,8 +134,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   std::vector<gpu::Tensor> level_coords = {vox.voxels.coords};
   std::vector<double> down_build_us = {0};
   for (int l = 1; l < 5; ++l) {
-    down_build_us.push_back(best_cold_build_us(rec, o.reps, [&](sparse::CoordinateManager& fresh) {
-      fresh.downsample(rec, level_coords.back(), 1u << (l - 1));
+    down_build_us.push_back(best_frame_build_us(rec, o.reps, [&](sparse::CoordinateManager& built) {
+      built.downsample(rec, level_coords.back(), 1u << (l - 1));
     }));
     const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
     level_coords.push_back(d.coords);
@@ -158,8 +158,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     double map_us = 0;
     uint32_t n_in = 0;
     if (L.kind == 's') {
-      map_us = best_cold_build_us(rec, o.reps, [&](sparse::CoordinateManager& fresh) {
-        fresh.submanifold(rec, out_coords, stride, L.K, L.dilation);
+      map_us = best_frame_build_us(rec, o.reps, [&](sparse::CoordinateManager& built) {
+        built.submanifold(rec, out_coords, stride, L.K, L.dilation);
       });
       map = &cm.submanifold(rec, out_coords, stride, L.K, L.dilation);
       rec.run();
@@ -169,8 +169,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       map_us = down_build_us[size_t(L.level)];
       n_in = map->n_in;
     } else {
-      map_us = best_cold_build_us(rec, o.reps, [&](sparse::CoordinateManager& fresh) {
-        fresh.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
+      map_us = best_frame_build_us(rec, o.reps, [&](sparse::CoordinateManager& built) {
+        built.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
       });
       map = &cm.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
       rec.run();
