@@ -77,7 +77,10 @@ void slot_group(const uint k, const int list, const int n, const int j0, const u
   }
   vec4 acc[S * TN4];  // acc[s * TN4 + g]: partial sum of slot s, column group g
   [[unroll]] for (uint i = 0u; i < SS * TN4; ++i) acc[i] = vec4(0.0);
-  for (int st = 0; st < steps; ++st) {
+  // A do-while (steps >= 1): llvmpipe tests a loop's mask at the bottom, so a `for` runs its body once more,
+  // under a dead mask, after the last iteration (one Cin step in 1 + steps wasted).
+  int st = 0;
+  do {
     // W rows of the U steps first, then per slot its U input texels and one accumulator update per column
     // group over all 4·U channels: llvmpipe turns every assignment inside a loop into a masked select and,
     // with this many accumulators, a spill store, so fewer updates per FMA is most of the speed here.
@@ -109,7 +112,7 @@ void slot_group(const uint k, const int list, const int n, const int j0, const u
         acc[s * TN4 + g] = t;
       }
     }
-  }
+  } while (++st < steps);
   [[unroll]] for (uint s = 0u; s < SS; ++s) {
     if (j0 + int(s) < n) {
       const uint m = m0 + uint(dst[s]);
@@ -153,15 +156,24 @@ void main() {
     [[unroll]] for (uint g = 0u; g < TN4; ++g)
       store_out(m0 + r, n0, g, SINGLE ? epilogue(vec4(0.0), m0 + r, g) : vec4(0.0));
 
-  for (uint k = 0u; k < p.volume; ++k) {
+  uint k = 0u;  // volume >= 1
+  do {
     const int list = int((block * p.volume + k) * P);
     const int n = texelFetch(counts, int(block * p.volume + k)).x;
     // Whole groups of S pairs, then the rest in groups of R: a last group of S slots with few pairs would
     // spend the FMAs of all S (coarse layers have only a few pairs per k and block).
+    // Guarded do-whiles, not `for`s: see the Cin loop (a taken loop then wastes nothing; one not taken still
+    // runs its body once under a dead mask, as an `if` would).
     int j0 = 0;
-    for (; j0 + int(S) <= n; j0 += int(S)) slot_group(k, list, n, j0, S, m0, n0);
-    for (; j0 < n; j0 += int(R)) slot_group(k, list, n, j0, R, m0, n0);
-  }
+    if (n >= int(S)) do {
+      slot_group(k, list, n, j0, S, m0, n0);
+      j0 += int(S);
+    } while (j0 + int(S) <= n);
+    if (j0 < n) do {
+      slot_group(k, list, n, j0, R, m0, n0);
+      j0 += int(R);
+    } while (j0 < n);
+  } while (++k < p.volume);
 
   if (!SINGLE && (AFFINE || RESIDUAL || RELU)) {
     for (uint r = 0u; r < rows; ++r)

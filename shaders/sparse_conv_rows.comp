@@ -53,7 +53,8 @@ void main() {
   // its channels: llvmpipe makes every update of a loop-carried value a masked select and, with this many
   // accumulators, a spill store (the same sums in the same order as one update per channel).
   const int cin = int(CIN), volume = int(p.volume);
-  for (int k = 0; k < volume; ++k) {
+  int k = 0;  // volume >= 1; a do-while, as llvmpipe runs a `for` body once more under a dead mask
+  do {
     vec4 w[CIN * TN4];  // w[c * TN4 + g] = W[k][c][columns of group g]
     [[unroll]] for (uint c = 0u; c < CIN; ++c)
       [[unroll]] for (uint g = 0u; g < TN4; ++g) w[c * TN4 + g] = row_cols(weight, k * cin + int(c), g);
@@ -69,7 +70,7 @@ void main() {
         acc[r * TN4 + g] = t;
       }
     }
-  }
+  } while (++k < volume);
 
   load_affine();
   [[unroll]] for (uint r = 0u; r < R; ++r) {

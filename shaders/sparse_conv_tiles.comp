@@ -77,7 +77,9 @@ void main() {
 
   const int cin = int(p.cin), cin4 = int(p.cin >> 2);
   const int steps = (cin + int(4u * U) - 1) / int(4u * U);
-  while (bits != 0u) {
+  // Do-whiles: llvmpipe tests a loop's mask at the bottom, so a `for` or `while` runs its body once more, under
+  // a dead mask, after its last iteration (here a whole offset's fetches and one Cin step).
+  if (bits != 0u) do {
     const uint k = k0 + uint(findLSB(bits));
     bits &= bits - 1u;
     int src[T];    // input row (0 where absent: a valid address)
@@ -87,7 +89,8 @@ void main() {
       have[s] = (uint(nb >= 0) & uint(valid[s])) != 0u;
       src[s] = max(nb, 0);
     }
-    for (int st = 0; st < steps; ++st) {
+    int st = 0;
+    do {
       // W rows of the U steps first, then one accumulator update per column group over all 4·U channels
       // (llvmpipe makes each update of a loop-carried value a masked select and a spill store; the same
       // products in the same order). W rows past Cin are zero (the input's clamped reads there are then
@@ -124,8 +127,8 @@ void main() {
           acc[s * TN4 + g] = t;
         }
       }
-    }
-  }
+    } while (++st < steps);
+  } while (bits != 0u);
 
   load_affine();
   [[unroll]] for (uint s = 0u; s < T; ++s) {
