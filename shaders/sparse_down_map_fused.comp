@@ -5,6 +5,9 @@
 // multi-dispatch path gives; it exists because a dispatch costs ~0.1 ms on CPU drivers, which is more than
 // the work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so the ranks come from
 // one exclusive sum of per-lane counts and the whole kernel needs four barriers.
+// The table is left as a hash of the output coordinates: each parent's slot ends up holding its output row
+// (phase 3), so the coarse level's maps need not hash it again (CoordHash over out_coords, same hash function
+// and probing; the capacity, >= 2n, exceeds twice the output count).
 // Only CPU drivers take it (the host checks), and there the buffers are plain host memory, so a lane's
 // stores before a barrier are seen by the other lanes after it without `coherent`, which llvmpipe turns into
 // far costlier accesses (with it, 1.5-2x the kernel's time on the 392- and 1,305-row levels). The empty table
@@ -15,9 +18,9 @@ layout(local_size_x_id = 0) in;
 #include "sparse_hash.glsl"
 
 layout(binding = 0) uniform isamplerBuffer Coords;                          // RGBA32I [n], fine coordinates
-layout(std430, binding = 1) buffer Table { uint table[]; };        // [capacity] scratch: input rows, filled EMPTY
+layout(std430, binding = 1) buffer Table { uint table[]; };  // [capacity], filled EMPTY: input rows, then output rows
 layout(std430, binding = 2) buffer Rep { int rep[]; };             // [n] scratch: first row of the parent
-layout(std430, binding = 3) buffer Rank { int rank[]; };           // [n] scratch: output of a first row
+layout(std430, binding = 3) buffer Rank { int rank[]; };           // [n] scratch: slot, then output, of a first row
 layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; };  // [n] (first count rows)
 layout(std430, binding = 5) writeonly buffer Parent { int parent[]; };           // [n]
 layout(std430, binding = 6) buffer Neighbors { int neighbors[]; };      // [n, 8], filled with -1
@@ -90,7 +93,10 @@ void main() {
       s = (s + 1u) & p.mask;
     }
     rep[j] = r;
-    if (r == int(j)) ++firsts;
+    if (r == int(j)) {
+      rank[j] = int(s);  // the parent's slot, for phase 3
+      ++firsts;
+    }
   }
   lane_firsts[lane] = firsts;
   if (over) atomicOr(any_over, 1u);
@@ -106,6 +112,7 @@ void main() {
   for (uint l = 0u; l < lane; ++l) o += lane_firsts[l];
   for (uint j = begin; j < end; ++j) {
     if (rep[j] != int(j)) continue;
+    table[uint(rank[j])] = o;
     rank[j] = int(o);
     out_coords[o] = ivec4(parent_of(int(j)), 0);
     ++o;

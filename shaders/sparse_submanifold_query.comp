@@ -34,6 +34,8 @@ void main() {
     const ivec3 i = ivec3(int(k % K), int((k / K) % K), int(k / (K * K)));
     const int r = esam_hash_find(c + (i - CENTRE) * p.step, p.mask);
     rows[o * VOL + k] = r;
-    if (r >= 0) rows[uint(r) * VOL + (VOL - 1u - k)] = int(o);
+    // The partner's entry, or (none found) this entry again with the same -1: an unconditional store, as
+    // llvmpipe scalarises stores lane by lane and a data-dependent mask makes each lane's branch a coin toss.
+    rows[r >= 0 ? uint(r) * VOL + (VOL - 1u - k) : o * VOL + k] = r >= 0 ? int(o) : -1;
   }
 }

@@ -1,8 +1,10 @@
 // Kernel maps vs the std::map reference: submanifold K = 1, 3 (dilation 1 and 3), 5 at strides 1-8,
 // the stride-2 K = 2 down-sampling (coordinates and map) at strides 1-8, the transposed map onto a
-// given fine set, empty and single-voxel sets, coordinates near ±2^20 and bit-identical reruns.
+// given fine set, empty and single-voxel sets, coordinates near ±2^20 and bit-identical reruns; the hash
+// table a one-workgroup down-sampling leaves over its output, and maps built from a given table.
 #include <algorithm>
 
+#include "esam/sparse/sparse_hash.h"
 #include "esam/sparse/sparse_kernel_map.h"
 #include "kernel_expect.h"
 #include "sparse_test_util.h"
@@ -25,6 +27,41 @@ void check_submanifold(const std::vector<Coord>& c, uint32_t s, uint32_t K, uint
   test::expect_equal(test::download<int32_t>(m.neighbors), ref::kernel_map(c, c, K, int32_t(s * dil)), what);
 }
 
+// The table a down-sampling leaves over its output (one-workgroup path): each output coordinate finds its
+// row, the fine inputs find their row in the reference output set or -1, and the coarse level's submanifold
+// and transposed maps built from it equal the references.
+void check_down_hash(const sparse::Downsampling& d, const std::vector<Coord>& fine, const ref::DownRef& want,
+                     uint32_t s, const std::string& what) {
+  ASSERT_GT(d.hash.capacity, 0u) << what;
+  ASSERT_GE(d.hash.capacity, 2 * d.map.n_out) << what;
+  auto tf = test::upload_coords(fine);
+  gpu::Recorder rec(test::ctx());
+  auto own = test::arena().tensor(DType::i32, {int64_t(want.coords.size())});
+  auto other = test::arena().tensor(DType::i32, {int64_t(std::max<size_t>(fine.size(), 1))});
+  sparse::hash_lookup(rec, d.hash, d.coords, own);
+  if (!fine.empty()) sparse::hash_lookup(rec, d.hash, tf, other);
+  auto sub = sparse::submanifold_map(rec, test::arena(), d.coords, 2 * s, 3, 1, &d.hash);
+  auto up = sparse::upsample_map(rec, test::arena(), d.coords, tf, s, &d.hash);
+  rec.run();
+  std::vector<int32_t> rows(want.coords.size()), found(fine.size(), -1);
+  for (size_t i = 0; i < rows.size(); ++i) rows[i] = int32_t(i);
+  for (size_t i = 0; i < fine.size(); ++i) {
+    const auto it = std::find(want.coords.begin(), want.coords.end(), fine[i]);
+    if (it != want.coords.end()) found[i] = int32_t(it - want.coords.begin());
+  }
+  test::expect_equal(test::download<int32_t>(own), rows, what + ": output rows through the table");
+  if (!fine.empty()) {
+    auto got = test::download<int32_t>(other);
+    got.resize(fine.size());
+    test::expect_equal(got, found, what + ": fine inputs through the table");
+  }
+  test::expect_equal(test::download<int32_t>(sub.neighbors), ref::kernel_map(want.coords, want.coords, 3, int32_t(2 * s)),
+                     what + ": coarse K=3 map from the table");
+  if (!fine.empty())
+    test::expect_equal(test::download<int32_t>(up.neighbors), ref::upsample(want.coords, fine, s),
+                       what + ": transposed map from the table");
+}
+
 // Every path of downsample_map: the parallel multi-dispatch one (fused_max = 0), the one-workgroup kernel
 // (default for small inputs on CPU drivers) and its redo on the parallel path when the probe budget runs out.
 sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const std::string& what) {
@@ -43,6 +80,13 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
     EXPECT_EQ(d.map.volume, 8u);
     test::expect_equal(test::flat(test::download_coords(d.coords)), test::flat(want.coords), path + " coords");
     test::expect_equal(test::download<int32_t>(d.map.neighbors), want.neighbors, path + " map");
+    // Only the one-workgroup kernel (CPU drivers) leaves a table; the parallel path and its redo do not.
+    const bool one_workgroup = tuning.fused_max > 0 && tuning.fused_probe_budget > 1 &&
+                               test::ctx().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && !c.empty();
+    if (one_workgroup)
+      check_down_hash(d, c, want, s, path);
+    else
+      EXPECT_EQ(d.hash.capacity, 0u) << path;
   }
   return d;
 }
@@ -151,6 +195,11 @@ TEST(KernelSparseKernelMap, ArgumentErrorsAreClear) {
   test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), t, 3, 3); }, "power of two");
   test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), t, 1, 4); }, "odd K");
   test::expect_error([&] { sparse::downsample_map(rec, test::arena(), t, 6); }, "power of two");
+  // A table over another coordinate set (here the first 5 rows of the same buffer) is refused.
+  auto c = test::upload_coords(test::random_coords(10, 7, 1, -3, 6));
+  const sparse::CoordHash other = sparse::hash_build(rec, test::arena().tensor(DType::i32, {5, 4}));
+  test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), c, 1, 3, 1, &other); }, "not over these coordinates");
+  test::expect_error([&] { sparse::upsample_map(rec, test::arena(), c, c, 1, &other); }, "not over these coordinates");
 }
 
 TEST(KernelSparseKernelMap, TenThousandVoxelsK3Timed) {

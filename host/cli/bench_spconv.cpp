@@ -76,15 +76,19 @@ io::PointCloud bench_frame(size_t n) {
 // already touched): the best of `reps` builds after a warm-up build (lavapipe compiles a pipeline at its first
 // dispatch). Timings accumulate over every batch of the build, fills included: a down-sampling build submits
 // itself (its output count sizes the result), then records its tile plan, which the run here executes.
-template <class Build>
-double best_frame_build_us(gpu::Recorder& rec, int reps, Build build) {
+// `prelude` (untimed) first builds what the frame has built before this map in the same manager (the
+// coarser levels' coordinates and the tables they hand over, see bench_spconv).
+template <class Prelude, class Build>
+double best_frame_build_us(gpu::Recorder& rec, int reps, Prelude prelude, Build build) {
   double best = 1e300;
   sparse::CoordinateManager manager(rec.context());
   for (int r = 0; r < reps + 1; ++r) {
     manager.reset();
+    auto state = prelude(manager);
+    rec.run();
     rec.clear_timings();
     rec.accumulate_timings(true);
-    build(manager);
+    build(manager, state);
     rec.run();
     rec.accumulate_timings(false);
     if (r > 0) best = std::min(best, gpu_total_us(rec));
@@ -133,8 +137,9 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   sparse::CoordinateManager cm(ctx);
   std::vector<gpu::Tensor> level_coords = {vox.voxels.coords};
   std::vector<double> down_build_us = {0};
+  const auto no_prelude = [](sparse::CoordinateManager&) { return 0; };
   for (int l = 1; l < 5; ++l) {
-    down_build_us.push_back(best_frame_build_us(rec, o.reps, [&](sparse::CoordinateManager& built) {
+    down_build_us.push_back(best_frame_build_us(rec, o.reps, no_prelude, [&](sparse::CoordinateManager& built, int) {
       built.downsample(rec, level_coords.back(), 1u << (l - 1));
     }));
     const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
@@ -157,10 +162,22 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     const sparse::KernelMap* map = nullptr;
     double map_us = 0;
     uint32_t n_in = 0;
+    // A frame's coordinates up to a level in one manager, as the backbone makes them (voxels, then each
+    // down-sampling of the previous level), with the tables the down-samplings hand over. At level 0 the
+    // frame's first map is conv0's 5³ one: every later map there finds the table it built.
+    const auto frame_levels = [&](int top, bool level0_hashed) {
+      return [&, top, level0_hashed](sparse::CoordinateManager& built) {
+        std::vector<gpu::Tensor> c = {level_coords[0]};
+        for (int l = 1; l <= top; ++l) c.push_back(built.downsample(rec, c.back(), 1u << (l - 1)).coords);
+        if (level0_hashed) built.hash(rec, c[0]);
+        return c;
+      };
+    };
     if (L.kind == 's') {
-      map_us = best_frame_build_us(rec, o.reps, [&](sparse::CoordinateManager& built) {
-        built.submanifold(rec, out_coords, stride, L.K, L.dilation);
-      });
+      map_us = best_frame_build_us(rec, o.reps, frame_levels(L.level, L.level == 0 && L.K != 5),
+                                   [&](sparse::CoordinateManager& built, const std::vector<gpu::Tensor>& c) {
+                                     built.submanifold(rec, c[size_t(L.level)], stride, L.K, L.dilation);
+                                   });
       map = &cm.submanifold(rec, out_coords, stride, L.K, L.dilation);
       rec.run();
       n_in = map->n_in;
@@ -169,9 +186,10 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       map_us = down_build_us[size_t(L.level)];
       n_in = map->n_in;
     } else {
-      map_us = best_frame_build_us(rec, o.reps, [&](sparse::CoordinateManager& built) {
-        built.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
-      });
+      map_us = best_frame_build_us(rec, o.reps, frame_levels(L.level + 1, false),
+                                   [&](sparse::CoordinateManager& built, const std::vector<gpu::Tensor>& c) {
+                                     built.upsample(rec, c[size_t(L.level + 1)], c[size_t(L.level)], stride);
+                                   });
       map = &cm.upsample(rec, level_coords[size_t(L.level + 1)], out_coords, stride);
       rec.run();
       n_in = map->n_in;

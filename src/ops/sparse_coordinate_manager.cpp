@@ -1,6 +1,7 @@
 #include "esam/sparse/coordinate_manager.h"
 
 #include "esam/error.h"
+#include "ops/sparse_detail.h"
 
 namespace esam::sparse {
 
@@ -21,7 +22,10 @@ const KernelMap& CoordinateManager::submanifold(gpu::Recorder& rec, const gpu::T
     hits_++;
     return *it->second;
   }
-  auto m = std::make_unique<KernelMap>(submanifold_map(rec, arena_, coords, stride, K, dilation));
+  // K = 1 is the identity (no lookups); bad coordinates get submanifold_map's error.
+  const bool lookups = K > 1 && K % 2 == 1 && detail::coord_rows(coords, "submanifold_map", "coords") > 0;
+  const CoordHash* h = lookups ? &hash(rec, coords) : nullptr;
+  auto m = std::make_unique<KernelMap>(submanifold_map(rec, arena_, coords, stride, K, dilation, h));
   built_++;
   return *maps_.emplace(key, std::move(m)).first->second;
 }
@@ -36,6 +40,7 @@ const Downsampling& CoordinateManager::downsample(gpu::Recorder& rec, const gpu:
   }
   auto d = std::make_unique<Downsampling>(downsample_map(rec, arena_, coords, stride));
   built_++;
+  if (d->hash.capacity > 0) hashes_.emplace(set_key(d->coords), d->hash);
   return *downs_.emplace(key, std::move(d)).first->second;
 }
 
@@ -47,14 +52,27 @@ const KernelMap& CoordinateManager::upsample(gpu::Recorder& rec, const gpu::Tens
     hits_++;
     return *it->second;
   }
-  auto m = std::make_unique<KernelMap>(upsample_map(rec, arena_, coarse_coords, fine_coords, fine_stride));
+  const bool lookups = detail::coord_rows(coarse_coords, "upsample_map", "coarse_coords") > 0 &&
+                       detail::coord_rows(fine_coords, "upsample_map", "fine_coords") > 0;
+  const CoordHash* h = lookups ? &hash(rec, coarse_coords) : nullptr;
+  auto m = std::make_unique<KernelMap>(upsample_map(rec, arena_, coarse_coords, fine_coords, fine_stride, h));
   built_++;
   return *maps_.emplace(key, std::move(m)).first->second;
+}
+
+const CoordHash& CoordinateManager::hash(gpu::Recorder& rec, const gpu::Tensor& coords) {
+  const SetKey s = set_key(coords);
+  auto it = hashes_.find(s);
+  if (it != hashes_.end()) return it->second;
+  hashes_built_++;
+  // hash_capacity(n) >= 2n slots: every insert finds one, so the table is complete without an overflow check.
+  return hashes_.emplace(s, hash_build(rec, coords, 0, &arena_)).first->second;
 }
 
 void CoordinateManager::reset() {
   maps_.clear();
   downs_.clear();
+  hashes_.clear();
   arena_.reset();
 }
 

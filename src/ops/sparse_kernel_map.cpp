@@ -64,10 +64,20 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
 // inside llvmpipe's 65,535 per invocation.
 constexpr uint32_t kFusedDownLanes = 8;
 
+// A caller's table must be over exactly these rows (the same tensor), or its lookups would return rows of
+// another set.
+const CoordHash* checked_hash(const CoordHash* h, const Tensor& coords, const char* where) {
+  if (!h) return nullptr;
+  require(h->capacity > 0 && h->keys.view.valid() && h->keys.view.buffer() == coords.view.buffer() &&
+              h->keys.view.offset == coords.view.offset && h->keys.shape == coords.shape,
+          where, "the given hash table is not over these coordinates (" + coords.describe() + ")");
+  return h;
+}
+
 }  // namespace
 
 KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride, uint32_t K,
-                          uint32_t dilation) {
+                          uint32_t dilation, const CoordHash* hash) {
   const char* where = "submanifold_map";
   const uint32_t n = detail::coord_rows(coords, where, "coords");
   check_stride(stride, where);
@@ -82,7 +92,8 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   }
   m.neighbors = arena.tensor(DType::i32, {int64_t(n), int64_t(m.volume)});
   if (n == 0) return m;
-  const CoordHash h = hash_build(rec, coords);
+  const CoordHash* given = checked_hash(hash, coords, where);
+  const CoordHash h = given ? *given : hash_build(rec, coords);
   // Symmetric lookups (shaders/sparse_submanifold_query.comp): the coordinates of a sparse tensor are unique.
   rec.fill(m.neighbors, 0xFFFFFFFFu);
   detail::dispatch_1d(rec, "sparse_submanifold_query", {gpu::in(coords, 4), gpu::in(h.table), gpu::inout(m.neighbors)},
@@ -116,7 +127,7 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
     // drivers it saves ~10 dispatches of ~0.1 ms each; GPUs keep the parallel path (not measured there).
     const uint32_t capacity = hash_capacity(n);
-    const Tensor table = rec.scratch(DType::u32, {capacity});
+    const Tensor table = arena.tensor(DType::u32, {capacity});  // kept: it ends as a hash of the output
     const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor over_budget = rec.scratch(DType::u32, {1});
@@ -134,19 +145,23 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     if (parallel) {  // the run recycled the scratch: fresh buffers for the redo
       parent = rec.scratch(DType::i32, {int64_t(n)});
       count = rec.scratch(DType::u32, {1});
+    } else {
+      d.hash.table = table;
+      d.hash.capacity = capacity;
     }
   }
   if (parallel) general_down_map(rec, coords, n, keep, log2s, out_coords, parent, count, neighbors, where);
   rec.run();
   const uint32_t n_out = detail::download_u32(rec.context(), count);
   d.coords = detail::first_rows(out_coords, n_out);
+  if (d.hash.capacity > 0) d.hash.keys = d.coords;
   d.map.n_out = n_out;
   d.map.neighbors = detail::first_rows(neighbors, n_out);
   return d;
 }
 
 KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coarse_coords, const Tensor& fine_coords,
-                       uint32_t fine_stride) {
+                       uint32_t fine_stride, const CoordHash* coarse_hash) {
   const char* where = "upsample_map";
   const uint32_t nc = detail::coord_rows(coarse_coords, where, "coarse_coords");
   const uint32_t nf = detail::coord_rows(fine_coords, where, "fine_coords");
@@ -162,7 +177,8 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
     rec.fill(m.neighbors, 0xFFFFFFFFu);
     return m;
   }
-  const CoordHash h = hash_build(rec, coarse_coords);
+  const CoordHash* given = checked_hash(coarse_hash, coarse_coords, where);
+  const CoordHash h = given ? *given : hash_build(rec, coarse_coords);
   const UpPush push{nf, ~int32_t(2 * fine_stride - 1), int32_t(std::countr_zero(fine_stride)), h.capacity - 1};
   detail::dispatch_1d(rec, "sparse_up_map",
                       {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(fine_coords, 4), gpu::out(m.neighbors)}, push, nf,
