@@ -3,11 +3,12 @@
 // parents q = c & keep, their distinct values in order of first occurrence (the same order as
 // unique_coords), parent[j], the output count and neighbors[o * 8 + k] = j. It gives exactly what the
 // multi-dispatch path gives; it exists because a dispatch costs ~0.1 ms on CPU drivers, which is more than
-// the work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so the ranks come from
-// one exclusive sum of per-lane counts and the whole kernel needs four barriers.
+// the work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so an output index is the
+// first rows of the lanes before its first row's lane plus that lane's own before it: three passes over
+// the rows (insert, read back, write) and three barriers.
 // The table is left as a hash of the output coordinates: each parent's slot ends up holding its output row
-// (phase 3), so the coarse level's maps need not hash it again (CoordHash over out_coords, same hash function
-// and probing; the capacity, >= 2n, exceeds twice the output count).
+// (the last pass), so the coarse level's maps need not hash it again (CoordHash over out_coords, same hash
+// function and probing; the capacity, >= 2n, exceeds twice the output count).
 // Only CPU drivers take it (the host checks), and there the buffers are plain host memory, so a lane's
 // stores before a barrier are seen by the other lanes after it without `coherent`, which llvmpipe turns into
 // far costlier accesses (with it, 1.5-2x the kernel's time on the 392- and 1,305-row levels). The empty table
@@ -19,8 +20,8 @@ layout(local_size_x_id = 0) in;
 
 layout(binding = 0) uniform isamplerBuffer Coords;                          // RGBA32I [n], fine coordinates
 layout(std430, binding = 1) buffer Table { uint table[]; };  // [capacity], filled EMPTY: input rows, then output rows
-layout(std430, binding = 2) buffer Rep { int rep[]; };             // [n] scratch: first row of the parent
-layout(std430, binding = 3) buffer Rank { int rank[]; };           // [n] scratch: slot, then output, of a first row
+layout(std430, binding = 2) buffer Rep { int rep[]; };    // [n] scratch: the parent's slot, then its first row
+layout(std430, binding = 3) buffer Rank { int rank[]; };  // [n] scratch: (first rows before it in its lane) << 16 | slot
 layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; };  // [n] (first count rows)
 layout(std430, binding = 5) writeonly buffer Parent { int parent[]; };           // [n]
 layout(std430, binding = 6) buffer Neighbors { int neighbors[]; };      // [n, 8], filled with -1
@@ -60,7 +61,8 @@ void main() {
   if (lane == 0u) any_over = 0u;
   sync();
 
-  // Each parent's slot ends up holding its smallest input row, whatever the order of the lanes.
+  // Insert: each parent's slot ends up holding its smallest input row, whatever the order of the lanes; each
+  // row keeps the slot (where its parent is) for the read-back.
   for (uint j = begin; j < end; ++j) {
     const ivec3 q = parent_of(int(j));
     uint s = esam_coord_hash(q) & p.mask;
@@ -74,29 +76,19 @@ void main() {
       }
       s = (s + 1u) & p.mask;
     }
+    rep[j] = int(s);
   }
   sync();
 
+  // Read back: the parent's first row, and for first rows their rank in the lane and their slot (stored for
+  // every row, read only for first rows: an unconditional store; slots < 2^15, ranks < 2^11).
   uint firsts = 0u;
   for (uint j = begin; j < end; ++j) {
-    const ivec3 q = parent_of(int(j));
-    uint s = esam_coord_hash(q) & p.mask;
-    int r = -1;
-    for (uint probe = 0u; probe <= p.mask && !over; ++probe) {
-      if (++probes_spent > PROBE_BUDGET) over = true;
-      const uint t = table[s];
-      if (t == ESAM_HASH_EMPTY) break;  // not reached: q was inserted above
-      if (parent_of(int(t)) == q) {
-        r = int(t);
-        break;
-      }
-      s = (s + 1u) & p.mask;
-    }
+    const uint s = uint(rep[j]);
+    const int r = int(table[s]);
     rep[j] = r;
-    if (r == int(j)) {
-      rank[j] = int(s);  // the parent's slot, for phase 3
-      ++firsts;
-    }
+    rank[j] = int((firsts << 16u) | s);
+    firsts += r == int(j) ? 1u : 0u;
   }
   lane_firsts[lane] = firsts;
   if (over) atomicOr(any_over, 1u);
@@ -105,26 +97,31 @@ void main() {
     if (lane == 0u) over_budget[0] = 1u;
     return;
   }
-  if (lane == 0u) over_budget[0] = 0u;
-
-  // Output index of a first row = first rows before it: the lanes before this one, then this lane's own.
-  uint o = 0u;
-  for (uint l = 0u; l < lane; ++l) o += lane_firsts[l];
-  for (uint j = begin; j < end; ++j) {
-    if (rep[j] != int(j)) continue;
-    table[uint(rank[j])] = o;
-    rank[j] = int(o);
-    out_coords[o] = ivec4(parent_of(int(j)), 0);
-    ++o;
+  uint counts[gl_WorkGroupSize.x];  // first rows per lane
+  uint total = 0u;
+  [[unroll]] for (uint l = 0u; l < lanes; ++l) {
+    counts[l] = lane_firsts[l];
+    total += counts[l];
   }
-  if (lane == lanes - 1u) count[0] = o;
-  sync();
+  if (lane == 0u) {
+    over_budget[0] = 0u;
+    count[0] = total;
+  }
 
+  // Write: output index of row j's parent = first rows in the lanes before its first row's lane + that row's
+  // rank in its lane; first rows also write the output coordinate and turn their slot into the output row.
   for (uint j = begin; j < end; ++j) {
-    const int v = rank[rep[j]];
-    parent[j] = v;
+    const int r = rep[j];
+    const uint packed = uint(rank[r]);
+    uint v = packed >> 16u;
+    [[unroll]] for (uint l = 0u; l + 1u < lanes; ++l) v += uint(r) >= (l + 1u) * per ? counts[l] : 0u;
+    parent[j] = int(v);
     const ivec3 c = texelFetch(Coords, int(j)).xyz;
     const ivec3 i = ((c - (c & p.keep)) >> p.log2s) & 1;
-    neighbors[v * 8 + i.x + 2 * i.y + 4 * i.z] = int(j);
+    neighbors[v * 8u + uint(i.x + 2 * i.y + 4 * i.z)] = int(j);
+    if (r == int(j)) {
+      out_coords[v] = ivec4(c & p.keep, 0);
+      table[packed & 0xFFFFu] = v;
+    }
   }
 }

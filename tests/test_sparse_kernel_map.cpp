@@ -80,13 +80,12 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
     EXPECT_EQ(d.map.volume, 8u);
     test::expect_equal(test::flat(test::download_coords(d.coords)), test::flat(want.coords), path + " coords");
     test::expect_equal(test::download<int32_t>(d.map.neighbors), want.neighbors, path + " map");
-    // Only the one-workgroup kernel (CPU drivers) leaves a table; the parallel path and its redo do not.
-    const bool one_workgroup = tuning.fused_max > 0 && tuning.fused_probe_budget > 1 &&
-                               test::ctx().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && !c.empty();
-    if (one_workgroup)
-      check_down_hash(d, c, want, s, path);
-    else
-      EXPECT_EQ(d.hash.capacity, 0u) << path;
+    // Only the one-workgroup kernel (CPU drivers) leaves a table; the parallel path and its redo do not
+    // (with a budget of one probe, inputs of one voxel still finish in one workgroup).
+    const bool cpu = test::ctx().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
+    if (tuning.fused_max == 0 || !cpu || c.empty()) EXPECT_EQ(d.hash.capacity, 0u) << path;
+    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && cpu && !c.empty()) EXPECT_GT(d.hash.capacity, 0u) << path;
+    if (d.hash.capacity > 0) check_down_hash(d, c, want, s, path);
   }
   return d;
 }
