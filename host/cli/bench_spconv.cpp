@@ -77,21 +77,30 @@ io::PointCloud bench_frame(size_t n) {
 // dispatch). Timings accumulate over every batch of the build, fills included: a down-sampling build submits
 // itself (its output count sizes the result), then records its tile plan, which the run here executes.
 // `prelude` (untimed) first builds what the frame has built before this map in the same manager (the
-// coarser levels' coordinates and the tables they hand over, see bench_spconv).
+// coarser levels' coordinates and the tables they hand over, see bench_spconv). In a frame every map build
+// but conv0's is recorded after other work of the batch it runs in (a down-sampling submits the convs
+// recorded before it; the other maps follow a conv), and on lavapipe a batch's first command costs ~8 us
+// more than the same command later on: unless `first_in_batch`, a 16-byte fill opens the build's batch and
+// is not counted (a conv's time, the best of its reps after the first in one batch, leaves it out likewise).
 template <class Prelude, class Build>
-double best_frame_build_us(gpu::Recorder& rec, int reps, Prelude prelude, Build build) {
+double best_frame_build_us(gpu::Recorder& rec, int reps, bool first_in_batch, Prelude prelude, Build build) {
   double best = 1e300;
   sparse::CoordinateManager manager(rec.context());
+  gpu::Arena opener_arena(rec.context(), "opener", gpu::MemoryKind::device, 1 << 16);
+  const gpu::Tensor opener = opener_arena.tensor(gpu::DType::u32, {4});
   for (int r = 0; r < reps + 1; ++r) {
     manager.reset();
     auto state = prelude(manager);
     rec.run();
     rec.clear_timings();
     rec.accumulate_timings(true);
+    if (!first_in_batch) rec.fill(opener, 0);
     build(manager, state);
     rec.run();
     rec.accumulate_timings(false);
-    if (r > 0) best = std::min(best, gpu_total_us(rec));
+    double total = gpu_total_us(rec);
+    if (!first_in_batch) total -= rec.timings().front().gpu_us;
+    if (r > 0) best = std::min(best, total);
     if (r == reps && std::getenv("ESAM_BENCH_BREAKDOWN"))  // developer aid: where a map build's time goes
       for (auto& t : rec.timings()) std::printf("    map step %-28s %8.1f us\n", t.label.c_str(), t.gpu_us);
   }
@@ -139,7 +148,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   std::vector<double> down_build_us = {0};
   const auto no_prelude = [](sparse::CoordinateManager&) { return 0; };
   for (int l = 1; l < 5; ++l) {
-    down_build_us.push_back(best_frame_build_us(rec, o.reps, no_prelude, [&](sparse::CoordinateManager& built, int) {
+    down_build_us.push_back(best_frame_build_us(rec, o.reps, false, no_prelude, [&](sparse::CoordinateManager& built, int) {
       built.downsample(rec, level_coords.back(), 1u << (l - 1));
     }));
     const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
@@ -174,7 +183,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       };
     };
     if (L.kind == 's') {
-      map_us = best_frame_build_us(rec, o.reps, frame_levels(L.level, L.level == 0 && L.K != 5),
+      const bool conv0 = L.level == 0 && L.K == 5;  // the frame's first map, first in its batch
+      map_us = best_frame_build_us(rec, o.reps, conv0, frame_levels(L.level, L.level == 0 && !conv0),
                                    [&](sparse::CoordinateManager& built, const std::vector<gpu::Tensor>& c) {
                                      built.submanifold(rec, c[size_t(L.level)], stride, L.K, L.dilation);
                                    });
@@ -186,7 +196,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
       map_us = down_build_us[size_t(L.level)];
       n_in = map->n_in;
     } else {
-      map_us = best_frame_build_us(rec, o.reps, frame_levels(L.level + 1, false),
+      map_us = best_frame_build_us(rec, o.reps, false, frame_levels(L.level + 1, false),
                                    [&](sparse::CoordinateManager& built, const std::vector<gpu::Tensor>& c) {
                                      built.upsample(rec, c[size_t(L.level + 1)], c[size_t(L.level)], stride);
                                    });
