@@ -132,9 +132,20 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor over_budget = rec.scratch(DType::u32, {1});
     // The empty table and absent neighbours are fills (a memset on CPU drivers): as per-lane stores in the
-    // kernel's one workgroup they were 9 of its ~16 stores per row.
-    rec.fill(table, 0xFFFFFFFFu);  // ESAM_HASH_EMPTY
-    rec.fill(neighbors, 0xFFFFFFFFu);
+    // kernel's one workgroup they were 9 of its ~16 stores per row. Both are 0xFFFFFFFF (ESAM_HASH_EMPTY and
+    // -1) and the table was allocated right after the neighbours, so where they are adjacent in one block a
+    // single fill covers both (and the padding between them): one command fewer, ~2 us on lavapipe.
+    const VkDeviceSize nb_end = neighbors.view.offset + neighbors.bytes();
+    if (table.view.block == neighbors.view.block && table.view.offset >= nb_end && table.view.offset - nb_end < 4096) {
+      Tensor both = neighbors;
+      both.dtype = DType::u32;
+      both.shape = {int64_t((table.view.offset + table.bytes() - neighbors.view.offset) / 4)};
+      both.view.size = both.bytes();
+      rec.fill(both, 0xFFFFFFFFu);
+    } else {
+      rec.fill(table, 0xFFFFFFFFu);
+      rec.fill(neighbors, 0xFFFFFFFFu);
+    }
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
                                         {{0, kFusedDownLanes}, {1, std::max(1u, tuning.fused_probe_budget)}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
