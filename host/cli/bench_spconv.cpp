@@ -161,6 +161,17 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   std::printf("  dense GEMM %ux%ux%u before the layers: %.1f GFLOP/s\n", gM, gK, gN, dense_before);
 
   nlohmann::json rows = nlohmann::json::array();
+  // A frame's coordinates up to a level in one manager, as the backbone makes them (voxels, then each
+  // down-sampling of the previous level), with the tables the down-samplings hand over. At level 0 the
+  // frame's first map is conv0's 5³ one: every later map there finds the table it built.
+  const auto frame_levels = [&](int top, bool level0_hashed) {
+    return [&, top, level0_hashed](sparse::CoordinateManager& built) {
+      std::vector<gpu::Tensor> c = {level_coords[0]};
+      for (int l = 1; l <= top; ++l) c.push_back(built.downsample(rec, c.back(), 1u << (l - 1)).coords);
+      if (level0_hashed) built.hash(rec, c[0]);
+      return c;
+    };
+  };
   for (const Layer& L : kLayers) {
     if (!o.layers.empty() && std::none_of(o.layers.begin(), o.layers.end(), [&](const std::string& want) {
           return std::string(L.name).find(want) != std::string::npos;
@@ -171,17 +182,6 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     const sparse::KernelMap* map = nullptr;
     double map_us = 0;
     uint32_t n_in = 0;
-    // A frame's coordinates up to a level in one manager, as the backbone makes them (voxels, then each
-    // down-sampling of the previous level), with the tables the down-samplings hand over. At level 0 the
-    // frame's first map is conv0's 5³ one: every later map there finds the table it built.
-    const auto frame_levels = [&](int top, bool level0_hashed) {
-      return [&, top, level0_hashed](sparse::CoordinateManager& built) {
-        std::vector<gpu::Tensor> c = {level_coords[0]};
-        for (int l = 1; l <= top; ++l) c.push_back(built.downsample(rec, c.back(), 1u << (l - 1)).coords);
-        if (level0_hashed) built.hash(rec, c[0]);
-        return c;
-      };
-    };
     if (L.kind == 's') {
       const bool conv0 = L.level == 0 && L.K == 5;  // the frame's first map, first in its batch
       map_us = best_frame_build_us(rec, o.reps, conv0, frame_levels(L.level, L.level == 0 && !conv0),

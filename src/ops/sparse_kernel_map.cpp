@@ -64,15 +64,18 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
 // inside llvmpipe's 65,535 per invocation.
 constexpr uint32_t kFusedDownLanes = 8;
 
-// A caller's table must be over exactly these rows (the same tensor), or its lookups would return rows of
-// another set.
-const CoordHash* checked_hash(const CoordHash* h, const Tensor& coords, const char* where) {
-  if (!h) return nullptr;
-  require(h->capacity > 0 && h->keys.view.valid() && h->keys.view.buffer() == coords.view.buffer() &&
-              h->keys.view.offset == coords.view.offset && h->keys.shape == coords.shape,
+// The caller's table over `coords`, or a new one in the recorder's scratch. A given table must be over exactly
+// these rows (the same tensor), or its lookups would return rows of another set.
+CoordHash table_over(gpu::Recorder& rec, const CoordHash* given, const Tensor& coords, const char* where) {
+  if (!given) return hash_build(rec, coords);
+  require(given->capacity > 0 && given->keys.view.valid() && given->keys.view.buffer() == coords.view.buffer() &&
+              given->keys.view.offset == coords.view.offset && given->keys.shape == coords.shape,
           where, "the given hash table is not over these coordinates (" + coords.describe() + ")");
-  return h;
+  return *given;
 }
+
+// The one-workgroup down-sampling packs a table slot (< capacity = bit_ceil(2n)) into 16 bits.
+static_assert(kFusedDownMax <= (1u << 15), "sparse_down_map_fused.comp packs hash slots in 16 bits");
 
 }  // namespace
 
@@ -92,8 +95,7 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   }
   m.neighbors = arena.tensor(DType::i32, {int64_t(n), int64_t(m.volume)});
   if (n == 0) return m;
-  const CoordHash* given = checked_hash(hash, coords, where);
-  const CoordHash h = given ? *given : hash_build(rec, coords);
+  const CoordHash h = table_over(rec, hash, coords, where);
   // Symmetric lookups (shaders/sparse_submanifold_query.comp): the coordinates of a sparse tensor are unique.
   rec.fill(m.neighbors, 0xFFFFFFFFu);
   detail::dispatch_1d(rec, "sparse_submanifold_query", {gpu::in(coords, 4), gpu::in(h.table), gpu::inout(m.neighbors)},
@@ -188,8 +190,7 @@ KernelMap upsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coar
     rec.fill(m.neighbors, 0xFFFFFFFFu);
     return m;
   }
-  const CoordHash* given = checked_hash(coarse_hash, coarse_coords, where);
-  const CoordHash h = given ? *given : hash_build(rec, coarse_coords);
+  const CoordHash h = table_over(rec, coarse_hash, coarse_coords, where);
   const UpPush push{nf, ~int32_t(2 * fine_stride - 1), int32_t(std::countr_zero(fine_stride)), h.capacity - 1};
   detail::dispatch_1d(rec, "sparse_up_map",
                       {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(fine_coords, 4), gpu::out(m.neighbors)}, push, nf,
