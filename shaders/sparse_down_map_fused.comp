@@ -1,7 +1,7 @@
 #version 450
 // The whole stride-2, K = 2 down-sampling in one workgroup (small inputs; src/ops/sparse_kernel_map.cpp):
 // parents q = c & keep, their distinct values in order of first occurrence (the same order as
-// unique_coords), parent[j], the output count and neighbors[o * 8 + k] = j. It gives exactly what the
+// unique_coords), the output count and neighbors[o * 8 + k] = j. It gives exactly what the
 // multi-dispatch path gives; it exists because a dispatch costs ~0.1 ms on CPU drivers, which is more than
 // the work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so an output index is the
 // first rows of the lanes before its first row's lane plus that lane's own before it: three passes over
@@ -23,10 +23,9 @@ layout(std430, binding = 1) buffer Table { uint table[]; };  // [capacity], fill
 layout(std430, binding = 2) buffer Rep { int rep[]; };    // [n] scratch: the parent's slot, then its first row
 layout(std430, binding = 3) buffer Rank { int rank[]; };  // [n] scratch: (first rows before it in its lane) << 16 | slot
 layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; };  // [n] (first count rows)
-layout(std430, binding = 5) writeonly buffer Parent { int parent[]; };           // [n]
-layout(std430, binding = 6) buffer Neighbors { int neighbors[]; };      // [n, 8], filled with -1
-layout(std430, binding = 7) writeonly buffer Count { uint count[]; };            // [1]
-layout(std430, binding = 8) writeonly buffer OverBudget { uint over_budget[]; };  // [1]: 1 = redo on the parallel path
+layout(std430, binding = 5) buffer Neighbors { int neighbors[]; };      // [n, 8], filled with -1
+layout(std430, binding = 6) writeonly buffer Count { uint count[]; };            // [1]
+layout(std430, binding = 7) writeonly buffer OverBudget { uint over_budget[]; };  // [1]: 1 = redo on the parallel path
 
 layout(push_constant) uniform Push {
   uint n;
@@ -38,10 +37,13 @@ layout(push_constant) uniform Push {
 shared uint lane_firsts[gl_WorkGroupSize.x];
 shared uint any_over;
 
-// llvmpipe silently ends an invocation's loops after 65535 iterations in all (src/ops/sparse_conv.cpp). The
-// row loops are bounded by the host's row limit; the hash probes are not (a pathological clustering could
-// make them long), so they stop at this budget per lane and the host redoes the map on the parallel path.
-layout(constant_id = 1) const uint PROBE_BUDGET = 30000u;
+// llvmpipe silently ends an invocation's loops after 65535 iterations in all (src/ops/sparse_conv.cpp), and
+// an invocation there is one SIMD vector of the 8 lanes: a probe loop runs as long as its longest lane, so
+// the vector's probe iterations are bounded only by the sum of its lanes' probes. The row loops are bounded by
+// the host's row limit (at most ~8,200 iterations with the probe loops' extra checks); the probes are not (a
+// pathological clustering could make them long), so each lane stops at this budget (8 x 7,000 + 8,200 stays
+// inside the limit) and the host redoes the map on the parallel path.
+layout(constant_id = 1) const uint PROBE_BUDGET = 7000u;
 uint probes_spent = 0u;
 bool over = false;
 
@@ -115,7 +117,6 @@ void main() {
     const uint packed = uint(rank[r]);
     uint v = packed >> 16u;
     [[unroll]] for (uint l = 0u; l + 1u < lanes; ++l) v += uint(r) >= (l + 1u) * per ? counts[l] : 0u;
-    parent[j] = int(v);
     const ivec3 c = texelFetch(Coords, int(j)).xyz;
     const ivec3 i = ((c - (c & p.keep)) >> p.log2s) & 1;
     neighbors[v * 8u + uint(i.x + 2 * i.y + 4 * i.z)] = int(j);

@@ -69,7 +69,7 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
   const auto want = ref::downsample(c, s);
   sparse::Downsampling d;
   const std::pair<const char*, sparse::DownsampleTuning> paths[] = {
-      {" (multi-dispatch)", {0, 30000}}, {" (one workgroup)", {}}, {" (over the probe budget)", {sparse::kFusedDownMax, 1}}};
+      {" (multi-dispatch)", {0, sparse::kMaxFusedProbeBudget}}, {" (one workgroup)", {}}, {" (over the probe budget)", {sparse::kFusedDownMax, 1}}};
   for (const auto& [name, tuning] : paths) {
     const std::string path = what + name;
     gpu::Recorder rec(test::ctx());
@@ -129,6 +129,15 @@ TEST(KernelSparseKernelMap, SubmanifoldAllKernelsAndStrides) {
 TEST(KernelSparseKernelMap, DownsampleAllStrides) {
   uint32_t seed = 200;
   for (uint32_t s : {1u, 2u, 4u, 8u}) check_down(test::random_coords(2000, seed++, s, -11, 23), s, "s=" + std::to_string(s));
+}
+
+// Row counts that leave the one-workgroup kernel's lanes uneven (its 8 lanes own ceil(n / 8) rows each, the
+// last ones fewer or none): llvmpipe runs a lane's loops on under a dead mask while other lanes still
+// iterate, so a value carried out of a loop wrongly would show here.
+TEST(KernelSparseKernelMap, DownsampleUnevenLanes) {
+  uint32_t seed = 250;
+  for (auto [n, s] : {std::pair{1999u, 1u}, {1305u, 4u}, {37u, 2u}, {9u, 1u}})
+    check_down(test::random_coords(n, seed++, s, -11, 23), s, "n=" + std::to_string(n) + " s=" + std::to_string(s));
 }
 
 TEST(KernelSparseKernelMap, UpsampleOntoGivenFineSet) {

@@ -49,8 +49,8 @@ void check_stride(uint32_t stride, const char* where) {
 
 // Parallel path: parents, unique() through the hash, then a scatter of each input into its parent's row.
 void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int32_t keep, int32_t log2s,
-                      const Tensor& out_coords, const Tensor& parent, const Tensor& count, const Tensor& neighbors,
-                      const char* where) {
+                      const Tensor& out_coords, const Tensor& count, const Tensor& neighbors, const char* where) {
+  const Tensor parent = rec.scratch(DType::i32, {int64_t(n)});
   const Tensor parents = rec.scratch(DType::i32, {int64_t(n), 4});
   detail::dispatch_1d(rec, "sparse_coarsen", {gpu::in(coords, 4), gpu::out(parents)}, CoarsenPush{n, keep}, n, where);
   detail::unique_coords(rec, parents, out_coords, parent, count, where);
@@ -60,8 +60,9 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
 }
 
 // Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes measured faster than 64 or 256
-// there). With at most kFusedDownMax rows and the probe budget a lane stays under ~45,000 loop iterations,
-// inside llvmpipe's 65,535 per invocation.
+// there). With at most kFusedDownMax rows (2,048 per lane) and the probe budget (at most
+// kMaxFusedProbeBudget per lane, 8 lanes per invocation) an invocation stays under ~64,300 loop iterations,
+// inside llvmpipe's 65,535.
 constexpr uint32_t kFusedDownLanes = 8;
 
 // The caller's table over `coords`, or a new one in the recorder's scratch. A given table must be over exactly
@@ -76,6 +77,8 @@ CoordHash table_over(gpu::Recorder& rec, const CoordHash* given, const Tensor& c
 
 // The one-workgroup down-sampling packs a table slot (< capacity = bit_ceil(2n)) into 16 bits.
 static_assert(kFusedDownMax <= (1u << 15), "sparse_down_map_fused.comp packs hash slots in 16 bits");
+static_assert(kFusedDownMax / kFusedDownLanes <= 2048 && 8 * (kMaxFusedProbeBudget + 1) + 8200 < 65535,
+              "sparse_down_map_fused.comp's loops would pass llvmpipe's 65,535 iterations per invocation");
 
 }  // namespace
 
@@ -121,7 +124,6 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     d.map.neighbors = neighbors;
     return d;
   }
-  Tensor parent = rec.scratch(DType::i32, {int64_t(n)});
   Tensor count = rec.scratch(DType::u32, {1});
   const bool cpu = rec.context().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
   bool parallel = !(cpu && n <= std::min(tuning.fused_max, kFusedDownMax));
@@ -149,21 +151,20 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
       rec.fill(neighbors, 0xFFFFFFFFu);
     }
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
-                                        {{0, kFusedDownLanes}, {1, std::max(1u, tuning.fused_probe_budget)}}),
+                                        {{0, kFusedDownLanes}, {1, std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget)}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
-                  gpu::out(parent), gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget)},
+                  gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget)},
                  FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");
     rec.run();
     parallel = detail::download_u32(rec.context(), over_budget) != 0;  // probes too long for one invocation
-    if (parallel) {  // the run recycled the scratch: fresh buffers for the redo
-      parent = rec.scratch(DType::i32, {int64_t(n)});
+    if (parallel) {  // the run recycled the scratch: a fresh counter for the redo
       count = rec.scratch(DType::u32, {1});
     } else {
       d.hash.table = table;
       d.hash.capacity = capacity;
     }
   }
-  if (parallel) general_down_map(rec, coords, n, keep, log2s, out_coords, parent, count, neighbors, where);
+  if (parallel) general_down_map(rec, coords, n, keep, log2s, out_coords, count, neighbors, where);
   rec.run();
   const uint32_t n_out = detail::download_u32(rec.context(), count);
   d.coords = detail::first_rows(out_coords, n_out);
