@@ -14,6 +14,7 @@
 // far costlier accesses (with it, 1.5-2x the kernel's time on the 392- and 1,305-row levels). The empty table
 // and the absent neighbours come from fills before the dispatch.
 #extension GL_EXT_control_flow_attributes : require
+#extension GL_KHR_shader_subgroup_basic : require
 layout(local_size_x_id = 0) in;
 #define ESAM_HASH_NO_FIND
 #include "sparse_hash.glsl"
@@ -26,6 +27,10 @@ layout(std430, binding = 4) writeonly buffer OutCoords { ivec4 out_coords[]; }; 
 layout(std430, binding = 5) buffer Neighbors { int neighbors[]; };      // [n, 8], filled with -1
 layout(std430, binding = 6) writeonly buffer Count { uint count[]; };            // [1]
 layout(std430, binding = 7) writeonly buffer OverBudget { uint over_budget[]; };  // [1]: 1 = redo on the parallel path
+// The table's and the neighbours' memory again, for the clears: one 16-byte store per lane costs about what a
+// 4-byte one does there.
+layout(std430, binding = 8) writeonly buffer Table4 { uvec4 table4[]; };
+layout(std430, binding = 9) writeonly buffer Neighbors4 { ivec4 neighbors4[]; };
 
 layout(push_constant) uniform Push {
   uint n;
@@ -40,19 +45,25 @@ shared uint any_over;
 // llvmpipe silently ends an invocation's loops after 65535 iterations in all (src/ops/sparse_conv.cpp), and
 // an invocation there is one SIMD vector of the 8 lanes: a probe loop runs as long as its longest lane, so
 // the vector's probe iterations are bounded only by the sum of its lanes' probes. The row loops are bounded by
-// the host's row limit (at most ~8,200 iterations with the probe loops' extra checks); the probes are not (a
-// pathological clustering could make them long), so each lane stops at this budget (8 x 7,000 + 8,200 stays
-// inside the limit) and the host redoes the map on the parallel path.
-layout(constant_id = 1) const uint PROBE_BUDGET = 7000u;
+// the host's row limit (at most ~8,200 iterations with the probe loops' extra checks, ~2,300 more for the
+// clears); the probes are not (a pathological clustering could make them long), so each lane stops at this
+// budget (8 x 6,800 + 10,500 stays inside the limit) and the host redoes the map on the parallel path.
+layout(constant_id = 1) const uint PROBE_BUDGET = 6800u;
+// Whether the kernel clears the table and the neighbours itself (small inputs) or finds them filled by the
+// host: a fill is a memset on the queue's thread, and the kernel then runs on a pool thread, often on the
+// other core, where every line of the fill it touches is a cross-core miss (bimodal: about half the runs of
+// the 1,305-row level took 85 us instead of 60 with the fill, against a steady 60 with the clears). Above a
+// few thousand rows the clears cost more than the misses.
+layout(constant_id = 2) const bool CLEARS = true;
 uint probes_spent = 0u;
 bool over = false;
 
 ivec3 parent_of(int j) { return texelFetch(Coords, j).xyz & p.keep; }
 
 void sync() {
-  memoryBarrierBuffer();
-  memoryBarrierShared();
-  barrier();
+  subgroupMemoryBarrierBuffer();
+  subgroupMemoryBarrierShared();
+  subgroupBarrier();
 }
 
 void main() {
@@ -61,6 +72,11 @@ void main() {
   const uint begin = min(p.n, lane * per), end = min(p.n, begin + per);
 
   if (lane == 0u) any_over = 0u;
+  if (CLEARS) {  // the empty table (capacity >= 16, a power of two)
+    for (uint w = lane * 4u; w <= p.mask / 4u; w += lanes * 4u) {
+      [[unroll]] for (uint u = 0u; u < 4u; ++u) table4[w + u] = uvec4(ESAM_HASH_EMPTY);
+    }
+  }
   sync();
 
   // Insert: each parent's slot ends up holding its smallest input row, whatever the order of the lanes; each
@@ -108,6 +124,13 @@ void main() {
   if (lane == 0u) {
     over_budget[0] = 0u;
     count[0] = total;
+  }
+  if (CLEARS) {  // the outputs' absent neighbours
+    for (uint o = lane; o < total; o += lanes) {
+      neighbors4[2u * o] = ivec4(-1);
+      neighbors4[2u * o + 1u] = ivec4(-1);
+    }
+    sync();
   }
 
   // Write: output index of row j's parent = first rows in the lanes before its first row's lane + that row's

@@ -133,10 +133,11 @@ TEST(KernelSparseKernelMap, DownsampleAllStrides) {
 
 // Row counts that leave the one-workgroup kernel's lanes uneven (its 8 lanes own ceil(n / 8) rows each, the
 // last ones fewer or none): llvmpipe runs a lane's loops on under a dead mask while other lanes still
-// iterate, so a value carried out of a loop wrongly would show here.
+// iterate, so a value carried out of a loop wrongly would show here. 5003 rows are above kFusedClearMax: the
+// host fills the table and neighbours instead of the kernel clearing them.
 TEST(KernelSparseKernelMap, DownsampleUnevenLanes) {
   uint32_t seed = 250;
-  for (auto [n, s] : {std::pair{1999u, 1u}, {1305u, 4u}, {37u, 2u}, {9u, 1u}})
+  for (auto [n, s] : {std::pair{1999u, 1u}, {1305u, 4u}, {37u, 2u}, {9u, 1u}, {5003u, 1u}})
     check_down(test::random_coords(n, seed++, s, -11, 23), s, "n=" + std::to_string(n) + " s=" + std::to_string(s));
 }
 

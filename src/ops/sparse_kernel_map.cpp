@@ -61,9 +61,11 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
 
 // Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes measured faster than 64 or 256
 // there). With at most kFusedDownMax rows (2,048 per lane) and the probe budget (at most
-// kMaxFusedProbeBudget per lane, 8 lanes per invocation) an invocation stays under ~64,300 loop iterations,
-// inside llvmpipe's 65,535.
+// kMaxFusedProbeBudget per lane, 8 lanes per invocation) and the clears an invocation stays under ~65,000 loop
+// iterations, inside llvmpipe's 65,535.
 constexpr uint32_t kFusedDownLanes = 8;
+// Inputs up to this many rows have the one-workgroup kernel clear its table and neighbours itself.
+constexpr uint32_t kFusedClearMax = 4096;
 
 // The caller's table over `coords`, or a new one in the recorder's scratch. A given table must be over exactly
 // these rows (the same tensor), or its lookups would return rows of another set.
@@ -77,7 +79,7 @@ CoordHash table_over(gpu::Recorder& rec, const CoordHash* given, const Tensor& c
 
 // The one-workgroup down-sampling packs a table slot (< capacity = bit_ceil(2n)) into 16 bits.
 static_assert(kFusedDownMax <= (1u << 15), "sparse_down_map_fused.comp packs hash slots in 16 bits");
-static_assert(kFusedDownMax / kFusedDownLanes <= 2048 && 8 * (kMaxFusedProbeBudget + 1) + 8200 < 65535,
+static_assert(kFusedDownMax / kFusedDownLanes <= 2048 && 8 * (kMaxFusedProbeBudget + 1) + 8200 + 2304 < 65535,
               "sparse_down_map_fused.comp's loops would pass llvmpipe's 65,535 iterations per invocation");
 
 }  // namespace
@@ -125,35 +127,43 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     return d;
   }
   Tensor count = rec.scratch(DType::u32, {1});
-  const bool cpu = rec.context().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
-  bool parallel = !(cpu && n <= std::min(tuning.fused_max, kFusedDownMax));
+  const gpu::DeviceCaps& caps = rec.context().caps();
+  // The one-workgroup kernel synchronises its lanes with subgroup barriers (workgroup barriers make llvmpipe
+  // run the kernel as a coroutine, ~10 % slower here), so its workgroup must be one subgroup of exactly
+  // kFusedDownLanes lanes (its loop bounds assume that many).
+  const bool one_subgroup = caps.subgroup_basic && caps.subgroup_size == kFusedDownLanes &&
+                            caps.min_subgroup_size == caps.max_subgroup_size;
+  bool parallel = !(caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && one_subgroup &&
+                    n <= std::min(tuning.fused_max, kFusedDownMax));
   if (!parallel) {
     // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
-    // drivers it saves ~10 dispatches of ~0.1 ms each; GPUs keep the parallel path (not measured there).
+    // drivers it saves ~10 dispatches of ~25 us each; GPUs keep the parallel path (not measured there).
     const uint32_t capacity = hash_capacity(n);
     const Tensor table = arena.tensor(DType::u32, {capacity});  // kept: it ends as a hash of the output
     const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor over_budget = rec.scratch(DType::u32, {1});
-    // The empty table and absent neighbours are fills (a memset on CPU drivers): as per-lane stores in the
-    // kernel's one workgroup they were 9 of its ~16 stores per row. Both are 0xFFFFFFFF (ESAM_HASH_EMPTY and
-    // -1) and the table was allocated right after the neighbours, so where they are adjacent in one block a
-    // single fill covers both (and the padding between them): one command fewer, ~2 us on lavapipe.
+    // The empty table and the absent neighbours (both 0xFFFFFFFF: ESAM_HASH_EMPTY and -1): up to
+    // kFusedClearMax rows the kernel clears them itself (see CLEARS in the shader); above, fills (a memset
+    // on CPU drivers), one where the table was allocated right after the neighbours in one block.
+    const bool clears = n <= kFusedClearMax;
     const VkDeviceSize nb_end = neighbors.view.offset + neighbors.bytes();
-    if (table.view.block == neighbors.view.block && table.view.offset >= nb_end && table.view.offset - nb_end < 4096) {
+    if (!clears && table.view.block == neighbors.view.block && table.view.offset >= nb_end &&
+               table.view.offset - nb_end < 4096) {
       Tensor both = neighbors;
       both.dtype = DType::u32;
       both.shape = {int64_t((table.view.offset + table.bytes() - neighbors.view.offset) / 4)};
       both.view.size = both.bytes();
       rec.fill(both, 0xFFFFFFFFu);
-    } else {
+    } else if (!clears) {
       rec.fill(table, 0xFFFFFFFFu);
       rec.fill(neighbors, 0xFFFFFFFFu);
     }
+    const uint32_t budget = std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget);
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
-                                        {{0, kFusedDownLanes}, {1, std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget)}}),
+                                        {{0, kFusedDownLanes}, {1, budget}, {2, clears ? 1u : 0u}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
-                  gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget)},
+                  gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget), gpu::out(table), gpu::out(neighbors)},
                  FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");
     rec.run();
     parallel = detail::download_u32(rec.context(), over_budget) != 0;  // probes too long for one invocation

@@ -32,13 +32,13 @@ struct Downsampling {
 // output count sizes the result). On CPU drivers, inputs of at most `fused_max` rows take a one-workgroup
 // kernel (one dispatch instead of ~10; the same result); other inputs and GPUs the parallel path.
 constexpr uint32_t kFusedDownMax = 16384;
-constexpr uint32_t kMaxFusedProbeBudget = 7000;
+constexpr uint32_t kMaxFusedProbeBudget = 6800;
 struct DownsampleTuning {
   uint32_t fused_max = kFusedDownMax;  // 0: always the parallel path
   // Hash probes one lane of the one-workgroup kernel may spend (llvmpipe's per-invocation loop limit, which
   // its 8 lanes share); past it the map is redone on the parallel path. Tests lower it to exercise that
   // fallback; at most kMaxFusedProbeBudget.
-  uint32_t fused_probe_budget = 7000;
+  uint32_t fused_probe_budget = 6800;
 };
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
                             const DownsampleTuning& tuning = {});
