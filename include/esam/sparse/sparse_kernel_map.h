@@ -39,6 +39,9 @@ struct DownsampleTuning {
   // its 8 lanes share); past it the map is redone on the parallel path. Tests lower it to exercise that
   // fallback; at most kMaxFusedProbeBudget.
   uint32_t fused_probe_budget = 6800;
+  // Tests only: the one-workgroup kernel's lanes meet a step's rows in reverse order, which it must detect
+  // (a parent's first row no longer wins its slot) and redo on the parallel path.
+  bool fused_reverse_lanes = false;
 };
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
                             const DownsampleTuning& tuning = {});
