@@ -38,7 +38,7 @@ TEST(KernelSparseCoordinateManager, BuildsEachMapOnceAndReusesIt) {
   // One table for `coords` (the K = 3 maps of both dilations and the K = 5 map); the up-sampling looks up
   // down1.coords, whose table the one-workgroup down-sampling (CPU drivers) left, as does a map on that set.
   const bool handed_over = down1.hash.capacity > 0;
-  EXPECT_EQ(handed_over, test::ctx().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU);
+  EXPECT_EQ(handed_over, sparse::one_workgroup_downsampling(test::ctx().caps()));
   EXPECT_EQ(cm.hashes_built(), handed_over ? 1u : 2u);
   const auto& coarse3 = cm.submanifold(rec, down1.coords, 4, 3, 1);
   EXPECT_EQ(cm.hashes_built(), handed_over ? 1u : 2u);

@@ -87,9 +87,9 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
     // Only the one-workgroup kernel (CPU drivers) leaves a table; the parallel path and its redo do not
     // (with a budget of one probe, or lanes in reverse, small inputs may still finish in one workgroup;
     // hundreds of rows in reverse have rows of one parent in one step, which must send them to the redo).
-    const bool cpu = test::ctx().caps().vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
-    if (tuning.fused_max == 0 || !cpu || c.empty()) EXPECT_EQ(d.hash.capacity, 0u) << path;
-    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && !tuning.fused_reverse_lanes && cpu && !c.empty())
+    const bool fused = sparse::one_workgroup_downsampling(test::ctx().caps());
+    if (tuning.fused_max == 0 || !fused || c.empty()) EXPECT_EQ(d.hash.capacity, 0u) << path;
+    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && !tuning.fused_reverse_lanes && fused && !c.empty())
       EXPECT_GT(d.hash.capacity, 0u) << path;
     if (tuning.fused_reverse_lanes && c.size() >= 100) EXPECT_EQ(d.hash.capacity, 0u) << path;
     if (d.hash.capacity > 0) check_down_hash(d, c, want, s, path);

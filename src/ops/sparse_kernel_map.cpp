@@ -108,6 +108,14 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   return m;
 }
 
+// The one-workgroup kernel synchronises its lanes with subgroup barriers (workgroup barriers make llvmpipe run
+// a kernel as a coroutine, ~10 % slower here) and ranks rows with subgroup prefix sums, so its workgroup must
+// be one subgroup of exactly kFusedDownLanes lanes (its loop bounds assume that many).
+bool one_workgroup_downsampling(const gpu::DeviceCaps& caps) {
+  return caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && caps.subgroup_basic && caps.subgroup_arithmetic &&
+         caps.subgroup_size == kFusedDownLanes && caps.min_subgroup_size == caps.max_subgroup_size;
+}
+
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride,
                             const DownsampleTuning& tuning) {
   const char* where = "downsample_map";
@@ -127,20 +135,14 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     return d;
   }
   Tensor count = rec.scratch(DType::u32, {1});
-  const gpu::DeviceCaps& caps = rec.context().caps();
-  // The one-workgroup kernel synchronises its lanes with subgroup barriers (workgroup barriers make llvmpipe
-  // run the kernel as a coroutine, ~10 % slower here), so its workgroup must be one subgroup of exactly
-  // kFusedDownLanes lanes (its loop bounds assume that many).
-  const bool one_subgroup = caps.subgroup_basic && caps.subgroup_arithmetic && caps.subgroup_size == kFusedDownLanes &&
-                            caps.min_subgroup_size == caps.max_subgroup_size;
-  bool parallel = !(caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && one_subgroup &&
-                    n <= std::min(tuning.fused_max, kFusedDownMax));
+  bool parallel = !(one_workgroup_downsampling(rec.context().caps()) && n <= std::min(tuning.fused_max, kFusedDownMax));
   if (!parallel) {
     // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
     // drivers it saves ~10 dispatches of ~25 us each; GPUs keep the parallel path (not measured there).
     const uint32_t capacity = hash_capacity(n);
-    // Kept: it ends as a hash of the output. A spare word past the capacity takes the kernel's dummy stores.
-    const Tensor table = arena.tensor(DType::u32, {int64_t(capacity) + 4});
+    // Kept: it ends as a hash of the output. A spare word past the capacity takes the kernel's dummy stores
+    // (16 words, so that the allocations after it keep their alignment to 64-byte lines).
+    const Tensor table = arena.tensor(DType::u32, {int64_t(capacity) + 16});
     const Tensor slot_of = rec.scratch(DType::u32, {int64_t(n)});
     const Tensor over_budget = rec.scratch(DType::u32, {1});
     // The empty table and the absent neighbours (both 0xFFFFFFFF: ESAM_HASH_EMPTY and -1): up to

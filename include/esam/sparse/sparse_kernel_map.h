@@ -5,6 +5,7 @@
 // powers of two. Coordinates must be multiples of the tensor stride s.
 #include <cstdint>
 
+#include "esam/gpu/caps.h"
 #include "esam/sparse/sparse_hash.h"
 #include "esam/sparse/sparse_tensor.h"
 
@@ -45,6 +46,10 @@ struct DownsampleTuning {
 };
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
                             const DownsampleTuning& tuning = {});
+// Whether downsample_map takes the one-workgroup kernel on this device (for inputs of at most fused_max
+// rows): CPU drivers whose subgroups are a fixed 8 lanes with arithmetic operations (lavapipe at its default
+// 256-bit vectors).
+bool one_workgroup_downsampling(const gpu::DeviceCaps& caps);
 
 // Transposed stride-2, K = 2 map from the coarse set (stride 2s) onto the given fine set (stride s,
 // e.g. the encoder's skip coordinates): every fine p has one source q = floor(p / 2s) · 2s, so
