@@ -63,8 +63,7 @@ void check_down_hash(const sparse::Downsampling& d, const std::vector<Coord>& fi
 }
 
 // Every path of downsample_map: the parallel multi-dispatch one (fused_max = 0), the one-workgroup kernel
-// (default for small inputs on CPU drivers) and its redo on the parallel path when the probe budget runs out
-// or when its rows meet their parents' slots out of order.
+// (default for small inputs on CPU drivers) and its redo on the parallel path when the probe budget runs out.
 sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const std::string& what) {
   auto t = test::upload_coords(c);
   const auto want = ref::downsample(c, s);
@@ -72,8 +71,7 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
   const std::pair<const char*, sparse::DownsampleTuning> paths[] = {
       {" (multi-dispatch)", {0, sparse::kMaxFusedProbeBudget}},
       {" (one workgroup)", {}},
-      {" (over the probe budget)", {sparse::kFusedDownMax, 1}},
-      {" (rows out of order)", {sparse::kFusedDownMax, sparse::kMaxFusedProbeBudget, true}}};
+      {" (over the probe budget)", {sparse::kFusedDownMax, 1}}};
   for (const auto& [name, tuning] : paths) {
     const std::string path = what + name;
     gpu::Recorder rec(test::ctx());
@@ -85,13 +83,10 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
     test::expect_equal(test::flat(test::download_coords(d.coords)), test::flat(want.coords), path + " coords");
     test::expect_equal(test::download<int32_t>(d.map.neighbors), want.neighbors, path + " map");
     // Only the one-workgroup kernel (CPU drivers) leaves a table; the parallel path and its redo do not
-    // (with a budget of one probe, or lanes in reverse, small inputs may still finish in one workgroup;
-    // hundreds of rows in reverse have rows of one parent in one step, which must send them to the redo).
+    // (with a budget of one probe, inputs of one voxel still finish in one workgroup).
     const bool fused = sparse::one_workgroup_downsampling(test::ctx().caps());
     if (tuning.fused_max == 0 || !fused || c.empty()) EXPECT_EQ(d.hash.capacity, 0u) << path;
-    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && !tuning.fused_reverse_lanes && fused && !c.empty())
-      EXPECT_GT(d.hash.capacity, 0u) << path;
-    if (tuning.fused_reverse_lanes && c.size() >= 100) EXPECT_EQ(d.hash.capacity, 0u) << path;
+    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && fused && !c.empty()) EXPECT_GT(d.hash.capacity, 0u) << path;
     if (d.hash.capacity > 0) check_down_hash(d, c, want, s, path);
   }
   return d;

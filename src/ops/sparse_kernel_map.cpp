@@ -109,10 +109,10 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
 }
 
 // The one-workgroup kernel synchronises its lanes with subgroup barriers (workgroup barriers make llvmpipe run
-// a kernel as a coroutine, ~10 % slower here) and ranks rows with subgroup prefix sums, so its workgroup must
-// be one subgroup of exactly kFusedDownLanes lanes (its loop bounds assume that many).
+// a kernel as a coroutine, ~10 % slower here), so its workgroup must be one subgroup of exactly
+// kFusedDownLanes lanes (its loop bounds assume that many).
 bool one_workgroup_downsampling(const gpu::DeviceCaps& caps) {
-  return caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && caps.subgroup_basic && caps.subgroup_arithmetic &&
+  return caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && caps.subgroup_basic &&
          caps.subgroup_size == kFusedDownLanes && caps.min_subgroup_size == caps.max_subgroup_size;
 }
 
@@ -140,10 +140,9 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
     // drivers it saves ~10 dispatches of ~25 us each; GPUs keep the parallel path (not measured there).
     const uint32_t capacity = hash_capacity(n);
-    // Kept: it ends as a hash of the output. A spare word past the capacity takes the kernel's dummy stores
-    // (16 words, so that the allocations after it keep their alignment to 64-byte lines).
-    const Tensor table = arena.tensor(DType::u32, {int64_t(capacity) + 16});
-    const Tensor slot_of = rec.scratch(DType::u32, {int64_t(n)});
+    const Tensor table = arena.tensor(DType::u32, {capacity});  // kept: it ends as a hash of the output
+    const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
+    const Tensor rank = rec.scratch(DType::i32, {int64_t(n)});
     const Tensor over_budget = rec.scratch(DType::u32, {1});
     // The empty table and the absent neighbours (both 0xFFFFFFFF: ESAM_HASH_EMPTY and -1): up to
     // kFusedClearMax rows the kernel clears them itself (see CLEARS in the shader); above, fills (a memset
@@ -163,18 +162,16 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     }
     const uint32_t budget = std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget);
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
-                                        {{0, kFusedDownLanes}, {1, budget}, {2, clears ? 1u : 0u},
-                                         {3, tuning.fused_reverse_lanes ? 1u : 0u}}),
-                 {gpu::in(coords, 4), gpu::inout(table), gpu::inout(slot_of), gpu::out(out_coords), gpu::inout(neighbors),
-                  gpu::out(count), gpu::out(over_budget), gpu::out(table), gpu::out(neighbors)},
+                                        {{0, kFusedDownLanes}, {1, budget}, {2, clears ? 1u : 0u}}),
+                 {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
+                  gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget), gpu::out(table), gpu::out(neighbors)},
                  FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");
     rec.run();
-    // Probes too long for one invocation, or rows met out of order (see the shader): redo in parallel.
-    parallel = detail::download_u32(rec.context(), over_budget) != 0;
+    parallel = detail::download_u32(rec.context(), over_budget) != 0;  // probes too long for one invocation
     if (parallel) {  // the run recycled the scratch: a fresh counter for the redo
       count = rec.scratch(DType::u32, {1});
     } else {
-      d.hash.table = detail::first_rows(table, capacity);
+      d.hash.table = table;
       d.hash.capacity = capacity;
     }
   }

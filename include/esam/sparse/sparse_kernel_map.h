@@ -40,15 +40,11 @@ struct DownsampleTuning {
   // its 8 lanes share); past it the map is redone on the parallel path. Tests lower it to exercise that
   // fallback; at most kMaxFusedProbeBudget.
   uint32_t fused_probe_budget = 6800;
-  // Tests only: the one-workgroup kernel's lanes meet a step's rows in reverse order, which it must detect
-  // (a parent's first row no longer wins its slot) and redo on the parallel path.
-  bool fused_reverse_lanes = false;
 };
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
                             const DownsampleTuning& tuning = {});
 // Whether downsample_map takes the one-workgroup kernel on this device (for inputs of at most fused_max
-// rows): CPU drivers whose subgroups are a fixed 8 lanes with arithmetic operations (lavapipe at its default
-// 256-bit vectors).
+// rows): CPU drivers whose subgroups are a fixed 8 lanes (lavapipe at its default 256-bit vectors).
 bool one_workgroup_downsampling(const gpu::DeviceCaps& caps);
 
 // Transposed stride-2, K = 2 map from the coarse set (stride 2s) onto the given fine set (stride s,
