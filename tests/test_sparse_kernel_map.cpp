@@ -134,8 +134,8 @@ TEST(KernelSparseKernelMap, DownsampleAllStrides) {
 }
 
 // Row counts that leave the one-workgroup kernel's lanes uneven (its 8 lanes own ceil(n / 8) rows each, the
-// last ones fewer or none): llvmpipe runs a lane's loops on under a dead mask while other lanes still
-// iterate, so a value carried out of a loop wrongly would show here. 5003 rows are above kFusedClearMax: the
+// last ones fewer or none): a lane that finishes early runs on under a dead mask while other lanes still
+// iterate, so values that leave its loops wrongly (a load's, which reads 0 there) can show only here. 5003 rows are above kFusedClearMax: the
 // host fills the table and neighbours instead of the kernel clearing them.
 TEST(KernelSparseKernelMap, DownsampleUnevenLanes) {
   uint32_t seed = 250;

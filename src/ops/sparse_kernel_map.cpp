@@ -79,7 +79,8 @@ CoordHash table_over(gpu::Recorder& rec, const CoordHash* given, const Tensor& c
 
 // The one-workgroup down-sampling packs a table slot (< capacity = bit_ceil(2n)) into 16 bits.
 static_assert(kFusedDownMax <= (1u << 15), "sparse_down_map_fused.comp packs hash slots in 16 bits");
-static_assert(kFusedDownMax / kFusedDownLanes <= 2048 && 8 * (kMaxFusedProbeBudget + 1) + 8200 + 2304 < 65535,
+static_assert(kFusedDownMax / kFusedDownLanes <= 2048 &&
+                  kFusedDownLanes * (kMaxFusedProbeBudget + 1) + 8200 + 2304 < 65535,
               "sparse_down_map_fused.comp's loops would pass llvmpipe's 65,535 iterations per invocation");
 
 }  // namespace
@@ -148,17 +149,19 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     // kFusedClearMax rows the kernel clears them itself (see CLEARS in the shader); above, fills (a memset
     // on CPU drivers), one where the table was allocated right after the neighbours in one block.
     const bool clears = n <= kFusedClearMax;
-    const VkDeviceSize nb_end = neighbors.view.offset + neighbors.bytes();
-    if (!clears && table.view.block == neighbors.view.block && table.view.offset >= nb_end &&
-               table.view.offset - nb_end < 4096) {
-      Tensor both = neighbors;
-      both.dtype = DType::u32;
-      both.shape = {int64_t((table.view.offset + table.bytes() - neighbors.view.offset) / 4)};
-      both.view.size = both.bytes();
-      rec.fill(both, 0xFFFFFFFFu);
-    } else if (!clears) {
-      rec.fill(table, 0xFFFFFFFFu);
-      rec.fill(neighbors, 0xFFFFFFFFu);
+    if (!clears) {
+      const VkDeviceSize nb_end = neighbors.view.offset + neighbors.bytes();
+      if (table.view.block == neighbors.view.block && table.view.offset >= nb_end &&
+          table.view.offset - nb_end < 4096) {
+        Tensor both = neighbors;
+        both.dtype = DType::u32;
+        both.shape = {int64_t((table.view.offset + table.bytes() - neighbors.view.offset) / 4)};
+        both.view.size = both.bytes();
+        rec.fill(both, 0xFFFFFFFFu);
+      } else {
+        rec.fill(table, 0xFFFFFFFFu);
+        rec.fill(neighbors, 0xFFFFFFFFu);
+      }
     }
     const uint32_t budget = std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget);
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
