@@ -86,10 +86,16 @@ void main() {
     uint s = esam_coord_hash(q) & p.mask;
     for (uint probe = 0u; probe <= p.mask && !over; ++probe) {
       if (++probes_spent > PROBE_BUDGET) over = true;
-      const uint old = atomicCompSwap(table[s], ESAM_HASH_EMPTY, j);
-      if (old == ESAM_HASH_EMPTY) break;
+      // A plain read first: a slot only ever goes from empty to a row of its parent and then to smaller rows
+      // of it, so a stale read still names the slot's parent, and a row not below it needs no atomic (most
+      // rows: their parent is there already, from an earlier row of this lane or of a lane before).
+      uint old = table[s];
+      if (old == ESAM_HASH_EMPTY) {
+        old = atomicCompSwap(table[s], ESAM_HASH_EMPTY, j);
+        if (old == ESAM_HASH_EMPTY) break;
+      }
       if (parent_of(int(old)) == q) {
-        atomicMin(table[s], j);
+        if (j < old) atomicMin(table[s], j);
         break;
       }
       s = (s + 1u) & p.mask;
