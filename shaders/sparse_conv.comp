@@ -10,6 +10,7 @@
 // of a workgroup span Cout and share the rows, so all their loops are uniform. Inputs, weights and pairs are
 // read through texel buffers (RGBA32F where the channel count allows; lavapipe.md §4b).
 #extension GL_EXT_control_flow_attributes : require
+#extension GL_KHR_shader_subgroup_basic : require
 
 layout(local_size_x_id = 0, local_size_y_id = 1) in;  // x: lanes along Cout; y: row pools (1 on lavapipe)
 layout(constant_id = 3) const uint S = 12;             // pairs per slot group (register block rows)
@@ -33,6 +34,9 @@ layout(constant_id = 13) const bool OUT_TEXEL = false;
 // barrier (plain host memory, as for OUT_TEXEL). Saves a dispatch (~25 us on llvmpipe), which weighs on small layers.
 // The host takes it only where every lane of the workgroup has columns and one workgroup owns each block.
 layout(constant_id = 14) const bool OWN_LISTS = false;
+// OWN_LISTS with a workgroup that is one subgroup (the host checks): its lanes meet at a subgroup barrier.
+// llvmpipe runs a kernel with a workgroup barrier as a coroutine, slower per FMA.
+layout(constant_id = 15) const bool SUBGROUP_SYNC = false;
 const uint TN = 4u * TN4;
 
 layout(binding = 0) uniform samplerBuffer feats;
@@ -147,8 +151,13 @@ void main() {
       }
       counts_out[id] = n;
     }
-    memoryBarrierBuffer();
-    barrier();
+    if (SUBGROUP_SYNC) {
+      subgroupMemoryBarrierBuffer();
+      subgroupBarrier();
+    } else {
+      memoryBarrierBuffer();
+      barrier();
+    }
   }
 
   load_affine();

@@ -55,6 +55,7 @@ const bool kNoPlan = tune("ESAM_SPCONV_NO_PLAN", 0) != 0;             // planned
 const bool kNoSingle = tune("ESAM_SPCONV_NO_SINGLE", 0) != 0;  // one-pair-per-row maps accumulate like others
 const bool kNoOutTexel = tune("ESAM_SPCONV_NO_OUT_TEXEL", 0) != 0;  // CPU drivers read partial sums as SSBO too
 const bool kNoOwnLists = tune("ESAM_SPCONV_NO_OWN_LISTS", 0) != 0;  // CPU drivers build pair lists in a pre-pass too
+const bool kNoSubgroupSync = tune("ESAM_SPCONV_NO_SUBGROUP_SYNC", 0) != 0;  // OWN_LISTS meet at barrier()
 constexpr uint32_t kPairsWorkgroup = 64;
 // The row kernel takes convs of at most this many input channels (ESAM's only one is the 5³ input conv on
 // RGB): R rows x 4·TN4 columns per invocation, lanes along rows. On lavapipe (`esam bench spconv`, conv0,
@@ -273,6 +274,9 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const bool own_lists = cpu && !kNoOwnLists && !map.identity && row_groups == 1 && col_groups == 1 &&
                          cout % (4ull * b.col4 * b.lanes) == 0 &&
                          loop_iterations(volume, cin, b) + list_loops <= kLoopBudget;
+  const auto& caps = rec.context().caps();
+  const bool subgroup_sync = !kNoSubgroupSync && caps.subgroup_basic && caps.min_subgroup_size == caps.max_subgroup_size &&
+                             caps.subgroup_size == b.lanes * row_groups;
   if (!own_lists) {
     auto& pp = rec.context().pipeline("sparse_conv_pairs", {{0, kPairsWorkgroup}});
     const auto g = ops::detail::flat_grid(ops::detail::ceil_div(blocks * volume, kPairsWorkgroup), where);
@@ -288,7 +292,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                       {6, vec_in ? 1u : 0u}, {7, vec_out ? 1u : 0u}, {8, epi.scale ? 1u : 0u},
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
                       {12, (map.identity || map.one_pair_per_row) && !kNoSingle ? 1u : 0u},
-                      {13, cpu && vec_out && !kNoOutTexel ? 1u : 0u}, {14, own_lists ? 1u : 0u}});
+                      {13, cpu && vec_out && !kNoOutTexel ? 1u : 0u}, {14, own_lists ? 1u : 0u},
+                      {15, own_lists && subgroup_sync ? 1u : 0u}});
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   // Without OWN_LISTS the list outputs and the table get the lists themselves (bound, never touched).
