@@ -1,7 +1,10 @@
 // Runtime behaviour: derived barriers, arena sub-allocation, pipeline cache, dispatch checks, profiler,
 // validation counting and device selection.
 #include <cstdio>
+#include <algorithm>
+#include <cstdlib>
 #include <fstream>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
@@ -215,4 +218,31 @@ TEST(RuntimeDevice, CapsAreSane) {
   auto j = nlohmann::json::parse(gpu::caps_to_json(c, true));
   EXPECT_EQ(j["name"], c.name);
   EXPECT_EQ(j["subgroup"]["size"], c.subgroup_size);
+}
+
+// CPU drivers: the context finds the driver's compute workers (the threads that ran its calibration dispatch)
+// and pins each to its own CPU, leaving the calling thread free; with the option off it touches nothing.
+TEST(RuntimeContext, CpuDriverWorkersPinnedToDistinctCpus) {
+  const gpu::Context& c = test::ctx();
+  const std::vector<int> allowed = gpu::thread_cpus(0);
+  if (c.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || allowed.size() < 2 || !c.options().pin_cpu_driver_threads)
+    GTEST_SKIP() << "needs a CPU driver, 2 or more CPUs and pinning on";
+  if (const char* t = std::getenv("LP_NUM_THREADS"); t && std::atoi(t) < 2) GTEST_SKIP() << "LP_NUM_THREADS < 2";
+  const auto& pin = c.driver_threads();
+  ASSERT_GE(pin.workers.size(), 2u) << pin.note;
+  ASSERT_EQ(pin.cpus.size(), pin.workers.size());
+  std::set<int> distinct;
+  for (size_t i = 0; i < pin.workers.size(); ++i) {
+    EXPECT_EQ(gpu::thread_cpus(pin.workers[i]), std::vector<int>{pin.cpus[i]}) << "worker " << pin.workers[i];
+    EXPECT_NE(std::find(allowed.begin(), allowed.end(), pin.cpus[i]), allowed.end());
+    distinct.insert(pin.cpus[i]);
+  }
+  EXPECT_EQ(distinct.size(), std::min(pin.workers.size(), allowed.size()));
+  EXPECT_EQ(gpu::thread_cpus(0), allowed);  // the calling thread is left as it was
+
+  gpu::ContextOptions off = gpu::ContextOptions::from_env();
+  off.pin_cpu_driver_threads = false;
+  gpu::Context unpinned(off);
+  EXPECT_TRUE(unpinned.driver_threads().workers.empty());
+  EXPECT_TRUE(unpinned.driver_threads().cpus.empty());
 }

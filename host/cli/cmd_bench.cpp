@@ -32,6 +32,15 @@ int run_bench(const BenchOptions& o) {
                                              baseline::eigen_simd() + "), 2 threads; memcpy; std::stable_sort"},
                         {"quick", o.quick}};
   std::printf("device: %s (%s), %s %s\n", c.name.c_str(), c.type.c_str(), c.driver_name.c_str(), c.driver_info.c_str());
+  if (c.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU) {  // the workers' placement moves small dispatches' times
+    const auto& pin = ctx.driver_threads();
+    std::string cpus;
+    for (size_t i = 0; i < pin.cpus.size(); ++i) cpus += (i ? "," : "") + std::to_string(pin.cpus[i]);
+    if (!co.pin_cpu_driver_threads) std::printf("driver threads: not pinned (ESAM_PIN_CPU_THREADS=0)\n");
+    else if (pin.cpus.empty()) std::printf("driver threads: not pinned (%s)\n", pin.note.c_str());
+    else std::printf("driver threads: %zu compute workers pinned to CPUs %s\n", pin.workers.size(), cpus.c_str());
+    out["driver_threads_pinned"] = pin.cpus;
+  }
   if (o.quick) std::printf("(--quick: small sizes, a smoke test; the figures are not measurements)\n");
   for (const auto& w : what) {
     if (w == "gemm") out["gemm"] = bench_gemm(ctx, o);

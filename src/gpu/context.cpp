@@ -1,6 +1,7 @@
 // Context: instance, validation messenger, device and queue, memory types, uploads and downloads.
 #include "esam/gpu/context.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
@@ -27,6 +28,7 @@ ContextOptions ContextOptions::from_env() {
   o.profile_trace = env_str("ESAM_PROFILE_TRACE");
   o.profile = env_flag("ESAM_PROFILE") || !o.profile_trace.empty();
   o.allow_push_descriptors = !env_flag("ESAM_NO_PUSH_DESCRIPTORS");
+  if (const char* v = std::getenv("ESAM_PIN_CPU_THREADS")) o.pin_cpu_driver_threads = std::string(v) != "0";
   return o;
 }
 
@@ -113,7 +115,11 @@ Context::Context(const ContextOptions& options) : options_(options) {
     di.pQueueCreateInfos = &qi;
     di.enabledExtensionCount = uint32_t(exts.size());
     di.ppEnabledExtensionNames = exts.data();
+    const std::vector<int> threads_before = process_threads();
     ESAM_VK_CHECK_CTX(vkCreateDevice(physical_, &di, nullptr, &device_), "creating the device for " + caps_.name);
+    std::vector<int> driver_created;  // a CPU driver's workers are among them
+    for (int tid : process_threads())
+      if (!std::binary_search(threads_before.begin(), threads_before.end(), tid)) driver_created.push_back(tid);
     vkGetDeviceQueue(device_, caps_.compute_queue_family, 0, &queue_);
     if (push_descriptors_)
       vkCmdPushDescriptorSetKHR = reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(
@@ -133,6 +139,8 @@ Context::Context(const ContextOptions& options) : options_(options) {
       std::cerr << "esam: ESAM_PROFILE requested but " << caps_.name << " has no compute timestamps\n";
     weights_ = std::make_unique<Arena>(*this, "weights", MemoryKind::device, 64ull << 20);
     if (!caps_.device_local_host_visible) staging_ = std::make_unique<Arena>(*this, "staging", MemoryKind::staging, 64ull << 20);
+    if (caps_.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && options_.pin_cpu_driver_threads)
+      driver_threads_ = pin_cpu_driver_workers(*this, driver_created);
   } catch (...) {
     release();
     throw;

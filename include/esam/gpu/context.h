@@ -10,6 +10,7 @@
 
 #include "esam/gpu/arena.h"
 #include "esam/gpu/caps.h"
+#include "esam/gpu/cpu_driver_threads.h"
 #include "esam/gpu/pipeline.h"
 #include "esam/gpu/profiler.h"
 #include "esam/gpu/tensor.h"
@@ -23,8 +24,11 @@ struct ContextOptions {
   std::string profile_trace;        // Chrome-trace JSON path written at destruction
   bool allow_push_descriptors = true;
   bool quiet = false;               // no informational messages on stderr
+  // CPU drivers: pin the driver's compute workers to distinct CPUs (esam/gpu/cpu_driver_threads.h).
+  bool pin_cpu_driver_threads = true;
 
-  // ESAM_DEVICE, ESAM_VALIDATION=1, ESAM_PROFILE=1, ESAM_PROFILE_TRACE=FILE, ESAM_NO_PUSH_DESCRIPTORS=1.
+  // ESAM_DEVICE, ESAM_VALIDATION=1, ESAM_PROFILE=1, ESAM_PROFILE_TRACE=FILE, ESAM_NO_PUSH_DESCRIPTORS=1,
+  // ESAM_PIN_CPU_THREADS=0.
   static ContextOptions from_env();
 };
 
@@ -43,6 +47,8 @@ class Context {
   VkQueue queue() const { return queue_; }
   bool uses_push_descriptors() const { return push_descriptors_; }
   bool has_debug_utils() const { return debug_utils_; }
+  // What pin_cpu_driver_threads found and did (empty for GPUs and when the option is off).
+  const DriverThreadPinning& driver_threads() const { return driver_threads_; }
 
   // Pipeline for an embedded shader (by file name without .comp), created on first use.
   Pipeline& pipeline(const std::string& shader, const SpecConstants& spec = {});
@@ -96,6 +102,7 @@ class Context {
   std::unique_ptr<Arena> weights_;
   std::unique_ptr<Arena> staging_;
   Profiler profiler_;
+  DriverThreadPinning driver_threads_;
   std::atomic<uint32_t> validation_errors_{0}, validation_warnings_{0};
 };
 
