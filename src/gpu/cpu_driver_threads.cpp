@@ -66,7 +66,7 @@ DriverThreadPinning pin_cpu_driver_workers(Context& ctx, const std::vector<int>&
     r.note = "fewer than 2 CPUs allowed";
     return r;
   }
-  // 16 workgroups per CPU of ~0.3 ms each: every worker wakes and takes some, whatever the order.
+  // 16 workgroups per CPU of ~0.1 ms each per dispatch.
   const uint32_t groups = uint32_t(16 * cpus.size()), iterations = 20000;
   Arena arena(ctx, "driver thread calibration", MemoryKind::device, 1 << 16);
   const Tensor out = arena.tensor(DType::f32, {int64_t(groups) * 8});
@@ -74,31 +74,34 @@ DriverThreadPinning pin_cpu_driver_workers(Context& ctx, const std::vector<int>&
   Pipeline& spin = ctx.pipeline("cpu_spin");
   rec.dispatch(spin, {gpu::out(out)}, iterations, 1, 1, 1, "cpu_spin");  // carries the JIT
   rec.run();
-  const auto before = thread_run_ns();
-  if (before.empty()) {
+  const auto start = thread_run_ns();
+  if (start.empty()) {
     r.note = "/proc/self/task/*/schedstat is not available";
     return r;
   }
-  rec.dispatch(spin, {gpu::out(out)}, iterations, groups, 1, 1, "cpu_spin");
-  rec.run();
-  const auto after = thread_run_ns();
-  std::vector<std::pair<uint64_t, int>> ran;  // (ns, tid) of the other threads
-  uint64_t most = 0;
-  for (const auto& [tid, ns] : after) {
-    const auto b = before.find(tid);
-    if (tid == self || b == before.end() || ns < b->second ||
-        std::find(created.begin(), created.end(), tid) == created.end())
-      continue;
-    ran.push_back({ns - b->second, tid});
-    most = std::max(most, ns - b->second);
+  // Workers share the dispatches' run time; the driver's queue thread only hands them over and waits (with no
+  // workers, LP_NUM_THREADS=0, it runs them itself: one thread, nothing pinned). A worker that woke late may
+  // get little of one dispatch, so there are two or more, and a thread counts with 5 % of the total.
+  for (int round = 0; round < 4 && (round < 2 || r.workers.size() < 2); ++round) {
+    rec.dispatch(spin, {gpu::out(out)}, iterations, groups, 1, 1, "cpu_spin");
+    rec.run();
+    const auto now = thread_run_ns();
+    std::vector<std::pair<int, uint64_t>> ran;  // (tid, ns) of the driver's threads
+    uint64_t total = 0;
+    for (const auto& [tid, ns] : now) {
+      const auto b = start.find(tid);
+      if (tid == self || b == start.end() || ns < b->second ||
+          std::find(created.begin(), created.end(), tid) == created.end())
+        continue;
+      ran.push_back({tid, ns - b->second});
+      total += ns - b->second;
+    }
+    r.workers.clear();
+    for (const auto& [tid, ns] : ran)
+      if (total > 0 && ns * 20 >= total) r.workers.push_back(tid);
   }
-  // Workers share the dispatch about evenly; the driver's queue thread only hands it over and waits (with no
-  // workers, LP_NUM_THREADS=0, it runs the dispatch itself: one thread, nothing pinned).
-  for (const auto& [ns, tid] : ran)
-    if (most > 0 && ns * 4 >= most) r.workers.push_back(tid);
-  std::sort(r.workers.begin(), r.workers.end());
   if (r.workers.size() < 2) {
-    r.note = std::to_string(r.workers.size()) + " driver thread(s) ran the calibration dispatch";
+    r.note = std::to_string(r.workers.size()) + " driver thread(s) ran the calibration dispatches";
     r.workers.clear();
     return r;
   }
