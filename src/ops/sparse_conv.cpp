@@ -105,7 +105,10 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   b.slots = std::max(1u, kSlots);
   b.rest = std::min(b.slots, kRest);
   const uint32_t cin4 = uint32_t((cin + 3) / 4);
-  b.unroll = std::min<uint32_t>(kUnroll ? kUnroll : cin4 % 2 == 0 ? 2 : 1, cin4);
+  // 16 input channels per Cin step where there are few columns per lane (col4 <= 2, Cout <= 64), 8 otherwise:
+  // with 8 (interleaved `bench spconv`) the Cin = 32 / 64 layers ran 4-12 % slower, and with 16 at col4 = 4
+  // the Cout >= 128 layers 5-10 % slower (twice the weight registers).
+  b.unroll = std::min<uint32_t>(kUnroll ? kUnroll : cin4 % 4 == 0 && b.col4 <= 2 ? 4 : cin4 % 2 == 0 ? 2 : 1, cin4);
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   // Maps with few pairs per output row (the stride-2 K = 2 maps: one pair of 8 offsets per fine voxel) and
   // inputs with few channels (the 5³ input conv: one Cin step per slot group) want larger pools, so that each
