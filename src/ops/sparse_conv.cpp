@@ -90,7 +90,11 @@ void require_loop_budget(bool cpu, uint64_t iterations, const char* where, const
 // each k rare; it shrinks for small layers (parallelism) and for the loop budget.
 // CPU drivers want a few workgroups per core, GPUs thousands of invocations in flight.
 Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64_t volume) {
-  const uint64_t min_groups = kMinGroups ? kMinGroups : cpu ? 4 : 2048;
+  // Under 256 output rows CPU drivers take 2 workgroups, one per lavapipe thread, not 4: pools of 32 rows
+  // leave each offset about one slot group of pairs (interleaved `bench spconv`, 5 rounds: conv4p8s2 0.355 ->
+  // 0.309 ms, block4 (first) 2.35 -> 2.15 ms; the 392- and 1,305-row layers were slower or unchanged with 2).
+  const uint64_t cpu_groups = n_out < 256 ? 2 : 4;
+  const uint64_t min_groups = kMinGroups ? kMinGroups : cpu ? cpu_groups : 2048;
   Block b;
   const uint32_t groups = uint32_t((cout + 3) / 4);
   // 16 columns per lane from Cout = 128 up (interleaved `bench spconv` runs: block5/6 convs 25-35 % faster
@@ -136,10 +140,11 @@ Block choose_block(bool cpu, uint64_t n_out, uint64_t cin, uint64_t cout, uint64
   // Equal pools. CPU drivers hand workgroups to their threads one at a time, so a dispatch of a few workgroups
   // ends with its slowest thread: 392 rows in pools of 128 are 3 full workgroups and one of 8, i.e. two rounds
   // on 2 threads for 1.5 rounds of work. Few workgroups are therefore rounded up to a multiple of 4 (1, 2 and 4
-  // threads divide it) and the rows spread evenly over them; the pool only shrinks, so the loop budget holds.
+  // threads divide it; of 2 for the smallest layers, above) and the rows spread evenly over them; the pool only
+  // shrinks, so the loop budget holds.
   if (!kPool && n_out > 0) {
     uint64_t blocks = ops::detail::ceil_div(n_out, b.pool);
-    if (cpu && blocks * col_groups < 32) blocks = std::min<uint64_t>(n_out, (blocks + 3) / 4 * 4);
+    if (cpu && blocks * col_groups < 32) blocks = std::min<uint64_t>(n_out, (blocks + cpu_groups - 1) / cpu_groups * cpu_groups);
     b.pool = uint32_t(ops::detail::ceil_div(n_out, blocks));
   }
   return b;
