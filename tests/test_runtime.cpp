@@ -1,7 +1,7 @@
 // Runtime behaviour: derived barriers, arena sub-allocation, pipeline cache, dispatch checks, profiler,
 // validation counting and device selection.
-#include <cstdio>
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <set>

@@ -115,11 +115,14 @@ Context::Context(const ContextOptions& options) : options_(options) {
     di.pQueueCreateInfos = &qi;
     di.enabledExtensionCount = uint32_t(exts.size());
     di.ppEnabledExtensionNames = exts.data();
-    const std::vector<int> threads_before = process_threads();
+    // A CPU driver's workers are among the threads it creates with the device.
+    const bool pin_workers = caps_.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && options_.pin_cpu_driver_threads;
+    const std::vector<int> threads_before = pin_workers ? process_threads() : std::vector<int>{};
     ESAM_VK_CHECK_CTX(vkCreateDevice(physical_, &di, nullptr, &device_), "creating the device for " + caps_.name);
-    std::vector<int> driver_created;  // a CPU driver's workers are among them
-    for (int tid : process_threads())
-      if (!std::binary_search(threads_before.begin(), threads_before.end(), tid)) driver_created.push_back(tid);
+    std::vector<int> driver_created;
+    if (pin_workers)
+      for (int tid : process_threads())
+        if (!std::binary_search(threads_before.begin(), threads_before.end(), tid)) driver_created.push_back(tid);
     vkGetDeviceQueue(device_, caps_.compute_queue_family, 0, &queue_);
     if (push_descriptors_)
       vkCmdPushDescriptorSetKHR = reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(
@@ -139,8 +142,7 @@ Context::Context(const ContextOptions& options) : options_(options) {
       std::cerr << "esam: ESAM_PROFILE requested but " << caps_.name << " has no compute timestamps\n";
     weights_ = std::make_unique<Arena>(*this, "weights", MemoryKind::device, 64ull << 20);
     if (!caps_.device_local_host_visible) staging_ = std::make_unique<Arena>(*this, "staging", MemoryKind::staging, 64ull << 20);
-    if (caps_.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && options_.pin_cpu_driver_threads)
-      driver_threads_ = pin_cpu_driver_workers(*this, driver_created);
+    if (pin_workers) driver_threads_ = pin_cpu_driver_workers(*this, driver_created);
   } catch (...) {
     release();
     throw;

@@ -27,16 +27,11 @@ namespace {
 // the kernel does not report it.
 std::map<int, uint64_t> thread_run_ns() {
   std::map<int, uint64_t> out;
-  DIR* dir = opendir("/proc/self/task");
-  if (!dir) return out;
-  while (const dirent* e = readdir(dir)) {
-    const int tid = std::atoi(e->d_name);
-    if (tid <= 0) continue;
-    std::ifstream f(std::string("/proc/self/task/") + e->d_name + "/schedstat");
+  for (int tid : process_threads()) {
+    std::ifstream f("/proc/self/task/" + std::to_string(tid) + "/schedstat");
     uint64_t ns = 0;
     if (f >> ns) out[tid] = ns;
   }
-  closedir(dir);
   return out;
 }
 
@@ -44,7 +39,12 @@ std::map<int, uint64_t> thread_run_ns() {
 
 std::vector<int> process_threads() {
   std::vector<int> out;
-  for (const auto& [tid, ns] : thread_run_ns()) out.push_back(tid);
+  DIR* dir = opendir("/proc/self/task");
+  if (!dir) return out;
+  while (const dirent* e = readdir(dir))
+    if (const int tid = std::atoi(e->d_name); tid > 0) out.push_back(tid);
+  closedir(dir);
+  std::sort(out.begin(), out.end());
   return out;
 }
 

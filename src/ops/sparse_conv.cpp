@@ -282,9 +282,8 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const bool own_lists = cpu && !kNoOwnLists && !map.identity && row_groups == 1 && col_groups == 1 &&
                          cout % (4ull * b.col4 * b.lanes) == 0 &&
                          loop_iterations(volume, cin, b) + list_loops <= kLoopBudget;
-  const auto& caps = rec.context().caps();
-  const bool subgroup_sync = !kNoSubgroupSync && caps.subgroup_basic && caps.min_subgroup_size == caps.max_subgroup_size &&
-                             caps.subgroup_size == b.lanes * row_groups;
+  const bool subgroup_sync =
+      own_lists && !kNoSubgroupSync && rec.context().caps().workgroup_is_one_subgroup(b.lanes * row_groups);
   if (!own_lists) {
     auto& pp = rec.context().pipeline("sparse_conv_pairs", {{0, kPairsWorkgroup}});
     const auto g = ops::detail::flat_grid(ops::detail::ceil_div(blocks * volume, kPairsWorkgroup), where);
@@ -301,7 +300,7 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
                       {9, epi.residual ? 1u : 0u}, {10, epi.relu ? 1u : 0u},
                       {12, (map.identity || map.one_pair_per_row) && !kNoSingle ? 1u : 0u},
                       {13, cpu && vec_out && !kNoOutTexel ? 1u : 0u}, {14, own_lists ? 1u : 0u},
-                      {15, own_lists && subgroup_sync ? 1u : 0u}});
+                      {15, subgroup_sync ? 1u : 0u}});
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   // Without OWN_LISTS the list outputs and the table get the lists themselves (bound, never touched).

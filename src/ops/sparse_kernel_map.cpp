@@ -113,8 +113,7 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
 // a kernel as a coroutine, ~10 % slower here), so its workgroup must be one subgroup of exactly
 // kFusedDownLanes lanes (its loop bounds assume that many).
 bool one_workgroup_downsampling(const gpu::DeviceCaps& caps) {
-  return caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && caps.subgroup_basic &&
-         caps.subgroup_size == kFusedDownLanes && caps.min_subgroup_size == caps.max_subgroup_size;
+  return caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && caps.workgroup_is_one_subgroup(kFusedDownLanes);
 }
 
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride,

@@ -21,6 +21,11 @@ struct DeviceCaps {
   bool subgroup_size_control = false;
   bool subgroup_basic = false, subgroup_vote = false, subgroup_arithmetic = false, subgroup_ballot = false,
        subgroup_shuffle = false, subgroup_shuffle_relative = false, subgroup_clustered = false, subgroup_quad = false;
+  // A workgroup of `invocations` is exactly one subgroup (basic subgroup ops, a fixed subgroup size equal to
+  // it), so subgroup barriers synchronise the whole workgroup.
+  bool workgroup_is_one_subgroup(uint32_t invocations) const {
+    return subgroup_basic && min_subgroup_size == max_subgroup_size && subgroup_size == invocations;
+  }
 
   // Limits.
   uint32_t max_shared_memory = 0;
