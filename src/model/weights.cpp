@@ -76,7 +76,7 @@ std::vector<float> to_f32(const std::string& dtype, const uint8_t* p, size_t n) 
 
 }  // namespace
 
-Weights Weights::load(const std::string& path) {
+Weights Weights::read(const std::string& path) {
   const char* where = "Weights::load";
   require(std::filesystem::is_regular_file(path), where, "weights file not found: " + path);
   std::ifstream f(path, std::ios::binary);
@@ -144,6 +144,12 @@ Weights Weights::load(const std::string& path) {
   std::sort(ranges.begin(), ranges.end());
   for (size_t i = 1; i < ranges.size(); ++i)
     if (ranges[i].first < ranges[i - 1].second) bad("two tensors overlap in the data section");
+  return w;
+}
+
+Weights Weights::load(const std::string& path) {
+  const char* where = "Weights::load";
+  Weights w = read(path);
 
   auto fmt = w.metadata_.find("format");
   require(fmt != w.metadata_.end() && fmt->second == "esam-vk-weights", where,

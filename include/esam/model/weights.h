@@ -24,6 +24,9 @@ class Weights {
   // Reads a safetensors file: header, metadata (format, variant, config) and every tensor. Throws
   // esam::Error naming the file on a missing, truncated or corrupt file, an unknown dtype or bad offsets.
   static Weights load(const std::string& path);
+  // Reads any safetensors file the same way, without the format and config checks (the config stays
+  // default): for other models' weights, e.g. SAM's (esam/sam/sam_model.h).
+  static Weights read(const std::string& path);
   // In-memory weights (tests): tensors by key and a config.
   static Weights from_tensors(ModelConfig config, std::map<std::string, HostTensor> tensors);
   // Writes a safetensors file (all F32 except num_batches_tracked as I64) with the format and config
