@@ -18,6 +18,8 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o);
 // The sparse-conv kernels on full 27-offset tables (bench_spconv_full.cpp), beside the run's dense GEMM rate.
 nlohmann::json bench_spconv_full_tables(gpu::Context& ctx, const BenchOptions& o, double dense_gflops);
 nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o);
+// SAM: encoder, batched decoder, the automatic mask generator, beside the PyTorch reference (bench_sam.cpp).
+nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o);
 
 // Uploads uniform random values in [-1, 1) (seeded) into an f32 tensor.
 void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed);

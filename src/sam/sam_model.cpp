@@ -129,9 +129,14 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
   const int64_t G = config_.embedding_side(), D = config_.decoder.transformer_dim;
   const Tensor& image_pe = weights_.device_derived(ctx_, "#sam_dense_pe", {G * G, D},
                                                    [&] { return detail::dense_positional_encoding(weights_, config_); });
+  // The largest per-batch tensors ([P·G·G, D] keys, [P, 4G, 4G, D/8] upscaled masks) are bound as storage
+  // buffers: a batch is capped so that they fit the device's maxStorageBufferRange.
+  const uint64_t per_prompt = uint64_t(std::max<int64_t>(G * G * D, 16 * G * G * (D / 8))) * sizeof(float);
+  const uint64_t range = ctx_.caps().max_storage_buffer_range;
+  const int batch = std::max(1, int(std::min<uint64_t>(uint64_t(options_.decoder_batch), range ? range / per_prompt : 256)));
   std::vector<float> lr, iou;
-  for (int first = 0; first < out.prompts; first += options_.decoder_batch) {
-    const int P = std::min(options_.decoder_batch, out.prompts - first);
+  for (int first = 0; first < out.prompts; first += batch) {
+    const int P = std::min(batch, out.prompts - first);
     std::vector<const float*> xy;
     std::vector<const int*> labels;
     for (int p = first; p < first + P; ++p) {
@@ -164,6 +169,7 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
   }
   times_.decoder_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   times_.decoded_prompts += out.prompts;
+  times_.batch = batch;
   return out;
 }
 

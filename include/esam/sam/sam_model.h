@@ -30,13 +30,16 @@ struct DecodeOutputs {
 };
 
 struct SamOptions {
-  int decoder_batch = 16;  // prompts per dispatch sequence (device memory grows ~40 MB per prompt at SAM size)
+  // Prompts per dispatch sequence (device memory grows ~40 MB per prompt at SAM size); capped where a
+  // batch's largest tensor would exceed the device's storage-buffer range (32 at SAM size on 128 MiB).
+  int decoder_batch = 16;
   std::string dump_dir;    // non-empty: write every stage's activations there as .npy (parity checks)
 };
 
 struct SamTimes {
   double encoder_ms = 0, decoder_ms = 0;
   int decoded_prompts = 0;
+  int batch = 0;  // prompts per batch the last decode() ran (decoder_batch, or less where capped)
 };
 
 class SamModel {
