@@ -56,18 +56,20 @@ endfunction()
 # RGB-D recordings and frames (OpenCV imgcodecs for PNG/JPEG).
 esam_host_library(esam_io io esam_core esam_opencv nlohmann_json::nlohmann_json)
 # Evaluation: ScanNet instance AP as ESAM computes it, 1-NN mapping to mesh vertices (nanoflann k-d tree).
-esam_host_library(esam_eval eval esam_core esam_io nlohmann_json::nlohmann_json)
+esam_host_library(esam_eval eval esam_core esam_io esam_pipeline nlohmann_json::nlohmann_json)
 # Online merging on the host: exact assignment, merger state (spec §7).
 esam_host_library(esam_merge merge esam_core)
 # Procedural RGB-D scenes with ground truth and fake-SAM masks (`esam synth`).
 esam_host_library(esam_synth synth esam_core esam_io esam_opencv nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # Per-frame pipeline pieces: 2D mask sources, superpoints.
 esam_host_library(esam_pipeline pipeline esam_core esam_io esam_opencv)
+# SAM's host side: upsampling of low-res logits, the automatic mask generator's filters and NMS, prompts.
+esam_host_library(esam_sam sam esam_core esam_pipeline esam_opencv)
 # Result writers: PLY, JSON, render.
 esam_host_library(esam_output output esam_core esam_io esam_merge esam_opencv nlohmann_json::nlohmann_json)
 # The online session (`esam run`): frames → superpoints → model or geometric segmenter → merger → outputs.
-esam_host_library(esam_session session esam_core esam_io esam_pipeline esam_merge esam_output nlohmann_json::nlohmann_json)
-set(ESAM_HOST_LIBS esam_io esam_eval esam_merge esam_synth esam_pipeline esam_output esam_session)
+esam_host_library(esam_session session esam_core esam_io esam_pipeline esam_sam esam_merge esam_output nlohmann_json::nlohmann_json)
+set(ESAM_HOST_LIBS esam_io esam_eval esam_merge esam_synth esam_pipeline esam_sam esam_output esam_session)
 
 # The command-line tool, built at build/esam. Each host/cli/cmd_*.cpp registers its own sub-command.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)

@@ -1,5 +1,6 @@
 // `esam eval`: scores an `esam run` result directory against ground truth (a synthetic scene or the
-// ESAM processed ScanNet layout) with the ScanNet instance AP as ESAM computes it.
+// ESAM processed ScanNet layout) with the ScanNet instance AP as ESAM computes it; with --masks, scores a
+// folder of 2D masks against a synthetic scene's per-frame instance images (eval/mask_quality.h).
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -9,6 +10,7 @@
 #include "esam/error.h"
 #include "eval/evaluate_run.h"
 #include "eval/gt_loader.h"
+#include "eval/mask_quality.h"
 #include "eval/report.h"
 #include "eval/run_loader.h"
 
@@ -16,13 +18,33 @@ namespace esam::cli {
 namespace {
 
 struct EvalCliOptions {
-  std::string pred, gt, scene, json_path, labels = "scannet200";
+  std::string pred, masks, gt, scene, json_path, labels = "scannet200";
+  int min_visible = 100;
   bool class_aware = false, no_mapping = false, no_smoothing = false;
   std::vector<int64_t> stuff_ids;
   bool stuff_given = false;
 };
 
+void write_json(const std::string& path, const nlohmann::json& j) {
+  std::ofstream out(path);
+  require(bool(out), "esam eval", path + ": cannot open for writing");
+  out << j.dump(2) << "\n";
+  require(bool(out), "esam eval", path + ": write failed");
+  std::printf("wrote %s\n", path.c_str());
+}
+
+int run_mask_eval(const EvalCliOptions& o) {
+  eval::MaskQualityOptions m;
+  m.min_visible_pixels = o.min_visible;
+  const eval::MaskQuality q = eval::evaluate_mask_quality(o.masks, o.gt, m);
+  std::fputs(eval::format_mask_quality(q).c_str(), stdout);
+  if (!o.json_path.empty()) write_json(o.json_path, eval::mask_quality_json(q));
+  return 0;
+}
+
 int run_eval(const EvalCliOptions& o) {
+  if (!o.masks.empty()) return run_mask_eval(o);
+  require(!o.pred.empty(), "esam eval", "give --pred RUN (a run directory) or --masks DIR (a 2D mask folder)");
   eval::GtOptions g;
   g.scene = o.scene;
   g.label_set = o.labels;
@@ -35,20 +57,20 @@ int run_eval(const EvalCliOptions& o) {
   e.segment_smoothing = !o.no_smoothing;
   const eval::EvalReport rep = eval::evaluate_run(run, gt, e);
   std::fputs(eval::format_report_table(rep).c_str(), stdout);
-  if (!o.json_path.empty()) {
-    std::ofstream out(o.json_path);
-    require(bool(out), "esam eval", o.json_path + ": cannot open for writing");
-    out << eval::report_json(rep).dump(2) << "\n";
-    require(bool(out), "esam eval", o.json_path + ": write failed");
-    std::printf("wrote %s\n", o.json_path.c_str());
-  }
+  if (!o.json_path.empty()) write_json(o.json_path, eval::report_json(rep));
   return 0;
 }
 
 const Command eval_command(50, [](CLI::App& app) -> Command::Run {
   auto o = std::make_shared<EvalCliOptions>();
-  auto* sub = app.add_subcommand("eval", "Score an `esam run` result against ground truth (ScanNet instance AP, AP50, AP25)");
-  sub->add_option("--pred", o->pred, "Run directory written by `esam run --out`")->required();
+  auto* sub = app.add_subcommand("eval", "Score an `esam run` result against ground truth (ScanNet instance AP, AP50, AP25), or 2D masks (--masks)");
+  auto* pred = sub->add_option("--pred", o->pred, "Run directory written by `esam run --out`");
+  sub->add_option("--masks", o->masks,
+                  "2D mask quality instead: a mask folder (label PNGs or <frame>/<k>.png folders, e.g. SCENE/masks/sam-like) "
+                  "or 'segmenter', scored against --gt's per-frame instance images")
+      ->excludes(pred);
+  sub->add_option("--min-visible", o->min_visible, "--masks: objects with fewer visible pixels in a frame are not counted as visible")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--gt", o->gt, "Synthetic scene directory (or its gt/ folder), or the ScanNet processed root with --scene")
       ->required();
   sub->add_option("--scene", o->scene, "ScanNet layout: the scene name (reads points/<scene>.bin, instance_mask/, semantic_mask/)");
