@@ -9,7 +9,8 @@ set_target_properties(esam_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BI
 # Fixtures (tests/fixtures) are read from the source tree.
 target_compile_definitions(esam_tests PRIVATE ESAM_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
-set(ESAM_TEST_ENV "ESAM_VALIDATION=1")
+# ESAM_SAM_WEIGHTS= (empty): --masks auto behaves as on a machine without SAM installed, as in CI.
+set(ESAM_TEST_ENV "ESAM_VALIDATION=1;ESAM_SAM_WEIGHTS=")
 # Default lavapipe subgroup size (8), and 4 / 16 to catch subgroup-size assumptions in the kernels.
 add_test(NAME kernels COMMAND esam_tests)
 add_test(NAME kernels_subgroup4 COMMAND esam_tests --gtest_filter=Kernel*)

@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "esam/model/npy.h"
+#include "cli_util.h"
 #include "harness.h"
 #include "output/run_files.h"
 
@@ -24,25 +25,9 @@ namespace {
 
 const int W = 80, H = 60;
 
-std::string esam_binary() { return (fs::read_symlink("/proc/self/exe").parent_path() / "esam").string(); }
-
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result run_esam(const std::string& args) {
-  Result r;
-  const std::string cmd = esam_binary() + " " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using esam::test::esam_binary;
+using Result = esam::test::CliResult;
+using esam::test::run_esam;
 
 void write_text(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "esam/error.h"
+#include "cli_util.h"
 #include "eval/mask_quality.h"
 
 namespace fs = std::filesystem;
@@ -74,24 +75,9 @@ TEST(EvalMaskQuality, ClassesAndFoundFraction) {
   EXPECT_THROW(esam::eval::frame_mask_quality(set, ground_truth()), esam::Error);
 }
 
-std::string esam_binary() { return (fs::read_symlink("/proc/self/exe").parent_path() / "esam").string(); }
-
-struct Result {
-  int code = -1;
-  std::string output;
-};
-
-Result run_esam(const std::string& args) {
-  Result r;
-  FILE* p = ::popen((esam_binary() + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using esam::test::esam_binary;
+using Result = esam::test::CliResult;
+using esam::test::run_esam;
 
 TEST(EvalMaskQuality, CliOnASyntheticScene) {
   const fs::path dir = fs::temp_directory_path() / ("esam_eval_masks_" + std::to_string(::getpid()));

@@ -20,6 +20,7 @@ namespace {
 struct EvalCliOptions {
   std::string pred, masks, gt, scene, json_path, labels = "scannet200";
   int min_visible = 100;
+  size_t every = 1;
   bool class_aware = false, no_mapping = false, no_smoothing = false;
   std::vector<int64_t> stuff_ids;
   bool stuff_given = false;
@@ -36,6 +37,7 @@ void write_json(const std::string& path, const nlohmann::json& j) {
 int run_mask_eval(const EvalCliOptions& o) {
   eval::MaskQualityOptions m;
   m.min_visible_pixels = o.min_visible;
+  m.every = o.every;
   const eval::MaskQuality q = eval::evaluate_mask_quality(o.masks, o.gt, m);
   std::fputs(eval::format_mask_quality(q).c_str(), stdout);
   if (!o.json_path.empty()) write_json(o.json_path, eval::mask_quality_json(q));
@@ -69,6 +71,7 @@ const Command eval_command(50, [](CLI::App& app) -> Command::Run {
                   "2D mask quality instead: a mask folder (label PNGs or <frame>/<k>.png folders, e.g. SCENE/masks/sam-like) "
                   "or 'segmenter', scored against --gt's per-frame instance images")
       ->excludes(pred);
+  sub->add_option("--every", o->every, "--masks: every n-th frame (as esam run --every)");
   sub->add_option("--min-visible", o->min_visible, "--masks: objects with fewer visible pixels in a frame are not counted as visible")
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--gt", o->gt, "Synthetic scene directory (or its gt/ folder), or the ScanNet processed root with --scene")

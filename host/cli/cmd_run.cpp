@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/sam_options.h"
 #include "session/run_recording.h"
 
 namespace esam::cli {
@@ -10,6 +11,7 @@ namespace {
 
 struct RunArgs {
   session::RunOptions o;
+  SamCliOptions sam;
   std::string intrinsics;
   double depth_scale = 0, max_depth = 0;
 };
@@ -20,7 +22,8 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("input", a->o.input, "Recording folder (esam, redwood, tum or processed layout)")->required();
   sub->add_option("--out", a->o.out_dir, "Output folder (created if needed)")->required();
   sub->add_option("--weights", a->o.weights, "Network weights (safetensors with official keys): segment with the learned ESAM model and merge with its learned rule");
-  sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else segmenter), segmenter, or a mask folder");
+  sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else SAM if installed, else segmenter), sam, segmenter, or a mask folder");
+  a->sam.add_to(*sub);
   sub->add_option("--format", a->o.format, "Recording layout: esam, redwood, tum, processed (default: detect)");
   sub->add_option("--merge", a->o.merge, "Merging: learned (needs --weights) or geometric (default without weights)");
   sub->add_option("--merge-terms", a->o.merge_terms, "Factors of the learned similarity F·f × IoU: box,feature (default), or box / feature alone (ablations)");
@@ -40,6 +43,8 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
     if (ds->count()) a->o.depth_scale = a->depth_scale;
     if (md->count()) a->o.max_depth = a->max_depth;
     if (!a->intrinsics.empty()) a->o.intrinsics = session::parse_intrinsics(a->intrinsics);
+    a->o.sam = a->sam.resolve();
+    a->o.sam_weights = a->sam.weights;
     return session::run_recording(a->o);
   };
 });

@@ -148,7 +148,9 @@ MaskQuality evaluate_mask_quality(const std::string& mask_spec, const std::strin
     layout = pipeline::detect_mask_layout(mask_spec);
   }
   std::vector<FrameMaskQuality> frames;
-  for (const auto& stem : stems) {
+  require(o.every >= 1, "--every", "must be at least 1");
+  for (size_t si = 0; si < stems.size(); si += o.every) {
+    const std::string& stem = stems[si];
     const cv::Mat gt = read_gt_instance(fs::path(inst_dir) / (stem + ".png"));
     pipeline::MaskSet set;
     if (segmenter) {

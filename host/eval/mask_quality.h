@@ -24,6 +24,7 @@ struct MaskQualityOptions {
   double match_iou = 0.5;
   double part_inside = 0.8;
   double stuff_fraction = 0.5;
+  size_t every = 1;  // evaluate every n-th ground-truth frame (as `esam run --every`)
 };
 
 enum class MaskClass { whole = 0, part = 1, stuff = 2, mixed = 3 };

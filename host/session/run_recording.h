@@ -5,13 +5,18 @@
 #include <string>
 
 #include "io/rgbd.h"
+#include "sam/sam_auto_masks.h"
 
 namespace esam::session {
 
 struct RunOptions {
   std::string input, out_dir;
   std::string weights;            // learned model weights; "" = the geometric baseline
-  std::string masks = "auto";     // auto | segmenter | a mask folder (pipeline/mask_source.h)
+  // auto | segmenter | sam | a mask folder (pipeline/mask_source.h). auto: the recording's masks/ folder,
+  // else SAM when its weights are installed, else the segmenter.
+  std::string masks = "auto";
+  std::string sam_weights;        // SAM weights for --masks sam / auto ("" = sam::default_sam_weights())
+  sam::SamAutoOptions sam;        // SAM's prompts, policy and thresholds
   std::string format;             // "" = detect
   std::string merge;              // "" = learned with weights, geometric without
   std::string merge_terms = "box,feature";  // the learned rule's factors (ablations: "box" or "feature")
