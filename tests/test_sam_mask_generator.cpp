@@ -304,7 +304,7 @@ TEST(SamGenerator, FiltersOnIouAndStability) {
 DecoderOutputs whole_and_part() {
   DecoderOutputs d = outputs(2);
   paint(d.logits, 0, 0, {3, 3, 4, 4}, 10.f, -10.f), d.iou[0] = 0.97f;
-  paint(d.logits, 0, 2, {2, 2, 12, 12}, 10.f, -10.f), d.iou[2] = 0.90f;
+  paint(d.logits, 0, 2, {2, 2, 10, 10}, 10.f, -10.f), d.iou[2] = 0.90f;
   paint(d.logits, 1, 1, {3, 3, 4, 4}, 10.f, -10.f), d.iou[4] = 0.93f;
   return d;
 }
@@ -322,13 +322,29 @@ TEST(SamGenerator, WholePolicyKeepsTheWholeSamKeepsBoth) {
   ASSERT_EQ(whole.masks.size(), 1u);
   EXPECT_EQ(whole.masks[0].prompt, 0);
   EXPECT_EQ(whole.masks[0].output, 2);
-  EXPECT_EQ(whole.masks[0].area, 144);
+  EXPECT_EQ(whole.masks[0].area, 100);
   // Deterministic.
   const auto again = generate_masks(d, ModelFrame(N, N, N), plain(MaskPolicy::sam));
   ASSERT_EQ(again.masks.size(), sam.masks.size());
   for (size_t i = 0; i < sam.masks.size(); ++i) EXPECT_EQ(cv::countNonZero(again.masks[i].mask != sam.masks[i].mask), 0);
   EXPECT_EQ(mask_policy("whole"), MaskPolicy::whole);
   EXPECT_THROW(mask_policy("biggest"), esam::Error);
+}
+
+TEST(SamGenerator, WholePolicySkipsFrameSizedOutputs) {
+  // Prompt 0: output 1 covers the whole frame, output 0 an object; the frame-sized output is no
+  // candidate for `whole` (it would contain, and suppress, everything).
+  DecoderOutputs d = outputs(1);
+  paint(d.logits, 0, 0, {3, 3, 5, 5}, 10.f, -10.f), d.iou[0] = 0.95f;
+  paint(d.logits, 0, 1, {0, 0, N, N}, 10.f, -10.f), d.iou[1] = 0.99f;
+  const auto r = generate_masks(d, ModelFrame(N, N, N), plain(MaskPolicy::whole));
+  ASSERT_EQ(r.masks.size(), 1u);
+  EXPECT_EQ(r.masks[0].output, 0);
+  GeneratorOptions o = plain(MaskPolicy::whole);
+  o.max_area_fraction = 1.0;
+  const auto any = generate_masks(d, ModelFrame(N, N, N), o);
+  ASSERT_EQ(any.masks.size(), 1u);
+  EXPECT_EQ(any.masks[0].output, 1);
 }
 
 TEST(SamGenerator, SmallRegionStepCleansAndPrefersUnchanged) {

@@ -104,10 +104,12 @@ GeneratorResult generate_masks(const DecoderOutputs& in, const ModelFrame& frame
       passed.push_back(std::move(c));
     }
 
-  // `whole`: the largest passing output per prompt (ties: the lower output index).
+  // `whole`: the largest passing output per prompt under max_area_fraction (ties: the lower output index).
   if (o.policy == MaskPolicy::whole) {
     std::vector<Candidate> best;
+    const double max_area = o.max_area_fraction * double(valid_rows) * double(valid_cols);
     for (auto& c : passed) {
+      if (double(c.low_res_area) > max_area) continue;
       if (!best.empty() && best.back().prompt == c.prompt) {
         if (c.low_res_area > best.back().low_res_area) best.back() = std::move(c);
       } else {

@@ -8,7 +8,8 @@
 //   sam    SAM's own: every output (3 per prompt) passing both filters; box NMS ordered by predicted IoU;
 //          then small-region removal and a second box NMS that prefers unchanged masks (as
 //          segment_anything's postprocess_small_regions).
-//   whole  per prompt only the largest passing output (the "whole" among SAM's whole / part / subpart
+//   whole  per prompt only the largest passing output under max_area_fraction of the image (the "whole"
+//          among SAM's whole / part / subpart
 //          outputs; area counted on the low-res logits); containment-aware NMS visiting larger masks first,
 //          so a mask mostly inside a kept larger one is dropped; then the same small-region step, with the
 //          containment NMS again.
@@ -44,6 +45,10 @@ struct GeneratorOptions {
   float mask_threshold = 0.0f;         // logit > this is inside
   double box_nms_thresh = 0.7;         // IoU > this suppresses (torchvision's rule); mask IoU for `whole`
   double contain_thresh = 0.8;         // `whole`: intersection / own area ≥ this with a kept larger mask drops it
+  // `whole`: outputs covering more than this fraction of the image are not candidates. SAM's largest
+  // output for a click is often the whole frame (or all of the background), and as a container it would
+  // suppress every object inside it.
+  double max_area_fraction = 0.5;
   // Holes and islands smaller than this (pixels) are removed; 0 = off (SAM's default). 100 px at 640×480
   // (0.03 % of the image) removes speckle and sensor-hole fragments without touching any object the
   // evaluation counts (ESAM drops instances under 100 points).
