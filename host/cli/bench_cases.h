@@ -27,6 +27,11 @@ void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed);
 // Best GPU time (µs) of one dispatch labelled `label` among the recorder's last timings.
 double best_gpu_us(const gpu::Recorder& rec, const std::string& label);
 
+// Runs `command` (a baseline tool) with its output in `log_path`, then reads the JSON it wrote to
+// `json_path`; on failure {"error": "<name> failed (exit N): <the log's start>"}.
+nlohmann::json run_json_tool(const std::string& command, const std::string& json_path, const std::string& log_path,
+                             const std::string& name);
+
 // Total GPU time (µs) of every dispatch among the recorder's last timings.
 double gpu_total_us(const gpu::Recorder& rec);
 

@@ -61,20 +61,10 @@ nlohmann::json reference_baseline(const BenchOptions& o, const std::vector<model
   std::string out = (tmp / "ref.json").string();
   std::string cmd = "/usr/bin/python3 '" + tool + "' --weights '" + o.weights_path + "' --frame '" + fp +
                     "' --superpoints '" + sp + "' --reps " + std::to_string(std::max(1, o.reps));
-  cmd += " --json '" + out + "' > '" + (tmp / "ref.log").string() + "' 2>&1";
+  cmd += " --json '" + out + "'";
   std::printf("running the PyTorch reference on the CPU (this takes a while) ...\n");
   std::fflush(stdout);
-  int rc = std::system(cmd.c_str());
-  nlohmann::json j;
-  if (rc == 0) {
-    std::ifstream f(out);
-    j = nlohmann::json::parse(f, nullptr, false);
-  }
-  if (rc != 0 || j.is_discarded()) {
-    std::ifstream log(tmp / "ref.log");
-    std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-    j = {{"error", "bench_reference.py failed (exit " + std::to_string(rc) + "): " + text.substr(0, 400)}};
-  }
+  nlohmann::json j = run_json_tool(cmd, out, (tmp / "ref.log").string(), "bench_reference.py");
   std::filesystem::remove_all(tmp);
   return j;
 }

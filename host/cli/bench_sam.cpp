@@ -75,20 +75,10 @@ nlohmann::json reference(const std::string& weights, const std::vector<float>& i
   const std::string cmd = "/usr/bin/python3 '" + tool + "' --weights '" + weights + "' --input '" +
                           (tmp / "input.npy").string() + "' --prompts '" + (tmp / "prompts.npy").string() +
                           "' --batch " + std::to_string(batch) + " --reps " + std::to_string(reps) + " --json '" + out +
-                          "' > '" + (tmp / "ref.log").string() + "' 2>&1";
+                          "'";
   std::printf("running the PyTorch reference on the CPU ...\n");
   std::fflush(stdout);
-  const int rc = std::system(cmd.c_str());
-  nlohmann::json j;
-  if (rc == 0) {
-    std::ifstream f(out);
-    j = nlohmann::json::parse(f, nullptr, false);
-  }
-  if (rc != 0 || j.is_discarded()) {
-    std::ifstream log(tmp / "ref.log");
-    std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-    j = {{"error", "bench_sam_reference.py failed (exit " + std::to_string(rc) + "): " + text.substr(0, 400)}};
-  }
+  nlohmann::json j = run_json_tool(cmd, out, (tmp / "ref.log").string(), "bench_sam_reference.py");
   fs::remove_all(tmp);
   return j;
 }
