@@ -89,6 +89,31 @@ void write_masks(const fs::path& out, const std::string& stem, const io::RgbdIma
   output::write_file_atomic((out / (stem + ".json")).string(), j.dump(1) + "\n");
 }
 
+// A --variants entry: POLICY[+cut][@STABILITY], e.g. whole, sam+cut, whole@0.85.
+sam::GeneratorOptions parse_variant(const std::string& v, sam::GeneratorOptions g) {
+  const std::string bad = "'" + v + "': a variant is POLICY[+cut][@STABILITY], e.g. whole, sam+cut, whole@0.85";
+  std::string rest = v;
+  const size_t at = rest.find('@');
+  if (at != std::string::npos) {
+    try {
+      size_t used = 0;
+      g.stability_score_thresh = std::stof(rest.substr(at + 1), &used);
+      require(used == rest.size() - at - 1 && g.stability_score_thresh >= 0.f && g.stability_score_thresh <= 1.f,
+              "--variants", bad);
+    } catch (const std::logic_error&) {
+      fail("--variants", bad);
+    }
+    rest = rest.substr(0, at);
+  }
+  const size_t plus = rest.find('+');
+  g.policy = sam::mask_policy(rest.substr(0, plus));
+  if (plus != std::string::npos) {
+    require(rest.substr(plus + 1) == "cut", "--variants", bad);
+    g.depth_cut = true;
+  }
+  return g;
+}
+
 io::RgbdImages read_image(const std::string& path, const std::string& depth) {
   cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
   require(!bgr.empty(), "esam sam", "cannot read the image " + path + " (missing, empty or not an image)");
@@ -154,16 +179,7 @@ int run_sam(SamArgs& a) {
   if (a.variants.empty()) {
     variants.push_back({"", o.generator, fs::path(a.out)});
   } else {
-    for (const auto& v : a.variants) {
-      sam::GeneratorOptions g = o.generator;
-      const size_t plus = v.find('+');
-      g.policy = sam::mask_policy(v.substr(0, plus));
-      if (plus != std::string::npos) {
-        require(v.substr(plus + 1) == "cut", "--variants", "'" + v + "': a variant is POLICY or POLICY+cut");
-        g.depth_cut = true;
-      }
-      variants.push_back({v, g, fs::path(a.out) / v});
-    }
+    for (const auto& v : a.variants) variants.push_back({v, parse_variant(v, o.generator), fs::path(a.out) / v});
   }
   sam::SamAutoMasks gen(ctx, weights, o);
   for (auto& v : variants) fs::create_directories(v.dir);
@@ -202,7 +218,7 @@ const Command sam_command(35, [](CLI::App& app) -> Command::Run {
   sub->add_option("--dump", a->dump, "Write input.npy, image_embedding.npy, prompts.npy, low_res_logits.npy, iou_predictions.npy (last image)");
   sub->add_option("--every", a->every, "Recording: every n-th frame");
   sub->add_option("--max-frames", a->max_frames, "Recording: at most this many frames");
-  sub->add_option("--variants", a->variants, "Several selections from one decode, each into OUT/<variant>/: POLICY or POLICY+cut (depth cut), e.g. whole,sam,whole+cut")
+  sub->add_option("--variants", a->variants, "Several selections from one decode, each into OUT/<variant>/: POLICY[+cut][@STABILITY] (depth cut, stability threshold), e.g. whole,sam,whole+cut,whole@0.85")
       ->delimiter(',');
   a->sam.add_to(*sub);
   return [a] { return run_sam(*a); };
