@@ -69,9 +69,9 @@ TEST(CliSam, RecordingVariantsFeedEsamRun) {
   auto r = run_esam("synth --out " + (t / "scene") + " --seed 3 --preset small --frames 2");
   ASSERT_EQ(r.code, 0) << r.output;
   r = run_esam("sam " + (t / "scene") + " --out " + (t / "sam") + " --sam-weights " + kTiny +
-               " --variants whole,sam+cut");
+               " --variants whole,sam+cut@0.9");
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* v : {"whole", "sam+cut"})
+  for (const char* v : {"whole", "sam+cut@0.9"})
     for (const char* f : {"0", "1"}) EXPECT_TRUE(fs::is_directory(t / (std::string("sam/") + v + "/" + f))) << v << f;
   r = run_esam("run " + (t / "scene") + " --masks " + (t / "sam/whole") + " --out " + (t / "run_folder"));
   EXPECT_EQ(r.code, 0) << r.output;
@@ -107,6 +107,9 @@ TEST(CliSam, BadInputsGiveClearErrors) {
   r = run_esam("sam " + (t / "ok.png") + " --out " + (t / "o") + " --sam-weights " + kTiny + " --sam-policy best");
   EXPECT_NE(r.output.find("best"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(t / "o/ok")) << "a failed run left masks behind";
+  r = run_esam("sam " + (t / "ok.png") + " --out " + (t / "o") + " --sam-weights " + kTiny + " --variants whole@high");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("POLICY[+cut][@STABILITY]"), std::string::npos) << r.output;
   // --masks sam without installed weights names what to do.
   r = run_esam("synth --out " + (t / "scene") + " --seed 4 --preset small --frames 1");
   ASSERT_EQ(r.code, 0) << r.output;
