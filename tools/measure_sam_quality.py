@@ -55,10 +55,18 @@ def main(argv=None):
     os.makedirs(a.out, exist_ok=True)
     log = os.path.join(a.out, "log.txt")
     results = {"settings": vars(a), "scenes": {}}
+    prior = os.path.join(a.out, "results.json")
+    if os.path.exists(prior):  # a continued measurement keeps the scenes already done with these settings
+        with open(prior) as f:
+            old = json.load(f)
+        if {k: v for k, v in old["settings"].items() if k != "seeds"} == {k: v for k, v in vars(a).items() if k != "seeds"}:
+            results["scenes"] = old["scenes"]
     variants = a.variants.split(",")
     for seed in seeds(a.seeds):
+        if str(seed) in results["scenes"]:
+            continue
         scene = os.path.join(a.out, f"scene_{seed}")
-        if not os.path.isdir(os.path.join(scene, "gt")):
+        if not os.path.exists(os.path.join(scene, "gt", "scene.json")):  # esam synth writes it last
             sh([a.esam, "synth", "--out", scene, "--seed", str(seed), "--frames", str(a.frames), "--force"], log)
         samdir = os.path.join(a.out, f"sam_{seed}")
         t_sam = sh([a.esam, "sam", scene, "--out", samdir, "--every", str(a.every), "--sam-prompts", a.prompts,
