@@ -13,6 +13,9 @@ layout(constant_id = 2) const uint EPILOGUE = 0;
 layout(constant_id = 3) const bool HAS_BIAS = false;
 layout(constant_id = 4) const bool VEC4 = true;
 layout(constant_id = 5) const uint TN4 = 1;   // groups of 4 columns per invocation
+// Lanes span M instead of N (for N of a few columns, where lanes along N would idle): the grid's x
+// counts row blocks of the workgroup and its y column blocks of one invocation.
+layout(constant_id = 6) const bool LANES_ON_M = false;
 const uint TN = 4u * TN4;
 
 layout(binding = 0) uniform samplerBuffer A;
@@ -28,10 +31,10 @@ layout(push_constant) uniform Push {
 } p;
 
 void main() {
-  const uint n0 = gl_GlobalInvocationID.x * TN;
-  const uint m0 = gl_WorkGroupID.y * TM;
+  const uint n0 = (LANES_ON_M ? gl_WorkGroupID.y : gl_GlobalInvocationID.x) * TN;
+  const uint m0 = (LANES_ON_M ? gl_GlobalInvocationID.x : gl_WorkGroupID.y) * TM;
   const uint batch = gl_WorkGroupID.z;
-  if (n0 >= p.N) return;
+  if (n0 >= p.N || m0 >= p.M) return;
 
   // Out-of-range rows and columns are clamped for reading and skipped for writing.
   int brow[TN];

@@ -23,7 +23,7 @@ constexpr uint32_t kWorkgroup = 64;
 // im2col is done in row chunks of at most this many bytes, reusing one scratch block (the recorder puts a
 // barrier between a chunk's GEMM and the next chunk's im2col).
 constexpr uint64_t kIm2colChunkBytes = 32ull << 20;
-// Rows per GEMM dispatch: the GEMM's grid has one workgroup row per 32 rows, at most 65535.
+// Rows per GEMM call (im2col chunks and 1×1 convs are split at this size).
 constexpr uint64_t kGemmMaxRows = 1ull << 20;
 constexpr uint32_t kDepthwisePixels = 8;  // output columns per depthwise invocation
 constexpr uint32_t kMaxKernel = 7;        // depthwise kernel sizes (the kernel loops are unrolled)

@@ -1,6 +1,7 @@
 // Dense GEMM op: argument checks, variant choice (RGBA32F texel path when aligned) and dispatch.
 #include "esam/ops/gemm.h"
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "esam/error.h"
@@ -22,19 +23,37 @@ uint32_t tune(const char* name, uint32_t dflt) {
   return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
 }
 const uint32_t kLanes = tune("ESAM_GEMM_LANES", 0);
-const uint32_t kRows = tune("ESAM_GEMM_ROWS", 32);
+const uint32_t kRows = tune("ESAM_GEMM_ROWS", 0);
 const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 0);
 
-// Columns of C per workgroup: 16 lanes × 8 by default; N = 96, 192, … (the point-feature width) take
-// 8 lanes × 12 so that no lanes idle in a last, partly used column block.
+// One subgroup-sized workgroup of 8 lanes, each with rows × 4·col4 columns of C. col4 is picked per N
+// so that the last column block wastes few lanes (N = 64, 96, 160, 320, 480, … fit exactly); wider
+// blocks fetch fewer texels per FMA, so among near-equal fits the widest of 4 or 5 wins. Every choice
+// sums each output over k in the same order, so the results do not depend on it.
 struct ColumnBlock {
-  uint32_t lanes, col4;
+  uint32_t lanes, col4, rows;
+  bool lanes_on_m;  // N of at most 8 columns: the lanes take rows, one invocation all columns
 };
 ColumnBlock column_block(uint32_t N) {
-  ColumnBlock b{16, 2};
-  if (N % 128 != 0 && N % 96 == 0) b = {8, 3};
+  constexpr uint32_t kBlockLanes = 8;
+  ColumnBlock b{kBlockLanes, 1, 32, false};
+  if (N <= 8) {
+    b.col4 = N <= 4 ? 1 : 2;
+    b.lanes_on_m = true;
+  } else {
+    // Relative cost per useful column of each width (in 1/16), from tuning sweeps on lavapipe.
+    constexpr struct { uint32_t col4, cost; } kWidths[] = {{4, 16}, {5, 17}, {3, 17}, {2, 18}, {1, 21}};
+    uint64_t best = ~uint64_t(0);
+    for (const auto& w : kWidths) {
+      const uint64_t cols = uint64_t(kBlockLanes) * 4 * w.col4;
+      const uint64_t cost = (N + cols - 1) / cols * cols * w.cost;
+      if (cost < best) best = cost, b.col4 = w.col4;
+    }
+    b.rows = b.col4 >= 4 ? 16 : 32;  // keeps the accumulators at 64 to 80 vec4
+  }
   if (kLanes) b.lanes = kLanes;
   if (kCol4) b.col4 = kCol4;
+  if (kRows) b.rows = kRows;
   return b;
 }
 
@@ -71,14 +90,25 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
           "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name +
               " (llvmpipe ends loops after 65535 iterations); split K into chunks and add the partial products");
   const ColumnBlock cb = column_block(g.N);
-  auto& p = ctx.pipeline("gemm", {{0, cb.lanes}, {1, kRows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u},
-                                  {4, vec4 ? 1u : 0u}, {5, cb.col4}});
-  const GemmPush push{g.M, g.N, g.K, g.lda, g.ldb, g.ldc, g.a_off, g.b_off, g.c_off, g.bias_off, g.sa, g.sb, g.sc};
+  auto& p = ctx.pipeline("gemm", {{0, cb.lanes}, {1, cb.rows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u},
+                                  {4, vec4 ? 1u : 0u}, {5, cb.col4}, {6, cb.lanes_on_m ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const Tensor& bias_t = bias ? *bias : A;
   // K == 0: the product is empty and C = epilogue(bias); the kernel's loops simply do not run.
-  rec.dispatch(p, {gpu::in(A, comps), gpu::in(B, comps), gpu::in(bias_t), gpu::out(C)}, push,
-               (g.N + 4 * cb.col4 * cb.lanes - 1) / (4 * cb.col4 * cb.lanes), (g.M + kRows - 1) / kRows, g.batch, "gemm");
+  // Workgroups along N and rows per workgroup row of the grid.
+  const uint32_t col_groups = cb.lanes_on_m ? (g.N + 4 * cb.col4 - 1) / (4 * cb.col4)
+                                            : (g.N + 4 * cb.col4 * cb.lanes - 1) / (4 * cb.col4 * cb.lanes);
+  const uint32_t group_rows = cb.lanes_on_m ? cb.rows * cb.lanes : cb.rows;
+  // The grid holds at most 65535 row groups: taller products go in row chunks.
+  const uint32_t max_rows = 65535 * group_rows;
+  for (uint32_t r0 = 0; r0 < g.M; r0 += max_rows) {
+    const uint32_t rows = std::min(max_rows, g.M - r0);
+    const uint32_t row_groups = (rows + group_rows - 1) / group_rows;
+    const GemmPush push{rows,     g.N,      g.K,      g.lda,      g.ldb, g.ldc, g.a_off + r0 * g.lda, g.b_off,
+                        g.c_off + r0 * g.ldc, g.bias_off, g.sa, g.sb, g.sc};
+    rec.dispatch(p, {gpu::in(A, comps), gpu::in(B, comps), gpu::in(bias_t), gpu::out(C)}, push,
+                 cb.lanes_on_m ? row_groups : col_groups, cb.lanes_on_m ? col_groups : row_groups, g.batch, "gemm");
+  }
 }
 
 void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C, Epilogue epilogue) {
