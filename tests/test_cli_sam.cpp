@@ -78,7 +78,7 @@ TEST(CliSam, RecordingVariantsFeedEsamRun) {
   r = run_esam("run " + (t / "scene") + " --masks sam --sam-weights " + kTiny + " --sam-policy sam --out " +
                (t / "run_sam"));
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("masks: sam (sam policy, segment prompts)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("masks: sam (sam policy, segment prompts, depth cut)"), std::string::npos) << r.output;
   r = run_esam("eval --masks " + (t / "sam/whole") + " --gt " + (t / "scene"));
   EXPECT_EQ(r.code, 0) << r.output;
 }

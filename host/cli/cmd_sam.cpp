@@ -107,6 +107,7 @@ sam::GeneratorOptions parse_variant(const std::string& v, sam::GeneratorOptions 
   }
   const size_t plus = rest.find('+');
   g.policy = sam::mask_policy(rest.substr(0, plus));
+  g.depth_cut = false;
   if (plus != std::string::npos) {
     require(rest.substr(plus + 1) == "cut", "--variants", bad);
     g.depth_cut = true;
@@ -158,10 +159,11 @@ int run_sam(SamArgs& a) {
       std::string image = in, depth;
       const size_t comma = in.find(',');
       if (comma != std::string::npos) image = in.substr(0, comma), depth = in.substr(comma + 1);
-      if (depth.empty() && o.prompts == sam::PromptMode::segments) {
-        std::fprintf(stderr, "esam sam: %s has no depth image (IMAGE,DEPTH.png): using a %dx%d grid of prompts\n",
+      if (depth.empty() && (o.prompts == sam::PromptMode::segments || o.generator.depth_cut)) {
+        std::fprintf(stderr, "esam sam: %s has no depth image (IMAGE,DEPTH.png): a %dx%d grid of prompts, no depth cut\n",
                      image.c_str(), o.generator.points_per_side, o.generator.points_per_side);
         o.prompts = sam::PromptMode::grid;
+        o.generator.depth_cut = false;
       }
       jobs.push_back({fs::path(image).stem().string(), [image, depth] { return read_image(image, depth); }});
     }

@@ -21,9 +21,19 @@ enum class PromptMode { grid, segments };
 PromptMode prompt_mode(const std::string& name);  // "grid" / "segments"; throws on another name
 const char* prompt_mode_name(PromptMode mode);
 
+// The generator's settings ESAM-VK uses by default, chosen on held-out synthetic scenes by the 2D
+// measure and the 3D AP (docs/sam.md): the whole policy with the depth cut, SAM's thresholds.
+inline GeneratorOptions default_generator_options() {
+  GeneratorOptions g;
+  g.policy = MaskPolicy::whole;
+  g.depth_cut = true;
+  g.points_per_side = 16;
+  return g;
+}
+
 struct SamAutoOptions {
   PromptMode prompts = PromptMode::segments;
-  GeneratorOptions generator;           // policy, thresholds, points_per_side (grid)
+  GeneratorOptions generator = default_generator_options();  // policy, thresholds, points_per_side (grid)
   SegmentPromptOptions segment_prompts{200, 32};  // segments: minimum area (pixels) and cap
   pipeline::SegmenterOptions segmenter;  // segments: the classical segmenter that places them
   int decoder_batch = 16;
