@@ -31,7 +31,7 @@ struct DecodeOutputs {
 
 struct SamOptions {
   // Prompts per dispatch sequence (device memory grows ~40 MB per prompt at SAM size); capped where a
-  // batch's largest tensor would exceed the device's storage-buffer range (32 at SAM size on 128 MiB).
+  // batch's largest tensor would exceed the device's storage-buffer range (16 at SAM size on 128 MiB).
   int decoder_batch = 16;
   std::string dump_dir;    // non-empty: write every stage's activations there as .npy (parity checks)
 };
