@@ -1,8 +1,8 @@
 // SAM's mask decoder for a batch of prompts: the two-way transformer (token self-attention, token→image
 // and image→token cross-attention), the final token→image attention, the output upscaling, the
 // hypernetwork MLPs and the IoU head. The image side that does not depend on the prompt (layer 0's keys,
-// their projections and the image→token queries) is computed once and shared by the batch through a
-// zero batch stride.
+// their projections and the image→token queries) is computed once per image (decoder_image_side) and
+// shared by every prompt of a batch through a zero batch stride.
 #include <cmath>
 
 #include "esam/error.h"
@@ -43,16 +43,18 @@ void norm(const Stages& s, const Tensor& x, const std::string& name) {
 
 // SAM's Attention: project q, k, v to `internal` dims, multi-head attention, project back. Each side is
 // either one set of rows shared by the batch (shared = true) or one set per prompt.
+// A side whose projection was computed beforehand (the image's, once per image) passes it as `projected`.
 struct Side {
   const Tensor* x;
   uint32_t rows;  // per prompt
   bool shared;
+  const Tensor* projected = nullptr;
 };
 Tensor attend(const Stages& s, const std::string& name, Side q, Side k, Side v, uint32_t batch) {
   const int heads = s.cfg.decoder.num_heads;
-  Tensor Q = linear(s, *q.x, name + ".q_proj");
-  Tensor K = linear(s, *k.x, name + ".k_proj");
-  Tensor V = linear(s, *v.x, name + ".v_proj");
+  Tensor Q = q.projected ? *q.projected : linear(s, *q.x, name + ".q_proj");
+  Tensor K = k.projected ? *k.projected : linear(s, *k.x, name + ".k_proj");
+  Tensor V = v.projected ? *v.projected : linear(s, *v.x, name + ".v_proj");
   const uint32_t internal = uint32_t(Q.cols()), hd = internal / uint32_t(heads);
   Tensor out = s.tensor({int64_t(batch) * q.rows, internal});
   ops::AttentionArgs a;
@@ -101,14 +103,25 @@ void mlp_rows(const Stages& s, const std::string& name, int layers, const Tensor
 
 }  // namespace
 
-DecoderBatch mask_decoder(const Stages& s, const Tensor& embedding, const Tensor& image_pe, const Tensor& tokens,
+DecoderImageSide decoder_image_side(const Stages& s, const Tensor& embedding, const Tensor& image_pe) {
+  const std::string b = "mask_decoder.transformer.layers.0.";
+  DecoderImageSide im;
+  // src = embedding + the dense "no mask" embedding; its positional encoding is image_pe.
+  im.keys = add(s, embedding, s.weight("prompt_encoder.no_mask_embed.weight"));
+  im.keys_pe = add(s, im.keys, image_pe);
+  im.t2i_k = linear(s, im.keys_pe, b + "cross_attn_token_to_image.k_proj");
+  im.t2i_v = linear(s, im.keys, b + "cross_attn_token_to_image.v_proj");
+  im.i2t_q = linear(s, im.keys_pe, b + "cross_attn_image_to_token.q_proj");
+  return im;
+}
+
+DecoderBatch mask_decoder(const Stages& s, const DecoderImageSide& image, const Tensor& image_pe, const Tensor& tokens,
                           uint32_t P, uint32_t T) {
   const SamConfig& c = s.cfg;
   const std::string tr = "mask_decoder.transformer.";
   const int64_t D = c.decoder.transformer_dim, G = c.embedding_side(), GG = G * G;
-  // src = embedding + the dense "no mask" embedding; its positional encoding is image_pe.
-  Tensor keys = add(s, embedding, s.weight("prompt_encoder.no_mask_embed.weight"));
-  bool keys_shared = true;
+  Tensor keys = image.keys;
+  bool keys_shared = true;  // layer 0's keys are the image's, the same for every prompt
   Tensor queries = tokens;
   for (int l = 0; l < c.decoder.depth; ++l) {
     const std::string b = tr + "layers." + std::to_string(l) + ".";
@@ -121,10 +134,12 @@ DecoderBatch mask_decoder(const Stages& s, const Tensor& embedding, const Tensor
     }
     norm(s, queries, b + "norm1");
     Tensor qpe = add(s, queries, tokens);
-    Tensor kpe = add(s, keys, image_pe);
+    const bool first = keys_shared;
+    Tensor kpe = first ? image.keys_pe : add(s, keys, image_pe);
     const uint32_t kr = uint32_t(GG);
-    Tensor o = attend(s, b + "cross_attn_token_to_image", {&qpe, T, false}, {&kpe, kr, keys_shared},
-                      {&keys, kr, keys_shared}, P);
+    Tensor o = attend(s, b + "cross_attn_token_to_image", {&qpe, T, false},
+                      {&kpe, kr, keys_shared, first ? &image.t2i_k : nullptr},
+                      {&keys, kr, keys_shared, first ? &image.t2i_v : nullptr}, P);
     ops::binary(s.rec, ops::Binary::add, queries, o, queries);
     norm(s, queries, b + "norm2");
     Tensor h = linear(s, queries, b + "mlp.lin1", Epilogue::relu);
@@ -132,8 +147,8 @@ DecoderBatch mask_decoder(const Stages& s, const Tensor& embedding, const Tensor
     ops::binary(s.rec, ops::Binary::add, queries, m, queries);
     norm(s, queries, b + "norm3");
     qpe = add(s, queries, tokens);
-    Tensor oi = attend(s, b + "cross_attn_image_to_token", {&kpe, kr, keys_shared}, {&qpe, T, false},
-                       {&queries, T, false}, P);
+    Tensor oi = attend(s, b + "cross_attn_image_to_token", {&kpe, kr, keys_shared, first ? &image.i2t_q : nullptr},
+                       {&qpe, T, false}, {&queries, T, false}, P);
     if (keys_shared) {
       ops::add_broadcast(s.rec, oi, keys, oi);  // every prompt's keys now differ
       keys = oi;

@@ -48,9 +48,18 @@ struct DecoderBatch {
   gpu::Tensor iou;      // f32 [P, mask tokens]
 };
 
+// The decoder's work that depends on the image only, done once per image: the keys (embedding + the
+// "no mask" embedding) with and without their positional encoding, and layer 0's projections of them.
+struct DecoderImageSide {
+  gpu::Tensor keys, keys_pe;  // [G·G, D]
+  gpu::Tensor t2i_k, t2i_v;   // layer 0 token→image key and value projections
+  gpu::Tensor i2t_q;          // layer 0 image→token query projection
+};
+DecoderImageSide decoder_image_side(const Stages& s, const gpu::Tensor& embedding, const gpu::Tensor& image_pe);
+
 // The two-way transformer, the output upscaling and the heads for P prompts whose tokens are `tokens`
-// [P·T, D], against the image embedding `embedding` [G·G, D] and its positional encoding `image_pe`.
-DecoderBatch mask_decoder(const Stages& s, const gpu::Tensor& embedding, const gpu::Tensor& image_pe,
+// [P·T, D], against the image side of the embedding and its positional encoding `image_pe` [G·G, D].
+DecoderBatch mask_decoder(const Stages& s, const DecoderImageSide& image, const gpu::Tensor& image_pe,
                           const gpu::Tensor& tokens, uint32_t prompts, uint32_t tokens_per_prompt);
 
 }  // namespace esam::sam::detail

@@ -22,6 +22,7 @@ struct SamModel::Impl {
   gpu::Arena act;   // one encode's or one decoder batch's activations
   gpu::Arena kept;  // the image embedding between encode() and decode()
   Tensor embedding;  // [G·G, D]
+  detail::DecoderImageSide image_side;  // the decoder's prompt-independent part, in `kept`
   bool has_embedding = false;
   uint64_t peak = 0;
 };
@@ -39,6 +40,12 @@ SamModel::SamModel(gpu::Context& ctx, model::Weights weights, SamOptions options
 SamModel::~SamModel() = default;
 
 bool SamModel::has_embedding() const { return impl_->has_embedding; }
+
+const Tensor& SamModel::image_pe() const {
+  const int64_t G = config_.embedding_side(), D = config_.decoder.transformer_dim;
+  return weights_.device_derived(ctx_, "#sam_dense_pe", {G * G, D},
+                                 [&] { return detail::dense_positional_encoding(weights_, config_); });
+}
 
 uint64_t SamModel::device_bytes_peak() const {
   return ctx_.weights().bytes_reserved() + std::max(impl_->peak, impl_->act.peak_bytes()) + impl_->kept.peak_bytes() +
@@ -86,6 +93,8 @@ void SamModel::encode(const std::vector<float>& input_chw) {
   const int64_t G = config_.embedding_side(), D = config_.neck_dim;
   m.embedding = m.kept.tensor(gpu::DType::f32, {G * G, D});
   m.rec.copy(emb, m.embedding);
+  const detail::Stages side{m.rec, m.kept, weights_, config_, nullptr};
+  m.image_side = detail::decoder_image_side(side, m.embedding, image_pe());
   m.rec.run();
   m.peak = std::max(m.peak, m.act.peak_bytes());
   m.has_embedding = true;
@@ -127,8 +136,7 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
   out.logits.resize(size_t(out.prompts) * M * L * L);
   out.iou.resize(size_t(out.prompts) * M);
   const int64_t G = config_.embedding_side(), D = config_.decoder.transformer_dim;
-  const Tensor& image_pe = weights_.device_derived(ctx_, "#sam_dense_pe", {G * G, D},
-                                                   [&] { return detail::dense_positional_encoding(weights_, config_); });
+  const Tensor& pe = image_pe();
   // The largest per-batch tensors ([P·G·G, D] keys, [P, 4G, 4G, D/8] upscaled masks) are bound as storage
   // buffers: a batch is capped so that they fit the device's maxStorageBufferRange.
   const uint64_t per_prompt = uint64_t(std::max<int64_t>(G * G * D, 16 * G * G * (D / 8))) * sizeof(float);
@@ -151,7 +159,7 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
     const detail::StageHook hook = make_hook(ctx_, m.rec, dump_dir);
     detail::Stages st{m.rec, m.act, weights_, config_, &hook};
     st.dump("dec_tokens_in", tokens);
-    const detail::DecoderBatch b = detail::mask_decoder(st, m.embedding, image_pe, tokens, uint32_t(P), uint32_t(T));
+    const detail::DecoderBatch b = detail::mask_decoder(st, m.image_side, pe, tokens, uint32_t(P), uint32_t(T));
     m.rec.run();
     lr.resize(size_t(b.low_res.numel()));
     iou.resize(size_t(b.iou.numel()));

@@ -73,6 +73,7 @@ class SamModel {
   double decoder_flops_per_prompt(int points = 2) const;
 
  private:
+  const gpu::Tensor& image_pe() const;  // SAM's dense positional encoding of the grid (uploaded once)
   struct Impl;
   gpu::Context& ctx_;
   model::Weights weights_;
