@@ -11,7 +11,6 @@ manifest.json records the weights file's SHA-256 and every output's; when it mat
 (--force redoes it). About 0.4 GB; a few minutes on two cores.
 """
 import argparse
-import hashlib
 import json
 import os
 import shutil
@@ -23,20 +22,13 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from sam_ref import png, synthetic  # noqa: E402
+from sam_ref.weights import sha256  # noqa: E402
 from sam_ref.model import Sam, best_of_multimask, single_clicks  # noqa: E402
 from sam_ref.preprocess import preprocess, resize_scale  # noqa: E402
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 WIDTH, HEIGHT, PER_SIDE = 640, 480, 4
 GENERATOR = "sam_golden 2"  # bump when the content changes
-
-
-def sha256(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 22), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def up_to_date(out_dir: str, weights_sha: str, dtype: str) -> bool:

@@ -1,4 +1,5 @@
 """SAM weights files: the expected tensor layout per architecture, saving (atomic) and loading."""
+import hashlib
 import json
 import os
 from collections import OrderedDict
@@ -151,3 +152,12 @@ def load(path: str) -> Tuple[SamConfig, Dict[str, np.ndarray], dict]:
     if errs:
         raise ValueError(f"{path}: bad SAM weights file: " + "; ".join(errs))
     return cfg, tensors, json.loads(meta.get("source", "{}"))
+
+
+def sha256(path: str) -> str:
+    """The file's SHA-256 as hex, read in 4 MiB chunks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 22), b""):
+            h.update(chunk)
+    return h.hexdigest()
