@@ -21,13 +21,6 @@ using ops::Epilogue;
 
 namespace {
 
-Tensor linear(const Stages& s, const Tensor& x, const std::string& name, Epilogue epi = Epilogue::none) {
-  const Tensor& w = s.weight(name + ".weight");
-  Tensor y = s.tensor({x.rows(), w.dim(0)});
-  ops::gemm(s.rec, reshaped(x, {x.rows(), x.cols()}), w, &s.weight(name + ".bias"), y, epi);
-  return y;
-}
-
 Tensor add(const Stages& s, const Tensor& a, const Tensor& b) {
   Tensor y = s.tensor(a.shape);
   if (a.numel() == b.numel())

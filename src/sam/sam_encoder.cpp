@@ -27,22 +27,16 @@ gpu::Tensor reshaped(const Tensor& t, gpu::Shape shape) {
 
 const Tensor& Stages::weight(const std::string& key) const { return w.device(rec.context(), key); }
 
+Tensor linear(const Stages& s, const Tensor& x, const std::string& name, ops::Epilogue epi) {
+  const Tensor& w = s.weight(name + ".weight");
+  const int64_t out = w.dim(0);
+  Tensor y = s.tensor({x.rows(), out});
+  ops::gemm(s.rec, reshaped(x, {x.rows(), x.cols()}), reshaped(w, {out, w.numel() / out}), &s.weight(name + ".bias"), y,
+            epi);
+  return y;
+}
+
 namespace {
-
-// A 1×1 conv (weight [out, in, 1, 1]) over tokens [N, in] as a GEMM.
-Tensor pointwise(const Stages& s, const Tensor& x, const std::string& conv, int64_t out, Epilogue epi) {
-  const Tensor& wt = s.weight(conv + ".weight");
-  Tensor w2 = reshaped(wt, {wt.shape[0], wt.numel() / wt.shape[0]});
-  Tensor y = s.tensor({x.rows(), out});
-  ops::gemm(s.rec, reshaped(x, {x.rows(), x.cols()}), w2, &s.weight(conv + ".bias"), y, epi);
-  return y;
-}
-
-Tensor linear(const Stages& s, const Tensor& x, const std::string& name, int64_t out, Epilogue epi = Epilogue::none) {
-  Tensor y = s.tensor({x.rows(), out});
-  ops::gemm(s.rec, reshaped(x, {x.rows(), x.cols()}), s.weight(name + ".weight"), &s.weight(name + ".bias"), y, epi);
-  return y;
-}
 
 Tensor depthwise(const Stages& s, const Tensor& x_hwc, const std::string& conv, uint32_t stride, Epilogue epi) {
   const int64_t H = x_hwc.dim(0), W = x_hwc.dim(1), C = x_hwc.dim(2);
@@ -61,9 +55,9 @@ Tensor depthwise(const Stages& s, const Tensor& x_hwc, const std::string& conv, 
 Tensor mbconv(const Stages& s, const Tensor& x, const std::string& b) {
   const int64_t H = x.dim(0), W = x.dim(1), C = x.dim(2);
   const int64_t hidden = int64_t(C * s.cfg.mbconv_expand_ratio);
-  Tensor h1 = pointwise(s, x, b + "conv1.c", hidden, Epilogue::gelu);
+  Tensor h1 = linear(s, x, b + "conv1.c", Epilogue::gelu);
   Tensor h2 = depthwise(s, reshaped(h1, {H, W, hidden}), b + "conv2.c", 1, Epilogue::gelu);
-  Tensor h3 = pointwise(s, h2, b + "conv3.c", C, Epilogue::none);
+  Tensor h3 = linear(s, h2, b + "conv3.c", Epilogue::none);
   Tensor y = reshaped(h3, {H, W, C});
   ops::binary(s.rec, ops::Binary::add, y, x, y);
   ops::unary(s.rec, ops::Unary::gelu, y, y);
@@ -73,9 +67,9 @@ Tensor mbconv(const Stages& s, const Tensor& x, const std::string& b) {
 // Patch merging: 1×1 + GELU, 3×3 depthwise (stride) + GELU, 1×1.
 Tensor patch_merging(const Stages& s, const Tensor& x, const std::string& d, int64_t out, uint32_t stride) {
   const int64_t H = x.dim(0), W = x.dim(1);
-  Tensor h1 = pointwise(s, x, d + "conv1.c", out, Epilogue::gelu);
+  Tensor h1 = linear(s, x, d + "conv1.c", Epilogue::gelu);
   Tensor h2 = depthwise(s, reshaped(h1, {H, W, out}), d + "conv2.c", stride, Epilogue::gelu);
-  Tensor h3 = pointwise(s, h2, d + "conv3.c", out, Epilogue::none);
+  Tensor h3 = linear(s, h2, d + "conv3.c", Epilogue::none);
   return reshaped(h3, {h2.dim(0), h2.dim(1), out});
 }
 
@@ -88,7 +82,7 @@ Tensor tinyvit_block(const Stages& s, const Tensor& x, const std::string& b, int
   ops::window_partition(s.rec, reshaped(x, {1, H, W, C}), uint32_t(win), windows);
   ops::layer_norm(s.rec, windows, &s.weight(b + "attn.norm.weight"), &s.weight(b + "attn.norm.bias"), windows,
                   s.cfg.layer_norm_eps);
-  Tensor qkv = linear(s, windows, b + "attn.qkv", 3 * C);
+  Tensor qkv = linear(s, windows, b + "attn.qkv");
   Tensor att = s.tensor({nwin * N, C});
   ops::AttentionArgs a;
   a.batch = uint32_t(nwin);
@@ -100,15 +94,15 @@ Tensor tinyvit_block(const Stages& s, const Tensor& x, const std::string& b, int
   const uint32_t row3 = uint32_t(3 * C), bs3 = uint32_t(N) * row3;
   ops::attention(s.rec, {&qkv, 0, bs3, row3, 3 * kd}, {&qkv, kd, bs3, row3, 3 * kd}, {&qkv, 2 * kd, bs3, row3, 3 * kd},
                  {&att, 0, uint32_t(N * C), uint32_t(C), kd}, a);
-  Tensor proj = linear(s, att, b + "attn.proj", C);
+  Tensor proj = linear(s, att, b + "attn.proj");
   Tensor x1 = reshaped(x, {1, H, W, C});
   ops::window_reverse(s.rec, reshaped(proj, {nwin, N, C}), uint32_t(win), &x1, x1);
   Tensor x2 = depthwise(s, x, b + "local_conv.c", 1, Epilogue::none);
   Tensor ln = s.tensor({H * W, C});
   ops::layer_norm(s.rec, reshaped(x2, {H * W, C}), &s.weight(b + "mlp.norm.weight"), &s.weight(b + "mlp.norm.bias"),
                   ln, s.cfg.layer_norm_eps);
-  Tensor h = linear(s, ln, b + "mlp.fc1", int64_t(C * s.cfg.mlp_ratio), Epilogue::gelu);
-  Tensor m = linear(s, h, b + "mlp.fc2", C);
+  Tensor h = linear(s, ln, b + "mlp.fc1", Epilogue::gelu);
+  Tensor m = linear(s, h, b + "mlp.fc2");
   ops::binary(s.rec, ops::Binary::add, reshaped(m, {H, W, C}), x2, x2);
   return x2;
 }

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "esam/gpu/recorder.h"
+#include "esam/ops/gemm.h"
 #include "esam/model/weights.h"
 #include "esam/sam/sam_config.h"
 
@@ -28,6 +29,11 @@ struct Stages {
   const gpu::Tensor& weight(const std::string& key) const;
   gpu::Tensor tensor(gpu::Shape shape) const { return arena.tensor(gpu::DType::f32, std::move(shape)); }
 };
+
+// y = epi(x · Wᵀ + b) over the rows of x with the weights `name`.weight / .bias: a Linear, or a 1×1 conv
+// (its [out, in, 1, 1] weight read as [out, in]). y is a new [rows, out] tensor in the stage arena.
+gpu::Tensor linear(const Stages& s, const gpu::Tensor& x, const std::string& name,
+                   ops::Epilogue epi = ops::Epilogue::none);
 
 // TinyViT: input f32 [S, S, 3] (channels last) → image embedding f32 [G, G, neck_dim].
 gpu::Tensor tinyvit_encoder(const Stages& s, const gpu::Tensor& input_hwc);

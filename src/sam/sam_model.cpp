@@ -24,7 +24,6 @@ struct SamModel::Impl {
   Tensor embedding;  // [G·G, D]
   detail::DecoderImageSide image_side;  // the decoder's prompt-independent part, in `kept`
   bool has_embedding = false;
-  uint64_t peak = 0;
 };
 
 SamModel::SamModel(gpu::Context& ctx, model::Weights weights, SamOptions options)
@@ -48,7 +47,7 @@ const Tensor& SamModel::image_pe() const {
 }
 
 uint64_t SamModel::device_bytes_peak() const {
-  return ctx_.weights().bytes_reserved() + std::max(impl_->peak, impl_->act.peak_bytes()) + impl_->kept.peak_bytes() +
+  return ctx_.weights().bytes_reserved() + impl_->act.peak_bytes() + impl_->kept.peak_bytes() +
          impl_->rec.scratch_arena().peak_bytes();
 }
 
@@ -96,7 +95,6 @@ void SamModel::encode(const std::vector<float>& input_chw) {
   const detail::Stages side{m.rec, m.kept, weights_, config_, nullptr};
   m.image_side = detail::decoder_image_side(side, m.embedding, image_pe());
   m.rec.run();
-  m.peak = std::max(m.peak, m.act.peak_bytes());
   m.has_embedding = true;
   times_.encoder_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   times_.decoder_ms = 0;
@@ -173,8 +171,7 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
         for (int i = 0; i < L * L; ++i) dst[i] = src[size_t(i) * M];
       }
     }
-    m.peak = std::max(m.peak, m.act.peak_bytes());
-  }
+    }
   times_.decoder_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   times_.decoded_prompts += out.prompts;
   times_.batch = batch;
