@@ -27,16 +27,6 @@ namespace {
 
 const fs::path kFixture = fs::path(ESAM_TEST_SOURCE_DIR) / "fixtures" / "sam_tiny";
 
-// Normalised error as the project defines it (tests/harness.h): ||got − want|| / ||want||.
-double normalised_error(const std::vector<float>& got, const std::vector<float>& want) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < want.size(); ++i) {
-    num += (double(got[i]) - want[i]) * (double(got[i]) - want[i]);
-    den += double(want[i]) * want[i];
-  }
-  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
-}
-
 // The worst element relative to the largest: the stricter view, bounded loosely.
 double max_norm_error(const std::vector<float>& got, const std::vector<float>& want) {
   double num = 0, den = 0;
@@ -50,7 +40,8 @@ double max_norm_error(const std::vector<float>& got, const std::vector<float>& w
 void expect_close(const std::vector<float>& got, const std::vector<float>& want, const std::string& name,
                   double tol = 1e-5) {
   ASSERT_EQ(got.size(), want.size()) << name << ": element counts differ";
-  const double e = normalised_error(got, want), m = max_norm_error(got, want);
+  const double e = test::normalised_error(got, want);
+  const double m = max_norm_error(got, want);
   EXPECT_LE(e, tol) << name << " normalised error " << e;
   EXPECT_LE(m, 10 * tol) << name << " max|a-b|/max|b| " << m;
   if (std::getenv("ESAM_TEST_VERBOSE")) std::printf("  %-24s normalised %.2e  max %.2e\n", name.c_str(), e, m);
@@ -80,19 +71,10 @@ void expect_same_kept_masks(const DecodeOutputs& d, const fs::path& ref, const s
                             bool relaxed) {
   const auto ref_logits = npy(ref / "low_res_logits_all.npy");
   const auto ref_iou = npy(ref / "iou_predictions_all.npy");
+  std::vector<cv::Point2f> points;  // model frame = image frame here
+  for (const auto& pr : prompts) points.emplace_back(pr.xy[0], pr.xy[1]);
   auto multimask = [&](const std::vector<float>& logits, const std::vector<float>& iou) {
-    sam::DecoderOutputs o;
-    o.prompts = d.prompts;
-    o.low_res = d.side;
-    const size_t LL = size_t(d.side) * size_t(d.side);
-    for (int p = 0; p < d.prompts; ++p)
-      for (int k = 1; k < 4; ++k) {
-        o.logits.insert(o.logits.end(), logits.begin() + long((size_t(p) * 4 + size_t(k)) * LL),
-                        logits.begin() + long((size_t(p) * 4 + size_t(k) + 1) * LL));
-        o.iou.push_back(iou[size_t(p) * 4 + size_t(k)]);
-      }
-    for (const auto& pr : prompts) o.points.emplace_back(pr.xy[0], pr.xy[1]);  // model frame = image frame here
-    return o;
+    return sam::multimask_outputs(d.prompts, d.side, logits, iou, points);
   };
   const int S = d.side * 4;  // the model frame; the test images are taken as S x S
   const sam::ModelFrame frame(S, S, S);

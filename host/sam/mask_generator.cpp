@@ -18,6 +18,26 @@ MaskPolicy mask_policy(const std::string& name) {
 
 const char* mask_policy_name(MaskPolicy p) { return p == MaskPolicy::sam ? "sam" : "whole"; }
 
+DecoderOutputs multimask_outputs(int prompts, int low_res, const std::vector<float>& logits_all,
+                                 const std::vector<float>& iou_all, std::vector<cv::Point2f> points) {
+  const size_t LL = size_t(low_res) * size_t(low_res), P = size_t(prompts);
+  require(prompts >= 0 && logits_all.size() == P * 4 * LL && iou_all.size() == P * 4 && points.size() == P,
+          "sam::multimask_outputs", "expects [P, 4, L, L] logits, [P, 4] IoUs and P points");
+  DecoderOutputs o;
+  o.prompts = prompts;
+  o.low_res = low_res;
+  o.logits.reserve(P * 3 * LL);
+  o.iou.reserve(P * 3);
+  for (size_t p = 0; p < P; ++p)
+    for (size_t k = 1; k < 4; ++k) {
+      const auto first = logits_all.begin() + long((p * 4 + k) * LL);
+      o.logits.insert(o.logits.end(), first, first + long(LL));
+      o.iou.push_back(iou_all[p * 4 + k]);
+    }
+  o.points = std::move(points);
+  return o;
+}
+
 pipeline::MaskSet GeneratorResult::mask_set(int width, int height) const {
   pipeline::MaskSet set{width, height, {}};
   for (const auto& m : masks) set.masks.push_back(m.mask);

@@ -67,6 +67,11 @@ struct DecoderOutputs {
   std::vector<cv::Point2f> points;  // [P] the prompt points in original pixels
 };
 
+// The generator's input from the decoder's four outputs per prompt (logits_all [P, 4, L, L], iou_all
+// [P, 4], as esam/sam/sam_model.h returns them): the three multimask outputs, mask tokens 1..3.
+DecoderOutputs multimask_outputs(int prompts, int low_res, const std::vector<float>& logits_all,
+                                 const std::vector<float>& iou_all, std::vector<cv::Point2f> points);
+
 struct GeneratedMask {
   cv::Mat mask;              // CV_8UC1, height × width, 255 inside
   int prompt = -1, output = -1;  // index into the prompts, multimask output 0..2

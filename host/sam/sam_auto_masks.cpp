@@ -97,20 +97,8 @@ SamDecoded SamAutoMasks::decode(const io::RgbdImages& images, double depth_scale
   const DecodeOutputs dec = model_->decode(prompts);
   r.decoder_ms = model_->last_times().decoder_ms;
 
-  // The three multimask outputs (mask tokens 1..3) of every prompt.
   DecoderOutputs& mm = d.outputs;
-  mm.prompts = dec.prompts;
-  mm.low_res = dec.side;
-  const size_t LL = size_t(dec.side) * size_t(dec.side);
-  mm.logits.resize(size_t(dec.prompts) * 3 * LL);
-  mm.iou.resize(size_t(dec.prompts) * 3);
-  for (int p = 0; p < dec.prompts; ++p)
-    for (int k = 0; k < 3; ++k) {
-      const float* src = dec.logits.data() + (size_t(p) * size_t(dec.outputs) + size_t(k + 1)) * LL;
-      std::copy(src, src + LL, mm.logits.data() + (size_t(p) * 3 + size_t(k)) * LL);
-      mm.iou[size_t(p) * 3 + size_t(k)] = dec.iou[size_t(p) * size_t(dec.outputs) + size_t(k + 1)];
-    }
-  mm.points = r.prompts;
+  mm = multimask_outputs(dec.prompts, dec.side, dec.logits, dec.iou, r.prompts);
   d.width = W;
   d.height = H;
   d.size = S;
