@@ -8,6 +8,7 @@
 #include <opencv2/ximgproc/segmentation.hpp>
 
 #include "esam/error.h"
+#include "pipeline/depth_agreement.h"
 
 namespace esam::pipeline {
 
@@ -60,8 +61,7 @@ MaskSet segment_rgbd(const io::RgbdImages& img, double depth_scale, const Segmen
   auto depth_ok = [&](size_t a, size_t b) {
     const uint16_t da = img.depth[a], db = img.depth[b];
     if (da == 0 || db == 0) return false;
-    const double za = da * depth_scale, zb = db * depth_scale;
-    return std::abs(za - zb) <= std::max(o.depth_jump_m, o.depth_jump_rel * std::min(za, zb));
+    return depths_agree(da * depth_scale, db * depth_scale, o.depth_jump_m, o.depth_jump_rel);
   };
   DisjointSets sets(size_t(w) * h);
   for (int v = 0; v < h; ++v) {

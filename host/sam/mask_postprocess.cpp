@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "esam/error.h"
+#include "pipeline/depth_agreement.h"
 
 namespace esam::sam {
 
@@ -55,9 +56,7 @@ bool cut_at_depth_edges(cv::Mat& mask, const cv::Mat& depth, cv::Point seed, con
   const int W = mask.cols, H = mask.rows;
   auto in = [&](int x, int y) { return mask.at<uint8_t>(y, x) != 0; };
   auto d = [&](int x, int y) { return int(depth.at<uint16_t>(y, x)); };
-  auto joined = [&](int da, int db) {
-    return std::abs(da - db) <= std::max(o.abs_mm, o.rel * std::min(da, db));
-  };
+  auto joined = [&](int da, int db) { return pipeline::depths_agree(da, db, o.abs_mm, o.rel); };
   // Label the 4-connected parts of the valid-depth mask pixels (edges across a depth step removed).
   std::vector<int> label(size_t(W) * H, -1), sizes;
   std::vector<int> stack;
