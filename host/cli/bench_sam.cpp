@@ -95,7 +95,9 @@ nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o) {
     return {{"skipped", "no SAM weights"}};
   }
   const int reps = o.quick ? 1 : std::max(1, std::min(o.reps, 3));
-  sam::SamModel net(ctx, sam::SamModel::load_weights(weights));
+  // One model for every case: the generator cases reuse its device weights.
+  sam::SamAutoMasks auto_masks(ctx, weights);
+  sam::SamModel& net = auto_masks.model();
   const sam::SamConfig& cfg = net.config();
   const int S = cfg.img_size;
   const bool small_model = S < 1024;
@@ -152,11 +154,10 @@ nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o) {
   // The automatic mask generator on one frame, both prompt modes.
   nlohmann::json gen = nlohmann::json::array();
   for (auto mode : {sam::PromptMode::grid, sam::PromptMode::segments}) {
-    sam::SamAutoOptions ao;
+    sam::SamAutoOptions ao;  // the defaults (batch included), with this prompt mode
     ao.prompts = mode;
     ao.generator.points_per_side = o.quick ? 4 : 16;
-    ao.generator.policy = sam::MaskPolicy::whole;
-    sam::SamAutoMasks auto_masks(ctx, weights, ao);
+    auto_masks.set_options(ao);
     auto_masks.run(img, depth_scale);  // compiles nothing new, but warms the caches
     const sam::SamAutoResult r = auto_masks.run(img, depth_scale);
     char label[64];

@@ -54,6 +54,11 @@ SamAutoMasks::SamAutoMasks(gpu::Context& ctx, const std::string& weights_path, S
   model_ = std::make_unique<SamModel>(ctx, SamModel::load_weights(weights_path), so);
 }
 
+void SamAutoMasks::set_options(SamAutoOptions options) {
+  options_ = std::move(options);
+  model_->options().decoder_batch = options_.decoder_batch;
+}
+
 std::string SamAutoMasks::describe() const {
   std::string s = std::string("sam (") + mask_policy_name(options_.generator.policy) + " policy, ";
   if (options_.prompts == PromptMode::grid)

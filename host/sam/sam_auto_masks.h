@@ -72,6 +72,8 @@ class SamAutoMasks {
   SamDecoded decode(const io::RgbdImages& images, double depth_scale);
   SamAutoResult generate(const SamDecoded& decoded, const GeneratorOptions& options) const;
   const SamAutoOptions& options() const { return options_; }
+  // New prompt / generator settings for the next frames; the model (and its device weights) stays.
+  void set_options(SamAutoOptions options);
   SamModel& model() { return *model_; }
   std::string describe() const;  // "sam (whole policy, segment prompts)"
 
