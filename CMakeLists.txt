@@ -8,6 +8,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 option(ESAM_BUILD_TESTS "Build the test suite" ON)
+option(ESAM_BUILD_PYTHON "Build the Python module esam_vk (pybind11, Debian's /usr/bin/python3)" ON)
+# One shared library (libesam_vk) exports the public API; everything else is hidden and position-independent
+# so that the internal static libraries can be linked into it.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+include(GNUInstallDirs)
 option(ESAM_NATIVE_BASELINE "Compile the CPU (Eigen) benchmark baseline with -march=native" ON)
 
 find_package(Vulkan REQUIRED)
@@ -21,7 +28,8 @@ include(cmake/OpenCVModules.cmake)
 # The library: runtime (src/gpu), kernels (src/ops) and the embedded SPIR-V of shaders/.
 file(GLOB_RECURSE ESAM_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 add_library(esam_core STATIC ${ESAM_CORE_SOURCES})
-target_include_directories(esam_core PUBLIC include PRIVATE src)
+configure_file(include/esam/version.h.in ${PROJECT_BINARY_DIR}/include/esam/version.h @ONLY)
+target_include_directories(esam_core PUBLIC include ${PROJECT_BINARY_DIR}/include PRIVATE src)
 target_link_libraries(esam_core PUBLIC Vulkan::Vulkan PRIVATE nlohmann_json::nlohmann_json)
 target_compile_options(esam_core PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 esam_add_shaders(esam_core "${PROJECT_SOURCE_DIR}/shaders")
@@ -71,6 +79,28 @@ esam_host_library(esam_output output esam_core esam_io esam_merge esam_opencv nl
 esam_host_library(esam_session session esam_core esam_io esam_pipeline esam_sam esam_merge esam_output nlohmann_json::nlohmann_json)
 set(ESAM_HOST_LIBS esam_io esam_eval esam_merge esam_synth esam_pipeline esam_sam esam_output esam_session)
 
+# The public library (include/esam/{esam_vk,device,error,export,recording,session,types,version}.h), shared,
+# versioned; host/api implements it over the internal libraries above, which it links privately.
+file(GLOB ESAM_API_SOURCES CONFIGURE_DEPENDS host/api/*.cpp)
+add_library(esam_vk SHARED ${ESAM_API_SOURCES})
+add_library(esam_vk::esam_vk ALIAS esam_vk)
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(ESAM_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})  # before 1.0 a minor release may break the ABI
+else()
+  set(ESAM_SOVERSION ${PROJECT_VERSION_MAJOR})
+endif()
+set_target_properties(esam_vk PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${ESAM_SOVERSION}
+                      LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+target_include_directories(esam_vk PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                           $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+                           PRIVATE host src)
+target_link_libraries(esam_vk PRIVATE esam_core ${ESAM_HOST_LIBS})
+target_compile_options(esam_vk PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+target_link_options(esam_vk PRIVATE -Wl,--no-undefined)
+set(ESAM_PUBLIC_HEADERS device.h error.h esam_vk.h export.h recording.h session.h types.h)
+list(TRANSFORM ESAM_PUBLIC_HEADERS PREPEND ${PROJECT_SOURCE_DIR}/include/esam/)
+list(APPEND ESAM_PUBLIC_HEADERS ${PROJECT_BINARY_DIR}/include/esam/version.h)
+
 # The command-line tool, built at build/esam. Each host/cli/cmd_*.cpp registers its own sub-command.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})
@@ -84,3 +114,7 @@ if(ESAM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+if(ESAM_BUILD_PYTHON)
+  add_subdirectory(host/python)
+endif()
+include(cmake/Install.cmake)

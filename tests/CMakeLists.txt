@@ -4,7 +4,7 @@ find_package(GTest REQUIRED)
 file(GLOB ESAM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/ref/*.cpp)
 add_executable(esam_tests ${ESAM_TEST_SOURCES})
 target_include_directories(esam_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(esam_tests PRIVATE esam_core ${ESAM_HOST_LIBS} GTest::gtest nlohmann_json::nlohmann_json)
+target_link_libraries(esam_tests PRIVATE esam_core ${ESAM_HOST_LIBS} esam_vk GTest::gtest nlohmann_json::nlohmann_json)
 set_target_properties(esam_tests PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 # Fixtures (tests/fixtures) are read from the source tree.
 target_compile_definitions(esam_tests PRIVATE ESAM_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
@@ -71,3 +71,9 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/models/esam-small.safetensors)
            --work ${CMAKE_CURRENT_BINARY_DIR}/shipped_model_parity)
   set_tests_properties(shipped_model_parity PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}" TIMEOUT 300)
 endif()
+
+# The installed package as an outside program uses it: cmake --install to a temporary prefix, the example
+# consumer (examples/cpp) found through find_package and run, pkg-config, the installed Python module.
+add_test(NAME package_consumer COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer_test.sh ${CMAKE_BINARY_DIR}
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/package_consumer)
+set_tests_properties(package_consumer PROPERTIES ENVIRONMENT "${ESAM_TEST_ENV}" TIMEOUT 600)

@@ -162,10 +162,44 @@ TEST(CliRun, MissingFolder) {
   expect_failure(run_esam("run /nonexistent/recording --out /tmp/x"), "/nonexistent/recording", "no such folder");
 }
 
-TEST(CliRun, ColourDepthSizeMismatch) {
+TEST(CliRun, ColourOfAnotherSizeIsResizedToTheDepth) {
   TinyRecording rec("size");
   cv::imwrite((rec.dir / "color" / "1.png").string(), cv::Mat(H / 2, W / 2, CV_8UC3, cv::Scalar(1, 2, 3)));
-  expect_failure(run_esam(rec.run_args()), "color/1.png", "colour is 40x30");
+  const auto r = run_esam(rec.run_args());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("colour 40x30 resized to the depth's 80x60"), std::string::npos) << r.output;
+}
+
+TEST(CliRun, ColourOfAnotherAspectRatioIsRefused) {
+  TinyRecording rec("aspect");
+  cv::imwrite((rec.dir / "color" / "1.png").string(), cv::Mat(H, W / 2, CV_8UC3, cv::Scalar(1, 2, 3)));
+  expect_failure(run_esam(rec.run_args()), "color/1.png", "aspect");
+}
+
+// A folder of recordings run as a split: one run folder per scene, equal to running each alone.
+TEST(CliRun, SplitOfRecordingsGivesOneRunPerScene) {
+  TinyRecording a("split_a"), b("split_b", 2);
+  const fs::path root = fs::temp_directory_path() / ("esam_cli_run_split_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "in");
+  fs::copy(a.dir, root / "in" / "kitchen", fs::copy_options::recursive);
+  fs::copy(b.dir, root / "in" / "office", fs::copy_options::recursive);
+  const std::string in = (root / "in").string(), out = (root / "out").string();
+  const auto r = run_esam("run " + in + " --scenes all --out " + out + " --points 800");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("scene 2 of 2: office"), std::string::npos) << r.output;
+  const auto alone = run_esam("run " + (root / "in" / "office").string() + " --out " + (root / "alone").string() +
+                              " --points 800");
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  auto read = [](const fs::path& p) {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  EXPECT_TRUE(fs::exists(root / "out" / "kitchen" / "instances.json"));
+  EXPECT_EQ(read(root / "out" / "office" / "instances.json"), read(root / "alone" / "instances.json"));
+  expect_failure(run_esam("run " + in + " --scenes kitchen,garage --out " + out), "--scenes", "no scene 'garage'");
+  expect_failure(run_esam("run " + a.path() + " --scenes all --out " + out), a.path(), "one recording");
+  fs::remove_all(root);
 }
 
 TEST(CliRun, UnreadableImage) {

@@ -12,6 +12,8 @@
 #include "esam/error.h"
 #include "io/sequence.h"
 #include "kernel_expect.h"
+#include "pipeline/frame_input.h"
+#include "pipeline/mask_files.h"
 
 namespace fs = std::filesystem;
 using namespace esam;
@@ -42,6 +44,20 @@ fs::path esam_layout(const std::string& name, int frames) {
   write_text(d / "intrinsic.txt", "500 0 3.5 0\n0 510 2.5 0\n0 0 1 0\n0 0 0 1\n");
   for (int i = 0; i < frames; ++i) write_frame(d, i);
   return d;
+}
+
+// A one-frame esam recording with an 8×6 depth and a colour image `color` of any size (BGR).
+fs::path recording_with_colour(const std::string& name, const cv::Mat& color) {
+  fs::path d = esam_layout(name, 1);
+  cv::imwrite((d / "color" / "0.png").string(), color);
+  return d;
+}
+
+// Alternating columns of two values: bilinear 2× downscaling averages each pair, nearest picks one.
+cv::Mat striped(int w, int h, int type, double even, double odd) {
+  cv::Mat m(h, w, type, cv::Scalar::all(even));
+  for (int u = 1; u < w; u += 2) m.col(u).setTo(cv::Scalar::all(odd));
+  return m;
 }
 
 }  // namespace
@@ -153,4 +169,95 @@ TEST(IoSequence, SharedRedwoodRecordings) {
   auto img = io::read_images(living.frames[0]);
   EXPECT_EQ(img.width, 640);
   EXPECT_EQ(img.height, 480);
+}
+
+TEST(IoSequence, ColourOfAnotherSizeIsResizedToTheDepth) {
+  // ScanNet's raw export: colour larger than the depth, same view. Colour 16×12 against depth 8×6.
+  const fs::path d = recording_with_colour("resize", cv::Mat(12, 16, CV_8UC3, cv::Scalar(10, 20, 30)));
+  const io::Sequence seq = io::open_sequence(d.string());
+  const io::RgbdImages img = io::read_images(seq.frames[0]);
+  EXPECT_EQ(img.width, 8);
+  EXPECT_EQ(img.height, 6);
+  EXPECT_EQ(img.color_width, 16);
+  EXPECT_EQ(img.color_height, 12);
+  EXPECT_TRUE(img.color_resized);
+  ASSERT_EQ(img.rgb.size(), 8u * 6u * 3u);
+  EXPECT_EQ(img.rgb[3 * 20 + 0], 30);  // RGB order of the BGR 10, 20, 30 constant
+  EXPECT_EQ(img.rgb[3 * 20 + 1], 20);
+  EXPECT_EQ(img.rgb[3 * 20 + 2], 10);
+  EXPECT_EQ(img.notice, "colour 16x12 resized to the depth's 8x6");
+
+  // Bilinear, as cv2.resize's default: stripes of 0 and 200 average to 100.
+  cv::imwrite((d / "color" / "0.png").string(), striped(16, 12, CV_8UC3, 0, 200));
+  const io::RgbdImages stripes = io::read_images(seq.frames[0]);
+  EXPECT_EQ(stripes.rgb[3 * 9], 100);
+
+  // Same size: nothing to say.
+  write_frame(d, 0);
+  const io::RgbdImages same = io::read_images(seq.frames[0]);
+  EXPECT_FALSE(same.color_resized);
+  EXPECT_EQ(same.color_width, 8);
+  EXPECT_EQ(same.notice, "");
+}
+
+TEST(IoSequence, ColourOfAnotherAspectIsRefused) {
+  const fs::path d = recording_with_colour("aspect", cv::Mat(9, 16, CV_8UC3, cv::Scalar(1, 2, 3)));  // 16:9 vs 4:3
+  const io::Sequence seq = io::open_sequence(d.string());
+  const std::string e = error_of([&] { io::read_images(seq.frames[0]); });
+  EXPECT_NE(e.find((d / "color" / "0.png").string()), std::string::npos) << e;
+  EXPECT_NE(e.find((d / "depth" / "0.png").string()), std::string::npos) << e;
+  EXPECT_NE(e.find("colour is 16x9"), std::string::npos) << e;
+  EXPECT_NE(e.find("is 8x6"), std::string::npos) << e;
+  EXPECT_NE(e.find("aspect ratios differ by more than 5 %"), std::string::npos) << e;
+}
+
+TEST(IoSequence, MaskAtTheColourSizeIsResizedToTheDepth) {
+  const fs::path d = recording_with_colour("resize_masks", cv::Mat(12, 16, CV_8UC3, cv::Scalar(10, 20, 30)));
+  const io::Sequence seq = io::open_sequence(d.string());
+  const io::RgbdImages img = io::read_images(seq.frames[0]);
+
+  // Label PNG at the colour's 16×12: nearest neighbour keeps label values (stripes of 3 and 5 stay 3,
+  // no averaged 4), so one mask covers the whole 8×6 frame.
+  const fs::path labels = d / "labels";
+  fs::create_directories(labels);
+  cv::imwrite((labels / "0.png").string(), striped(16, 12, CV_16UC1, 3, 5));
+  pipeline::MaskFileSource label_source(labels.string());
+  const pipeline::MaskSet set = label_source.masks_for(seq, 0, img);
+  EXPECT_EQ(set.width, 8);
+  EXPECT_EQ(set.height, 6);
+  ASSERT_EQ(set.masks.size(), 1u);
+  EXPECT_EQ(set.masks[0].cols, 8);
+  EXPECT_EQ(cv::countNonZero(set.masks[0]), 48);
+
+  // A binary mask at the colour's size (left half) and one at the depth's size are both accepted.
+  const fs::path binary = d / "masks";
+  fs::create_directories(binary / "0");
+  cv::Mat left = cv::Mat::zeros(12, 16, CV_8UC1);
+  left(cv::Rect(0, 0, 8, 12)) = 255;
+  cv::imwrite((binary / "0" / "0.png").string(), left);
+  cv::imwrite((binary / "0" / "1.png").string(), cv::Mat(6, 8, CV_8UC1, cv::Scalar(255)));
+  pipeline::MaskFileSource binary_source(binary.string());
+  const pipeline::MaskSet both = binary_source.masks_for(seq, 0, img);
+  ASSERT_EQ(both.masks.size(), 2u);
+  EXPECT_EQ(cv::countNonZero(both.masks[0]), 24);
+  EXPECT_EQ(cv::countNonZero(both.masks[1]), 48);
+
+  // The prepared frame carries the images' notice, for the tool to print once.
+  pipeline::FrameOptions o;
+  o.num_points = 16;
+  o.min_valid_pixels = 1;
+  const pipeline::PreparedFrame f = pipeline::prepare_sequence_frame(seq, 0, binary_source, o);
+  EXPECT_FALSE(f.skipped) << f.skip_reason;
+  EXPECT_EQ(f.notice, "colour 16x12 resized to the depth's 8x6");
+
+  // Any other size is still an error naming the file.
+  cv::imwrite((binary / "0" / "1.png").string(), cv::Mat(10, 10, CV_8UC1, cv::Scalar(255)));
+  const std::string e = error_of([&] { binary_source.masks_for(seq, 0, img); });
+  EXPECT_NE(e.find((binary / "0" / "1.png").string()), std::string::npos) << e;
+  EXPECT_NE(e.find("mask is 10x10 but the frame is 8x6 (its colour 16x12 before resizing)"), std::string::npos) << e;
+  // Without a resized colour, the colour's size is no excuse.
+  const std::string direct = error_of([&] {
+    pipeline::read_frame_masks(labels.string(), pipeline::MaskFileLayout::label, "0", 8, 6);
+  });
+  EXPECT_NE(direct.find("mask is 16x12 but the frame is 8x6"), std::string::npos) << direct;
 }

@@ -1,10 +1,10 @@
-// The geometric baseline end to end through the Session on a synthetic static room (test_session_scene.h),
+// The geometric baseline end to end through the OnlineSession on a synthetic static room (test_session_scene.h),
 // and the geometric segmenter against a reference written from its definition.
 #include <cstdlib>
 #include <map>
 #include <set>
 
-#include "esam/session.h"
+#include "session/online_session.h"
 #include "harness.h"
 #include "kernel_expect.h"
 #include "merge/voxel_map.h"
@@ -15,10 +15,10 @@ using namespace esam;
 
 namespace {
 
-Session geometric_session() {
-  SessionOptions o;
+session::OnlineSession geometric_session() {
+  session::SessionOptions o;
   o.merge = merge::MergeRule::geometric;
-  return Session(nullptr, o, std::make_unique<session::GeometricSegmenter>());
+  return session::OnlineSession(nullptr, o, std::make_unique<session::GeometricSegmenter>());
 }
 
 }  // namespace
@@ -234,9 +234,9 @@ TEST(SessionGeometric, StreamPushOfRgbdImages) {
   masks.masks.push_back(m);
   const io::Intrinsics K{50, 50, 32, 24};
   const io::Pose pose = {1, 0, 0, 0.1, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  SessionOptions o;
+  session::SessionOptions o;
   o.frame.num_points = 3000;
-  Session s(nullptr, o, std::make_unique<session::GeometricSegmenter>());
+  session::OnlineSession s(nullptr, o, std::make_unique<session::GeometricSegmenter>());
   auto r = s.push_rgbd(img, K, pose, 1e-3, io::kNoMaxDepth, masks);
   ASSERT_FALSE(r.skipped) << r.skip_reason;
   EXPECT_EQ(r.points, 3000u);

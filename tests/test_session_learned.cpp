@@ -1,9 +1,9 @@
-// The learned merging rule through the Session: a stand-in segmenter with merge features (the real
+// The learned merging rule through the OnlineSession: a stand-in segmenter with merge features (the real
 // network implements the same FrameSegmenter interface), the similarity on the device.
 #include <cmath>
 #include <map>
 
-#include "esam/session.h"
+#include "session/online_session.h"
 #include "harness.h"
 #include "kernel_expect.h"
 #include "test_session_scene.h"
@@ -54,9 +54,9 @@ class ColourFeatureSegmenter : public session::FrameSegmenter {
 }  // namespace
 
 TEST(SessionLearned, ColourFeaturesMergeEachSurfaceIntoOneInstance) {
-  SessionOptions o;
+  session::SessionOptions o;
   o.merge = merge::MergeRule::learned;
-  Session s(&test::ctx(), o, std::make_unique<ColourFeatureSegmenter>());
+  session::OnlineSession s(&test::ctx(), o, std::make_unique<ColourFeatureSegmenter>());
   const test::SyntheticRoom room;
   size_t matched = 0;
   for (size_t t = 0; t < 12; ++t) {
@@ -79,5 +79,5 @@ TEST(SessionLearned, ColourFeaturesMergeEachSurfaceIntoOneInstance) {
               by_colour.size(), repeated, matched);
   EXPECT_LE(repeated, 2u) << "a surface split into several instances";
   // Without a device the learned rule is refused.
-  test::expect_error([&] { Session(nullptr, o, std::make_unique<ColourFeatureSegmenter>()); }, "GPU context");
+  test::expect_error([&] { session::OnlineSession(nullptr, o, std::make_unique<ColourFeatureSegmenter>()); }, "GPU context");
 }

@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev libnanoflann-dev
   nlohmann-json3-dev libcli11-dev
   python3-numpy python3-torch python3-onnx
+  pybind11-dev python3-dev python3-pytest
 )
 # shellcheck disable=SC2206
 PACKAGES+=( ${ESAM_DEPS_EXTRA:-} )

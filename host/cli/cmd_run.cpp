@@ -19,8 +19,9 @@ struct RunArgs {
 const Command run_command(20, [](CLI::App& app) -> Command::Run {
   auto a = std::make_shared<RunArgs>();
   auto* sub = app.add_subcommand("run", "Segment a posed RGB-D recording into 3D instances, frame by frame");
-  sub->add_option("input", a->o.input, "Recording folder (esam, redwood, tum or processed layout)")->required();
-  sub->add_option("--out", a->o.out_dir, "Output folder (created if needed)")->required();
+  sub->add_option("input", a->o.input, "Recording folder (esam, redwood, tum or processed layout), or a split of scenes with --scenes")->required();
+  sub->add_option("--out", a->o.out_dir, "Output folder (created if needed); with --scenes, one OUT/<scene>/ per scene")->required();
+  sub->add_option("--scenes", a->o.scenes, "INPUT is a split (ESAM's processed points/<scene>/ layout or a folder of recordings): run these scenes, comma-separated, or all");
   sub->add_option("--weights", a->o.weights, "Network weights (safetensors with official keys): segment with the learned ESAM model and merge with its learned rule");
   sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else SAM if installed, else segmenter), sam, segmenter, or a mask folder");
   a->sam.add_to(*sub);
@@ -45,7 +46,7 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
     if (!a->intrinsics.empty()) a->o.intrinsics = session::parse_intrinsics(a->intrinsics);
     a->o.sam = a->sam.resolve();
     a->o.sam_weights = a->sam.weights;
-    return session::run_recording(a->o);
+    return a->o.scenes.empty() ? session::run_recording(a->o) : session::run_split(a->o);
   };
 });
 

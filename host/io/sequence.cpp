@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "esam/error.h"
+#include "io/color_resize.h"
 
 namespace fs = std::filesystem;
 
@@ -187,20 +188,53 @@ void open_tum(Sequence& s) {
   }
 }
 
+// Sub-folder names of `dir`, sorted ascending.
+std::vector<std::string> subfolders(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_directory()) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+// The folders one processed scene is read from; the mask folders are "" when absent.
+struct ProcessedFolders {
+  fs::path points, super_points, instance_mask, semantic_mask;
+};
+
+fs::path optional_folder(const fs::path& dir) { return fs::is_directory(dir) ? dir : fs::path(); }
+
+ProcessedFolders single_scene_folders(const fs::path& root) {
+  return {root / "points", root / "super_points", optional_folder(root / "instance_mask"),
+          optional_folder(root / "semantic_mask")};
+}
+
+ProcessedFolders split_scene_folders(const fs::path& root, const std::string& scene) {
+  return {root / "points" / scene, root / "super_points" / scene, optional_folder(root / "instance_mask" / scene),
+          optional_folder(root / "semantic_mask" / scene)};
+}
+
+// ESAM's processed split: points/ holds per-scene folders (and no frames of its own).
+bool is_processed_split(const fs::path& root) {
+  const fs::path points = root / "points";
+  return fs::is_directory(points) && numbered_files(points, {".bin"}).empty() && !subfolders(points).empty();
+}
+
 // Processed frames are numbered .bin files; points/ drives the frame list and every other folder present
 // must hold the same numbers.
-void open_processed(Sequence& s) {
-  const fs::path root(s.dir);
-  const auto points = numbered_files(root / "points", {".bin"});
-  if (points.empty())
-    for (const auto& e : fs::directory_iterator(root / "points"))
-      if (e.is_directory())
-        fail((root / "points").string(), "holds per-scene folders (ESAM's data/scannet200-mv layout); this reader wants "
-                                         "one scene: points/<i>.bin, super_points/<i>.bin, …");
-  const auto supers = numbered_files(root / "super_points", {".bin"});
+void open_processed(Sequence& s, const ProcessedFolders& dirs) {
+  const auto points = numbered_files(dirs.points, {".bin"});
+  if (points.empty()) {
+    const auto scenes = subfolders(dirs.points);
+    if (!scenes.empty())
+      fail(dirs.points.string(), "holds per-scene folders (ESAM's data/scannet200-mv layout): a split of " +
+                                     std::to_string(scenes.size()) + " scenes: choose one or more with --scenes (first: " +
+                                     scenes.front() + ")");
+  }
+  const auto supers = numbered_files(dirs.super_points, {".bin"});
   std::map<long long, std::string> instance, semantic;
-  if (fs::is_directory(root / "instance_mask")) instance = numbered_files(root / "instance_mask", {".bin"});
-  if (fs::is_directory(root / "semantic_mask")) semantic = numbered_files(root / "semantic_mask", {".bin"});
+  if (!dirs.instance_mask.empty()) instance = numbered_files(dirs.instance_mask, {".bin"});
+  if (!dirs.semantic_mask.empty()) semantic = numbered_files(dirs.semantic_mask, {".bin"});
   auto matching = [](const std::map<long long, std::string>& m, long long id, const fs::path& dir) -> std::string {
     auto it = m.find(id);
     if (it == m.end()) fail((dir / (std::to_string(id) + ".bin")).string(), "missing (points/ has this frame)");
@@ -210,9 +244,9 @@ void open_processed(Sequence& s) {
     FrameFiles f;
     f.name = fs::path(path).stem().string();
     f.points = path;
-    f.super_points = matching(supers, id, root / "super_points");
-    if (fs::is_directory(root / "instance_mask")) f.instance_mask = matching(instance, id, root / "instance_mask");
-    if (fs::is_directory(root / "semantic_mask")) f.semantic_mask = matching(semantic, id, root / "semantic_mask");
+    f.super_points = matching(supers, id, dirs.super_points);
+    if (!dirs.instance_mask.empty()) f.instance_mask = matching(instance, id, dirs.instance_mask);
+    if (!dirs.semantic_mask.empty()) f.semantic_mask = matching(semantic, id, dirs.semantic_mask);
     f.pose = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // the stored points are already in the world frame
     f.pose_source = path;
     s.frames.push_back(f);
@@ -220,13 +254,105 @@ void open_processed(Sequence& s) {
   s.intrinsics_source = "none (processed points are already in the world frame)";
 }
 
-std::string detect(const fs::path& root) {
+// The layout `root` is a recording of, or "" when it is none.
+std::string detected_layout(const fs::path& root) {
   if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt")) return "tum";
   if (fs::is_directory(root / "points") && fs::is_directory(root / "super_points")) return "processed";
   if (fs::is_directory(root / "pose")) return "esam";
   if (fs::exists(root / "trajectory.log")) return "redwood";
-  fail(root.string(), "unknown recording layout: expected rgb.txt + depth.txt (tum), points/ + super_points/ "
-                      "(processed), pose/ (esam) or trajectory.log (redwood); choose one with --format");
+  return "";
+}
+
+std::string detect(const fs::path& root) {
+  const std::string layout = detected_layout(root);
+  if (layout.empty())
+    fail(root.string(), "unknown recording layout: expected rgb.txt + depth.txt (tum), points/ + super_points/ "
+                        "(processed), pose/ (esam) or trajectory.log (redwood); choose one with --format");
+  return layout;
+}
+
+// The name a single recording goes by: its folder's own name (also for "." or a trailing slash).
+std::string folder_name(const std::string& dir) {
+  fs::path p = fs::absolute(dir).lexically_normal();
+  if (!p.has_filename()) p = p.parent_path();
+  return p.filename().string();
+}
+
+std::vector<std::string> processed_split_scenes(const fs::path& root) {
+  const std::vector<std::string> scenes = subfolders(root / "points");
+  for (const auto& scene : scenes)
+    if (!fs::is_directory(root / "super_points" / scene))
+      fail((root / "super_points" / scene).string(),
+           "missing folder (the processed split has points/" + scene + "/ but no superpoints for it)");
+  return scenes;
+}
+
+std::vector<std::string> recording_scenes(const fs::path& root) {
+  std::vector<std::string> scenes;
+  for (const auto& name : subfolders(root))
+    if (!detected_layout(root / name).empty()) scenes.push_back(name);
+  return scenes;
+}
+
+[[noreturn]] void no_such_scene(const fs::path& root, const std::string& scene, const std::vector<std::string>& scenes) {
+  fail(root.string(), "has no scene '" + scene + "' (a split of " + std::to_string(scenes.size()) +
+                          " scenes, first: " + scenes.front() + ")");
+}
+
+void apply_intrinsics_option(Sequence& s, const SequenceOptions& o) {
+  if (!o.intrinsics) return;
+  if (!(o.intrinsics->fx > 0 && o.intrinsics->fy > 0)) fail("--intrinsics", "focal lengths must be positive");
+  s.K = *o.intrinsics;
+  s.intrinsics_source = "--intrinsics";
+}
+
+// Depth scale and the frame selection (every n-th, at most max_frames), common to every layout.
+void finish_sequence(Sequence& s, const SequenceOptions& o) {
+  s.depth_scale = o.depth_scale ? *o.depth_scale : s.format == "tum" ? 1.0 / 5000.0 : 1e-3;
+  if (!(s.depth_scale > 0)) fail("--depth-scale", "must be positive");
+  std::vector<FrameFiles> kept;
+  for (size_t i = 0; i < s.frames.size(); i += std::max<size_t>(1, o.every))
+    if (!o.max_frames || kept.size() < o.max_frames) kept.push_back(s.frames[i]);
+  s.frames = std::move(kept);
+  if (s.frames.empty()) fail(s.dir, "no frames found (" + s.format + " layout)");
+}
+
+// One scene of ESAM's processed split: ROOT/points/<scene>/, ROOT/super_points/<scene>/, ….
+Sequence open_processed_scene(const fs::path& root, const SequenceOptions& o) {
+  const std::vector<std::string> scenes = processed_split_scenes(root);
+  if (!std::binary_search(scenes.begin(), scenes.end(), o.scene)) no_such_scene(root, o.scene, scenes);
+  if (!o.format.empty() && o.format != "processed")
+    fail("--format", "'" + o.format + "' does not fit " + root.string() + ", a processed split (points/<scene>/)");
+  Sequence s;
+  s.dir = root.string();
+  s.scene = o.scene;
+  s.format = "processed";
+  s.max_depth = o.max_depth;
+  apply_intrinsics_option(s, o);
+  const ProcessedFolders dirs = split_scene_folders(root, o.scene);
+  open_processed(s, dirs);
+  if (s.frames.empty()) fail(dirs.points.string(), "no frames found (processed layout)");
+  finish_sequence(s, o);
+  return s;
+}
+
+// One scene of a folder of recordings: ROOT/<scene>, opened as a single recording. With --format forced
+// any sub-folder may be the scene; otherwise it must be a recording detection recognises.
+Sequence open_recording_scene(const fs::path& root, const SequenceOptions& o) {
+  const std::vector<std::string> folders = subfolders(root);
+  const bool is_folder = std::binary_search(folders.begin(), folders.end(), o.scene);
+  if (!is_folder || (o.format.empty() && detected_layout(root / o.scene).empty())) {
+    if (!detected_layout(root).empty())
+      fail(root.string(), "is one recording, not a split of scenes (asked for scene '" + o.scene + "')");
+    const std::vector<std::string> scenes = recording_scenes(root);
+    if (scenes.empty()) fail(root.string(), "has no scene '" + o.scene + "': no sub-folder is a recording");
+    no_such_scene(root, o.scene, scenes);
+  }
+  SequenceOptions single = o;
+  single.scene.clear();
+  Sequence s = open_sequence((root / o.scene).string(), single);
+  s.scene = o.scene;
+  return s;
 }
 
 }  // namespace
@@ -234,34 +360,38 @@ std::string detect(const fs::path& root) {
 Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   if (!fs::is_directory(dir)) fail(dir, "no such folder");
   if (!(o.max_depth > 0)) fail("--max-depth", "must be positive");
+  if (!o.scene.empty())
+    return is_processed_split(dir) ? open_processed_scene(dir, o) : open_recording_scene(dir, o);
   Sequence s;
   s.max_depth = o.max_depth;
   s.dir = dir;
+  s.scene = folder_name(dir);
   s.format = o.format.empty() ? detect(dir) : o.format;
   const bool processed = s.format == "processed";
   const std::array<const char*, 2> image_dirs{"color", "depth"}, processed_dirs{"points", "super_points"};
   if (s.format != "tum")
     for (const char* sub : processed ? processed_dirs : image_dirs)
       if (!fs::is_directory(fs::path(dir) / sub)) fail((fs::path(dir) / sub).string(), "missing folder");
-  if (o.intrinsics) {
-    if (!(o.intrinsics->fx > 0 && o.intrinsics->fy > 0)) fail("--intrinsics", "focal lengths must be positive");
-    s.K = *o.intrinsics;
-    s.intrinsics_source = "--intrinsics";
-  }
+  apply_intrinsics_option(s, o);
   if (s.format == "esam") open_esam(s);
   else if (s.format == "redwood") open_redwood(s);
   else if (s.format == "tum") open_tum(s);
-  else if (processed) open_processed(s);
+  else if (processed) open_processed(s, single_scene_folders(dir));
   else fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum, processed)");
-  s.depth_scale = o.depth_scale ? *o.depth_scale : s.format == "tum" ? 1.0 / 5000.0 : 1e-3;
-  if (!(s.depth_scale > 0)) fail("--depth-scale", "must be positive");
-
-  std::vector<FrameFiles> kept;
-  for (size_t i = 0; i < s.frames.size(); i += std::max<size_t>(1, o.every))
-    if (!o.max_frames || kept.size() < o.max_frames) kept.push_back(s.frames[i]);
-  s.frames = std::move(kept);
-  if (s.frames.empty()) fail(dir, "no frames found (" + s.format + " layout)");
+  finish_sequence(s, o);
   return s;
+}
+
+std::vector<std::string> list_scenes(const std::string& root) {
+  if (!fs::is_directory(root)) fail(root, "no such folder");
+  if (is_processed_split(root)) return processed_split_scenes(root);
+  if (!detected_layout(root).empty())
+    fail(root, "is one recording, not a split of scenes (open it without a scene)");
+  std::vector<std::string> scenes = recording_scenes(root);
+  if (scenes.empty())
+    fail(root, "no scenes found: expected points/<scene>/ + super_points/<scene>/ (ESAM's processed split) or "
+               "sub-folders that are recordings (esam, redwood, tum or processed layout)");
+  return scenes;
 }
 
 bool pose_is_finite(const Pose& p) {
@@ -274,13 +404,19 @@ RgbdImages read_images(const FrameFiles& f) {
   if (depth.type() != CV_16UC1) fail(f.depth, "depth must be a 16-bit single-channel PNG");
   cv::Mat bgr = cv::imread(f.color, cv::IMREAD_COLOR);
   if (bgr.empty()) fail(f.color, "cannot read the colour image");
-  if (bgr.size() != depth.size())
-    fail(f.color, "colour is " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) + " but depth " + f.depth +
-                      " is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows));
+  RgbdImages out;
+  out.color_width = bgr.cols;
+  out.color_height = bgr.rows;
+  if (bgr.size() != depth.size()) {
+    if (!color_fits_depth(bgr.size(), depth.size()))
+      fail(f.color, "colour is " + size_text(bgr.size()) + " but depth " + f.depth + " is " + size_text(depth.size()) +
+                        ": the aspect ratios differ by more than 5 %, so the colour cannot be resized to the depth");
+    bgr = resize_color_to_depth(bgr, depth.size(), out.notice);
+    out.color_resized = true;
+  }
   if (cv::countNonZero(depth) == 0) fail(f.depth, "empty depth: no pixel has a reading");
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  RgbdImages out;
   out.width = depth.cols;
   out.height = depth.rows;
   out.depth.assign(depth.ptr<uint16_t>(), depth.ptr<uint16_t>() + depth.total());

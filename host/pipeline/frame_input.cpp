@@ -105,6 +105,7 @@ PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, Mask
     out = prepare_rgbd_frame(img, seq.K, f.pose, seq.depth_scale, seq.max_depth, source.masks_for(seq, index, img), o,
                              index);
     if (out.skipped) out.skip_reason = f.depth + ": " + out.skip_reason;
+    out.notice = img.notice;
   }
   out.name = f.name;
   if (o.pixel_ground_truth) {

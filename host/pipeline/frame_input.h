@@ -33,6 +33,7 @@ struct PreparedFrame {
   int32_t width = 0, height = 0;    // image size of `pixels`
   size_t valid_pixels = 0;          // back-projected pixels before sampling (RGB-D frames)
   size_t num_masks = 0;             // 2D masks the source gave (RGB-D frames)
+  std::string notice;               // io::RgbdImages::notice of the frame (e.g. colour resized), "" otherwise
   // Per-point GT: processed frames with GT folders, or (with FrameOptions::pixel_ground_truth) RGB-D frames
   // whose sequence has per-pixel GT images (esam synth's gt/frames/{instance,semantic}/NAME.png, 8 or 16
   // bits); else empty.

@@ -5,8 +5,10 @@
 #include <map>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "esam/error.h"
+#include "io/color_resize.h"
 
 namespace fs = std::filesystem;
 
@@ -14,9 +16,28 @@ namespace esam::pipeline {
 
 namespace {
 
-std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+// The size masks are read at, and the colour file's size they may also come at (0 × 0 = none).
+struct MaskSize {
+  int width, height;
+  int color_width = 0, color_height = 0;
+};
 
-cv::Mat read_png(const fs::path& path, int width, int height, bool allow_16bit) {
+// A mask drawn on the colour before it was resized is brought to the frame the same way; nearest
+// neighbour keeps label values and binary masks exact.
+cv::Mat to_frame_size(const fs::path& path, const cv::Mat& m, const MaskSize& size) {
+  if (m.cols == size.width && m.rows == size.height) return m;
+  const bool at_color_size = size.color_width > 0 && m.cols == size.color_width && m.rows == size.color_height;
+  if (!at_color_size) {
+    std::string what = "mask is " + io::size_text(m.size()) + " but the frame is " + io::size_text({size.width, size.height});
+    if (size.color_width > 0) what += " (its colour " + io::size_text({size.color_width, size.color_height}) + " before resizing)";
+    fail(path.string(), what);
+  }
+  cv::Mat resized;
+  cv::resize(m, resized, cv::Size(size.width, size.height), 0, 0, cv::INTER_NEAREST);
+  return resized;
+}
+
+cv::Mat read_png(const fs::path& path, const MaskSize& size, bool allow_16bit) {
   if (!fs::exists(path)) fail(path.string(), "missing mask file");
   cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (m.empty()) fail(path.string(), "cannot read the mask image");
@@ -24,13 +45,12 @@ cv::Mat read_png(const fs::path& path, int width, int height, bool allow_16bit) 
   if (!ok_type)
     fail(path.string(), allow_16bit ? "a label mask must be a single-channel 16-bit or 8-bit PNG"
                                     : "a binary mask must be a single-channel 8-bit PNG");
-  if (m.cols != width || m.rows != height)
-    fail(path.string(), "mask is " + size_text(m.cols, m.rows) + " but the frame is " + size_text(width, height));
-  return m;
+  return to_frame_size(path, m, size);
 }
 
-MaskSet label_masks(const fs::path& path, int width, int height) {
-  cv::Mat labels = read_png(path, width, height, true);
+MaskSet label_masks(const fs::path& path, const MaskSize& size) {
+  const int width = size.width, height = size.height;
+  cv::Mat labels = read_png(path, size, true);
   if (labels.type() == CV_8UC1) labels.convertTo(labels, CV_16UC1);
   std::map<uint16_t, cv::Mat> by_label;  // ordered by label value
   for (int v = 0; v < height; ++v) {
@@ -47,7 +67,7 @@ MaskSet label_masks(const fs::path& path, int width, int height) {
   return set;
 }
 
-MaskSet binary_masks(const fs::path& dir, int width, int height) {
+MaskSet binary_masks(const fs::path& dir, const MaskSize& size) {
   if (!fs::is_directory(dir)) fail(dir.string(), "missing mask folder for this frame");
   std::map<long long, fs::path> files;  // k → path, in integer order
   for (const auto& e : fs::directory_iterator(dir)) {
@@ -57,9 +77,9 @@ MaskSet binary_masks(const fs::path& dir, int width, int height) {
       fail(e.path().string(), "mask files must be named <k>.png with k = 0, 1, …");
     files.emplace(std::stoll(stem), e.path());
   }
-  MaskSet set{width, height, {}};
+  MaskSet set{size.width, size.height, {}};
   for (const auto& [k, path] : files) {
-    cv::Mat m = read_png(path, width, height, false);
+    cv::Mat m = read_png(path, size, false);
     set.masks.push_back(m != 0);  // 0 / 255
   }
   return set;
@@ -80,10 +100,11 @@ MaskFileLayout detect_mask_layout(const std::string& dir) {
 }
 
 MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
-                         int height) {
+                         int height, int color_width, int color_height) {
   require(width > 0 && height > 0, "read_frame_masks", "frame size must be positive");
-  if (layout == MaskFileLayout::label) return label_masks(fs::path(dir) / (stem + ".png"), width, height);
-  return binary_masks(fs::path(dir) / stem, width, height);
+  const MaskSize size{width, height, color_width, color_height};
+  if (layout == MaskFileLayout::label) return label_masks(fs::path(dir) / (stem + ".png"), size);
+  return binary_masks(fs::path(dir) / stem, size);
 }
 
 MaskFileSource::MaskFileSource(std::string dir) : dir_(std::move(dir)), layout_(detect_mask_layout(dir_)) {}
@@ -97,7 +118,9 @@ std::string MaskFileSource::name() const {
 
 MaskSet MaskFileSource::masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) {
   require(index < seq.frames.size(), "MaskFileSource", seq.dir + " has no frame " + std::to_string(index));
-  return read_frame_masks(dir_, layout_, seq.frames[index].name, images.width, images.height);
+  const int color_width = images.color_resized ? images.color_width : 0;
+  const int color_height = images.color_resized ? images.color_height : 0;
+  return read_frame_masks(dir_, layout_, seq.frames[index].name, images.width, images.height, color_width, color_height);
 }
 
 }  // namespace esam::pipeline

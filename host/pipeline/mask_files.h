@@ -17,10 +17,12 @@ enum class MaskFileLayout { label, binary };
 // esam::Error naming the folder when it does not exist, is empty, or holds both.
 MaskFileLayout detect_mask_layout(const std::string& dir);
 
-// Reads the masks of one frame from `dir` in `layout`. Throws esam::Error naming the file on a missing
-// file or folder, an unreadable PNG, a wrong pixel type or a size other than width × height.
+// Reads the masks of one frame from `dir` in `layout`, at width × height. When read_images resized the
+// frame's colour (color_width × color_height, its file's size; 0 = not resized), masks drawn on the colour
+// at that size are resized to width × height with nearest neighbour. Throws esam::Error naming the file
+// on a missing file or folder, an unreadable PNG, a wrong pixel type or any other size.
 MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
-                         int height);
+                         int height, int color_width = 0, int color_height = 0);
 
 class MaskFileSource : public MaskSource {
  public:

@@ -1,5 +1,6 @@
 #include "session/run_recording.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -7,17 +8,14 @@
 
 #include "esam/error.h"
 #include "esam/gpu/context.h"
-#include "esam/session.h"
+#include "session/online_session.h"
 #include "io/sequence.h"
-#include "output/atomic_file.h"
-#include "output/ply_writer.h"
-#include "output/render.h"
-#include "output/run_files.h"
 #include "session/frame_dump.h"
-#include "session/geometric_segmenter.h"
-#include "session/learned_segmenter.h"
 #include "session/progress.h"
+#include "session/run_outputs.h"
 #include "session/run_summary.h"
+#include "session/session_setup.h"
+#include "output/atomic_file.h"
 #include "session/sequence_frames.h"
 
 namespace esam::session {
@@ -44,17 +42,13 @@ io::Intrinsics parse_intrinsics(const std::string& text) {
 namespace {
 
 merge::MergeRule choose_rule(const RunOptions& o) {
-  require(o.merge.empty() || o.merge == "geometric" || o.merge == "learned", "--merge",
-          "unknown rule '" + o.merge + "' (learned, geometric)");
   if (o.merge == "learned")
     require(!o.weights.empty(), "--merge learned", "needs the network's --weights FILE (or use --merge geometric)");
-  // With weights the network segments every frame; its instances are merged by the learned rule unless
-  // --merge geometric asks for the hand-crafted one (an ablation).
-  if (!o.weights.empty()) return o.merge == "geometric" ? merge::MergeRule::geometric : merge::MergeRule::learned;
-  if (o.merge.empty())
+  const merge::MergeRule rule = choose_merge_rule(o.merge, !o.weights.empty());
+  if (o.weights.empty() && o.merge.empty())
     std::fprintf(stderr, "esam run: no weights given: running the training-free geometric baseline (--merge geometric: "
                          "superpoints as instances, merged by voxel overlap and box IoU)\n");
-  return merge::MergeRule::geometric;
+  return rule;
 }
 
 // "box,feature" (default), "box" or "feature": which factors of C = F·f × IoU the learned rule keeps.
@@ -97,6 +91,7 @@ int run_recording(const RunOptions& o) {
 
   io::SequenceOptions so;
   so.format = o.format;
+  so.scene = o.scene;
   so.intrinsics = o.intrinsics;
   so.depth_scale = o.depth_scale;
   so.every = o.every;
@@ -105,6 +100,8 @@ int run_recording(const RunOptions& o) {
   const io::Sequence seq = io::open_sequence(o.input, so);
   for (const auto& w : seq.warnings) std::fprintf(stderr, "esam run: warning: %s\n", w.c_str());
 
+  // The device outlives everything that holds its resources (SAM, the network, the session): declared first.
+  std::unique_ptr<gpu::Context> ctx;
   // SAM for --masks sam, and for --masks auto when the recording has no masks and SAM is installed.
   std::unique_ptr<pipeline::MaskSource> masks;
   bool use_sam = false;
@@ -122,7 +119,6 @@ int run_recording(const RunOptions& o) {
   }
 
   // The geometric baseline runs on the CPU; a device is opened for the network, the learned rule and SAM.
-  std::unique_ptr<gpu::Context> ctx;
   std::string device = "none (the geometric baseline runs on the CPU)";
   if (rule == merge::MergeRule::learned || !o.weights.empty() || use_sam) {
     gpu::ContextOptions co = gpu::ContextOptions::from_env();
@@ -134,7 +130,7 @@ int run_recording(const RunOptions& o) {
   }
 
   if (use_sam) masks = std::make_unique<sam::SamMaskSource>(*ctx, sam_weights, o.sam);
-  SequenceFeeder feeder(seq, std::move(masks));
+  SequenceFeeder feeder(seq, masks.get());
 
   SessionOptions opt;
   opt.merge = rule;
@@ -145,21 +141,8 @@ int run_recording(const RunOptions& o) {
   opt.frame.num_points = o.points;
   opt.frame.seed = o.seed;
   opt.frame.pixel_ground_truth = !o.dump_dir.empty();  // --dump writes gt_instance / gt_semantic
-  std::unique_ptr<FrameSegmenter> segmenter;
-  if (!o.weights.empty()) {
-    model::ModelOptions mo;
-    mo.dump_dir = o.dump_dir;  // the network's stage dumps go beside the frame dumps
-    auto learned = std::make_unique<LearnedSegmenter>(*ctx, o.weights, mo);
-    // Superpoints as the model's training data made them (spec §1: 20 k-means clusters with the
-    // small-count rule for ESAM-E, 8 without it for ESAM).
-    const model::ModelConfig& cfg = learned->model().config();
-    opt.frame.superpoints.kmeans_clusters = cfg.kmeans_clusters;
-    opt.frame.superpoints.small_count_rule = cfg.variant != "esam";
-    segmenter = std::move(learned);
-  } else {
-    segmenter = std::make_unique<GeometricSegmenter>();
-  }
-  Session session(ctx.get(), opt, std::move(segmenter));
+  std::unique_ptr<FrameSegmenter> segmenter = make_segmenter(ctx.get(), o.weights, opt, o.dump_dir);
+  OnlineSession session(ctx.get(), opt, std::move(segmenter));
   output::ensure_directory(o.out_dir);
   if (!o.dump_dir.empty()) output::ensure_directory(o.dump_dir);
   std::fprintf(stderr, "esam run: %s (%s layout, %zu frames), masks: %s, segmenter: %s\n", seq.dir.c_str(),
@@ -167,9 +150,14 @@ int run_recording(const RunOptions& o) {
 
   std::vector<FrameResult> results;
   Progress progress(feeder.size());
+  std::string last_notice;
   for (size_t i = 0; i < feeder.size(); ++i) {
     FrameResult r = feeder.push(session, i);
     if (r.skipped) progress.message("esam run: warning: frame " + r.name + " skipped: " + r.skip_reason);
+    // Notices (e.g. colour resized to the depth's size) are said once per kind, not for every frame.
+    const std::string& notice = feeder.last_frame().notice;
+    if (!notice.empty() && notice != last_notice) progress.message("esam run: frame " + r.name + ": " + notice);
+    if (!notice.empty()) last_notice = notice;
     if (!o.dump_dir.empty()) dump_frame(o.dump_dir, feeder.last_frame(), session.last_instances());
     progress.update(i + 1, frame_line(r));
     results.push_back(std::move(r));
@@ -178,19 +166,6 @@ int run_recording(const RunOptions& o) {
   if (session.frames_merged() == 0)
     fail(seq.dir, "no frame could be processed: all " + std::to_string(results.size()) + " frames were skipped (first: " +
                       (results.empty() ? std::string("none") : results[0].skip_reason) + ")");
-
-  const auto t_write = std::chrono::steady_clock::now();
-  // All six files are staged first and renamed together at the end: a failure on the way leaves a
-  // previous run's files in DIR whole and consistent with each other.
-  const output::Scene scene = session.scene();
-  output::FileBatch batch;
-  const auto inst_files = output::instances_bytes(scene);
-  batch.stage(o.out_dir + "/points.bin", output::points_bytes(scene));
-  batch.stage(o.out_dir + "/instance_points.bin", inst_files.instance_points_bin);
-  batch.stage(o.out_dir + "/instances.ply", output::ply_bytes(scene));
-  const auto png = output::render_png(scene);
-  batch.stage(o.out_dir + "/render.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-  const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_write).count();
 
   RunInfo info;
   info.input = seq.dir;
@@ -219,18 +194,56 @@ int run_recording(const RunOptions& o) {
   info.seed = o.seed;
   info.sequence_frames = feeder.size();
   info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json summary = summary_json(info, results, session);
-  summary["write_outputs_ms"] = write_ms;
-  batch.stage(o.out_dir + "/summary.json", summary.dump(1) + "\n");
-  batch.stage(o.out_dir + "/instances.json", inst_files.instances_json);  // the index of the others: last
-  batch.commit();
+  const double write_ms = write_run_outputs(o.out_dir, session, info, results);
 
   std::fprintf(stderr, "\n%s", stage_table(results).c_str());
   std::fprintf(stderr, "writing outputs  %.1f ms\n", write_ms);
   std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
-               session.frames_merged(), results.size(), session.merger().instances().size(), scene.instances.size(),
-               scene.num_points(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
+               session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),
+               session.map().size(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
   return 0;
+}
+
+int run_split(const RunOptions& o) {
+  require(!o.out_dir.empty(), "esam run", "--out DIR is required");
+  const std::vector<std::string> available = io::list_scenes(o.input);
+  std::vector<std::string> chosen;
+  if (o.scenes == "all") {
+    chosen = available;
+  } else {
+    std::stringstream ss(o.scenes);
+    for (std::string name; std::getline(ss, name, ',');) {
+      require(!name.empty(), "--scenes", "empty scene name in '" + o.scenes + "'");
+      require(std::find(available.begin(), available.end(), name) != available.end(), "--scenes",
+              "no scene '" + name + "' in " + o.input + " (it has " + std::to_string(available.size()) +
+                  " scenes, first: " + available.front() + ")");
+      chosen.push_back(name);
+    }
+  }
+  std::vector<std::string> failed;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t k = 0; k < chosen.size(); ++k) {
+    std::fprintf(stderr, "esam run: scene %zu of %zu: %s\n", k + 1, chosen.size(), chosen[k].c_str());
+    RunOptions one = o;
+    one.scenes.clear();
+    one.scene = chosen[k];
+    one.out_dir = o.out_dir + "/" + chosen[k];
+    if (!o.dump_dir.empty()) one.dump_dir = o.dump_dir + "/" + chosen[k];
+    try {
+      run_recording(one);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "esam: error: scene %s: %s\n", chosen[k].c_str(), e.what());
+      failed.push_back(chosen[k]);
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr, "esam run: %zu of %zu scenes done in %.0f s, about %.0f s left\n", k + 1, chosen.size(), s,
+                 s / double(k + 1) * double(chosen.size() - k - 1));
+  }
+  if (failed.empty()) return 0;
+  std::string names;
+  for (const auto& f : failed) names += (names.empty() ? "" : ", ") + f;
+  std::fprintf(stderr, "esam run: %zu of %zu scenes failed: %s\n", failed.size(), chosen.size(), names.c_str());
+  return 1;
 }
 
 }  // namespace esam::session

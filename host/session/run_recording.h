@@ -11,6 +11,8 @@ namespace esam::session {
 
 struct RunOptions {
   std::string input, out_dir;
+  std::string scenes;             // run_split: "all" or comma-separated scene names of the split at `input`
+  std::string scene;              // one scene of the split at `input` ("" = input is one recording)
   std::string weights;            // learned model weights; "" = the geometric baseline
   // auto | segmenter | sam | a mask folder (pipeline/mask_source.h). auto: the recording's masks/ folder,
   // else SAM when its weights are installed, else the segmenter.
@@ -34,6 +36,11 @@ struct RunOptions {
 // Runs the whole recording; returns the exit code (0). Bad input throws esam::Error naming the file
 // (the tool prints it and exits non-zero); a recording whose every frame had to be skipped is an error.
 int run_recording(const RunOptions& options);
+
+// Every chosen scene of the split at options.input (io::list_scenes) into options.out_dir/<scene>/, one
+// run_recording each, with "scene k of n" progress. A scene that fails is reported and the others still
+// run; returns 1 when any failed (naming them), 0 otherwise. Unknown scene names are an error up front.
+int run_split(const RunOptions& options);
 
 // "fx,fy,cx,cy" → intrinsics; throws esam::Error naming --intrinsics on anything else.
 io::Intrinsics parse_intrinsics(const std::string& text);

@@ -17,7 +17,7 @@ std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames) {
   return totals;
 }
 
-nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const Session& session) {
+nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const OnlineSession& session) {
   size_t skipped = 0;
   nlohmann::json per_frame = nlohmann::json::array();
   for (const auto& f : frames) {

@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "esam/session.h"
+#include "session/online_session.h"
 
 namespace esam::session {
 
@@ -26,7 +26,7 @@ struct StageTotal {
 // Per-stage totals over the frames, in the order the stages first appeared.
 std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames);
 
-nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const Session& session);
+nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const OnlineSession& session);
 
 // The per-stage table printed at the end of `esam run`.
 std::string stage_table(const std::vector<FrameResult>& frames);

@@ -10,7 +10,7 @@ namespace esam::session {
 // Forwards to the real mask source, timing it and remembering the image size it was asked about.
 class SequenceFeeder::TimedMasks : public pipeline::MaskSource {
  public:
-  explicit TimedMasks(std::unique_ptr<pipeline::MaskSource> inner) : inner_(std::move(inner)) {}
+  explicit TimedMasks(pipeline::MaskSource* inner) : inner_(inner) {}
   std::string name() const override { return inner_ ? inner_->name() : "none"; }
   pipeline::MaskSet masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) override {
     require(inner_ != nullptr, "SequenceFeeder", "no 2D mask source for an RGB-D recording");
@@ -20,13 +20,13 @@ class SequenceFeeder::TimedMasks : public pipeline::MaskSource {
     ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return m;
   }
-  std::unique_ptr<pipeline::MaskSource> inner_;
+  pipeline::MaskSource* inner_;
   double ms = 0;
   int width = 0, height = 0;
 };
 
-SequenceFeeder::SequenceFeeder(const io::Sequence& seq, std::unique_ptr<pipeline::MaskSource> masks)
-    : seq_(seq), masks_(std::make_unique<TimedMasks>(std::move(masks))) {}
+SequenceFeeder::SequenceFeeder(const io::Sequence& seq, pipeline::MaskSource* masks)
+    : seq_(seq), masks_(std::make_unique<TimedMasks>(masks)) {}
 
 SequenceFeeder::~SequenceFeeder() = default;
 
@@ -34,7 +34,7 @@ std::string SequenceFeeder::mask_source_name() const {
   return seq_.format == "processed" ? "stored superpoints" : masks_->name();
 }
 
-FrameResult SequenceFeeder::push(Session& session, size_t i) {
+FrameResult SequenceFeeder::push(OnlineSession& session, size_t i) {
   const auto t0 = std::chrono::steady_clock::now();
   masks_->ms = 0;
   masks_->width = masks_->height = 0;

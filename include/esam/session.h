@@ -1,111 +1,88 @@
 #pragma once
-// The online session (issue 5, spec §8): frames go in one at a time, each is turned into points and
-// superpoints, segmented into 3-D instances (the learned model or the geometric baseline), mapped onto
-// the global 2 cm voxel map and merged into the scene's instances. `esam run` is a thin loop over it.
+// The online session: RGB-D frames go in one at a time; each becomes points and superpoints (from the
+// frame's 2D masks), is segmented into 3D instances (the learned ESAM network, or the training-free
+// geometric baseline without weights) and merged into the scene's instances on a 2 cm voxel map.
 //
-//   esam::Session s(&ctx, options, std::make_unique<esam::session::GeometricSegmenter>());
-//   for (...) { auto r = s.push_rgbd(images, K, pose, depth_scale, max_depth, masks); ... }
-//   auto scene = s.scene();   // map points + the returned instances (output/scene.h)
-//
-// Header of the host library esam_session (its include path is host/).
-#include <array>
+//   esam::Device device;                                    // the best Vulkan device
+//   esam::Session session({.weights = "models/esam-small.safetensors"}, device);
+//   esam::Recording rec("my_recording");
+//   for (size_t i = 0; i < rec.size(); ++i) session.push(rec, i);
+//   for (const esam::Instance& inst : session.instances()) ...
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "merge/online_merger.h"
-#include "merge/voxel_map.h"
-#include "output/scene.h"
-#include "pipeline/frame_input.h"
-#include "session/segmenter.h"
+#include "esam/device.h"
+#include "esam/export.h"
+#include "esam/recording.h"
+#include "esam/types.h"
 
 namespace esam {
 
-namespace gpu {
-class Context;
-}
-
-struct SessionOptions {
-  merge::MergeRule merge = merge::MergeRule::geometric;
-  size_t view_cap = 100;             // inscat_topk_insts (spec §1; 200 in the stream config)
-  double min_overlap = 0.25;         // geometric rule (merge/similarity_rules.h)
-  int overlap_cell = 4;              // geometric rule: overlap measured on cells of 4³ map voxels
-  bool class_aware = false;          // label gating of the learned rule
-  bool use_box = true, use_feature = true;  // the learned rule's two factors (ablations switch one off)
-  double score_support = 0;          // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's running-mean score
-  double merge_threshold = 0;        // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's C > 0
-  double mask_vote = 0;              // ESAM-VK extension (merge/online_merger.h): 0 = ESAM's mask union
-  float voxel_size = 0.02f;          // scene map grid
-  pipeline::FrameOptions frame;      // points per frame, run seed, superpoint settings
+struct SessionConfig {
+  // ESAM / ESAM-E weights (.safetensors in the official state_dict layout, or a converted checkpoint);
+  // "" = the geometric baseline (superpoints as instances, merged by voxel overlap and box IoU).
+  std::string weights;
+  // Where the 2D masks of a frame pushed without its own come from:
+  //   "segmenter"  the built-in classical segmenter (colour and depth edges)
+  //   "sam"        SAM (MobileSAM encoder + SAM decoder) on the device; needs sam_weights or the installed ones
+  //   "auto"       SAM when its weights are installed, else the segmenter
+  std::string masks = "segmenter";
+  std::string sam_weights;           // "" = the installed SAM weights (ESAM_SAM_WEIGHTS, models/sam/)
+  std::string merge;                 // "" = learned with weights, geometric without; or "learned" / "geometric"
+  size_t points = 20000;             // points sampled per frame (ESAM's N)
+  uint64_t seed = 0;                 // run seed: same input, seed and device give bit-identical output
+  std::optional<double> max_depth;   // metres; deeper pixels are dropped
 };
 
-struct StageTime {
-  std::string stage;
-  double ms = 0;
-};
-
-struct FrameResult {
-  size_t index = 0;                  // position in the stream (as pushed / in the sequence)
-  std::string name;
-  bool skipped = false;
-  std::string skip_reason;
-  size_t points = 0, superpoints = 0, masks = 0;
-  merge::MergeStats merge;           // frame instances, matched, added, total stored
-  size_t map_points = 0;             // occupied voxels after this frame
-  std::vector<StageTime> stages;     // this frame's wall time per stage
-  double total_ms = 0;
-};
-
-class Session {
+class ESAM_API Session {
  public:
-  // ctx: the device (needed by the learned merging rule and the learned segmenter; may be null for the
-  // geometric baseline). Throws esam::Error on inconsistent options.
-  Session(gpu::Context* ctx, const SessionOptions& options, std::unique_ptr<session::FrameSegmenter> segmenter);
+  // Loads and checks the weights and opens what the configuration needs. `device` is used for the network,
+  // the learned merging rule and SAM; when it is not given and one of them is needed, the best device is
+  // opened. Throws esam::Error: missing or corrupt weights (naming the file and every bad key), an unknown
+  // mask source or merge rule, SAM requested without weights, no usable device.
+  explicit Session(const SessionConfig& config = {}, std::optional<Device> device = std::nullopt);
   ~Session();
+  Session(Session&&) noexcept;
+  Session& operator=(Session&&) noexcept;
 
-  // A frame already turned into points and superpoints (pipeline/frame_input.h). `prepare_stages` are
-  // the times its preparation took, reported first in the result. A skipped frame changes nothing.
-  FrameResult push(const pipeline::PreparedFrame& frame, std::vector<StageTime> prepare_stages = {});
-  // An RGB-D frame with its own camera (the stream use): prepared here, then pushed.
-  FrameResult push_rgbd(const io::RgbdImages& images, const io::Intrinsics& K, const io::Pose& pose,
-                        double depth_scale, double max_depth, const pipeline::MaskSet& masks);
-  // Tells the session which camera saw the frame pushed next (for the render and the "up" estimate);
-  // push_rgbd does it itself.
-  void set_camera(const output::Camera& camera);
+  // Pushes one frame (the buffers are read before push returns). Throws esam::Error on buffers that cannot
+  // be right: null depth, sizes ≤ 0 or not matching the masks, a colour image of another aspect ratio,
+  // non-positive focal lengths or depth scale, both mask forms given. A frame ESAM cannot use (a non-finite
+  // pose, too few depth pixels) is not an error: it comes back skipped and changes nothing.
+  FrameReport push(const Frame& frame);
+  // Pushes frame i of a recording (any layout, processed frames included), with the recording's masks
+  // when it has a mask folder, else the session's mask source. Errors name the file.
+  FrameReport push(const Recording& recording, size_t i);
 
-  // The returned view (spec §7.4 step 10) as output instances, in descending score.
-  std::vector<output::SceneInstance> instances() const;
-  // Map points and instances, ready for the writers (output/).
-  output::Scene scene() const;
+  // The current instances, in descending score (ties: smaller id first).
+  std::vector<Instance> instances() const;
+  // The map points and each point's instance.
+  SceneMap scene() const;
+  // Writes what `esam run` writes into `out_dir` (created if missing): points.bin, instance_points.bin,
+  // instances.json, instances.ply, render.png, summary.json. Files are staged and renamed at the end, so a
+  // failure leaves an earlier run's files whole. Throws esam::Error when nothing was merged yet or on a
+  // write error.
+  void write(const std::string& out_dir) const;
 
-  const merge::VoxelMap& map() const { return map_; }
-  const merge::OnlineMerger& merger() const { return merger_; }
-  const session::FrameSegmenter& segmenter() const { return *segmenter_; }
-  // The segmenter's output for the last merged frame (for --dump).
-  const model::FrameInstances& last_instances() const { return last_instances_; }
-  size_t frames_pushed() const { return pushed_; }
-  size_t frames_merged() const { return merged_; }
-  // Bytes of the map and the merger state (what grows with the scene).
-  size_t memory_bytes() const { return map_.memory_bytes() + merger_.memory_bytes(); }
-  const SessionOptions& options() const { return options_; }
-
-  // Forgets everything (a new sequence).
+  // Forgets the scene and the network's memory (a new sequence).
   void reset();
+  // Switches to the learned network with these weights (and the learned merging rule unless the
+  // configuration asked for "geometric"), opening the best device if the session has none, and starts a
+  // new sequence. Throws esam::Error as the constructor does; on an error the session is unchanged.
+  void load_weights(const std::string& path);
+
+  size_t frames_pushed() const;
+  size_t frames_merged() const;
+  std::string segmenter() const;     // "learned ESAM-E (…)" or "geometric baseline"
+  std::string mask_source() const;   // the source used for frames without masks
+  std::string device_name() const;   // "" when no device was needed
 
  private:
-  gpu::Context* ctx_;
-  SessionOptions options_;
-  std::unique_ptr<session::FrameSegmenter> segmenter_;
-  merge::VoxelMap map_;
-  merge::OnlineMerger merger_;
-  std::optional<output::Camera> pending_camera_, last_camera_;
-  // Sums over the cameras of merged frames: image-up directions (−y axis) and positions, for the world
-  // "up" and the top-down view's height cut (no per-frame storage).
-  std::array<double, 3> up_sum_{0, 0, 0}, position_sum_{0, 0, 0};
-  size_t cameras_ = 0;
-  size_t pushed_ = 0, merged_ = 0;
-  model::FrameInstances last_instances_;
+  struct Impl;
+  static std::unique_ptr<Impl> make_impl(const SessionConfig& config, std::optional<Device> device);
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace esam

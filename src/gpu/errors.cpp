@@ -3,6 +3,8 @@
 
 namespace esam {
 
+Error::~Error() = default;
+
 void fail(const std::string& where, const std::string& what) { throw Error(where + ": " + what); }
 
 }  // namespace esam

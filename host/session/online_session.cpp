@@ -1,4 +1,4 @@
-#include "esam/session.h"
+#include "session/online_session.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,7 +6,7 @@
 
 #include "esam/error.h"
 
-namespace esam {
+namespace esam::session {
 
 namespace {
 
@@ -41,7 +41,7 @@ class StageClock {
 
 }  // namespace
 
-Session::Session(gpu::Context* ctx, const SessionOptions& options, std::unique_ptr<session::FrameSegmenter> segmenter)
+OnlineSession::OnlineSession(gpu::Context* ctx, const SessionOptions& options, std::unique_ptr<FrameSegmenter> segmenter)
     : ctx_(ctx),
       options_(options),
       segmenter_(std::move(segmenter)),
@@ -50,9 +50,9 @@ Session::Session(gpu::Context* ctx, const SessionOptions& options, std::unique_p
   require(segmenter_ != nullptr, "Session", "no frame segmenter given");
 }
 
-Session::~Session() = default;
+OnlineSession::~OnlineSession() = default;
 
-void Session::reset() {
+void OnlineSession::reset() {
   map_ = merge::VoxelMap(options_.voxel_size);
   merger_.clear();
   segmenter_->reset();
@@ -63,9 +63,9 @@ void Session::reset() {
   last_instances_ = {};
 }
 
-void Session::set_camera(const output::Camera& camera) { pending_camera_ = camera; }
+void OnlineSession::set_camera(const output::Camera& camera) { pending_camera_ = camera; }
 
-FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<StageTime> prepare_stages) {
+FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vector<StageTime> prepare_stages) {
   FrameResult r;
   r.index = frame.index;
   r.name = frame.name;
@@ -86,7 +86,7 @@ FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<Stag
   const auto& in = frame.input;
   r.points = in.num_points();
   r.superpoints = size_t(in.num_superpoints);
-  require(frame.rgb255.size() == in.xyz.size(), "Session::push", "frame colours do not match its points");
+  require(frame.rgb255.size() == in.xyz.size(), "OnlineSession::push", "frame colours do not match its points");
 
   StageClock clock(r.stages);
   last_instances_ = segmenter_->segment(in);
@@ -122,7 +122,7 @@ FrameResult Session::push(const pipeline::PreparedFrame& frame, std::vector<Stag
   return r;
 }
 
-FrameResult Session::push_rgbd(const io::RgbdImages& images, const io::Intrinsics& K, const io::Pose& pose,
+FrameResult OnlineSession::push_rgbd(const io::RgbdImages& images, const io::Intrinsics& K, const io::Pose& pose,
                                double depth_scale, double max_depth, const pipeline::MaskSet& masks) {
   std::vector<StageTime> stages;
   StageClock clock(stages);
@@ -133,7 +133,7 @@ FrameResult Session::push_rgbd(const io::RgbdImages& images, const io::Intrinsic
   return push(frame, std::move(stages));
 }
 
-std::vector<output::SceneInstance> Session::instances() const {
+std::vector<output::SceneInstance> OnlineSession::instances() const {
   const auto& state = merger_.instances();
   std::vector<output::SceneInstance> out;
   for (uint32_t id : merger_.view()) {
@@ -160,7 +160,7 @@ std::vector<output::SceneInstance> Session::instances() const {
   return out;
 }
 
-output::Scene Session::scene() const {
+output::Scene OnlineSession::scene() const {
   output::Scene s;
   s.points.resize(6 * map_.size());
   for (uint32_t v = 0; v < map_.size(); ++v) {
@@ -180,4 +180,4 @@ output::Scene Session::scene() const {
   return s;
 }
 
-}  // namespace esam
+}  // namespace esam::session

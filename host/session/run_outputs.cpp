@@ -1,0 +1,33 @@
+#include "session/run_outputs.h"
+
+#include <chrono>
+
+#include "output/atomic_file.h"
+#include "output/ply_writer.h"
+#include "output/render.h"
+#include "output/run_files.h"
+
+namespace esam::session {
+
+double write_run_outputs(const std::string& out_dir, const OnlineSession& session, const RunInfo& info,
+                         const std::vector<FrameResult>& frames) {
+  const auto t0 = std::chrono::steady_clock::now();
+  output::ensure_directory(out_dir);
+  const output::Scene scene = session.scene();
+  output::FileBatch batch;
+  const auto inst_files = output::instances_bytes(scene);
+  batch.stage(out_dir + "/points.bin", output::points_bytes(scene));
+  batch.stage(out_dir + "/instance_points.bin", inst_files.instance_points_bin);
+  batch.stage(out_dir + "/instances.ply", output::ply_bytes(scene));
+  const auto png = output::render_png(scene);
+  batch.stage(out_dir + "/render.png", std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  const double write_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  nlohmann::json summary = summary_json(info, frames, session);
+  summary["write_outputs_ms"] = write_ms;
+  batch.stage(out_dir + "/summary.json", summary.dump(1) + "\n");
+  batch.stage(out_dir + "/instances.json", inst_files.instances_json);
+  batch.commit();
+  return write_ms;
+}
+
+}  // namespace esam::session
