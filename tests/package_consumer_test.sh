@@ -37,9 +37,24 @@ printf '#include <esam/esam_vk.h>\n#include <cstdio>\nint main() { std::printf("
 g++ "$work/pc.cpp" -o "$work/pc" $(pkg-config --cflags --libs esam_vk) -Wl,-rpath,"$libdir"
 "$work/pc"
 
+# The README's C++ program, exactly as written there, against the installed package.
+awk '/^## Use it from C\+\+/{s=1} s&&/^```cpp/{c=1;next} c&&/^```/{exit} c' "$src/README.md" > "$work/readme.cpp"
+test -s "$work/readme.cpp"
+# shellcheck disable=SC2046
+g++ "$work/readme.cpp" -o "$work/readme" $(pkg-config --cflags --libs esam_vk) -Wl,-rpath,"$libdir"
+"$work/readme" "$work/scene" | tee "$work/readme.log"
+grep -q "^instance .*points" "$work/readme.log"
+
 # The installed Python module, when it was built.
 pymod=$(find "$prefix" -name 'esam_vk*.so' -path '*-packages*' | head -1)
 if [ -n "$pymod" ]; then
   PYTHONPATH=$(dirname "$pymod") /usr/bin/python3 -c "import esam_vk; print('python module', esam_vk.__version__)"
+  # The README's Python program as written, on the synthetic recording instead of the shared data.
+  awk '/^## Use it from Python/{s=1} s&&/^```python/{c=1;next} c&&/^```/{exit} c' "$src/README.md" |
+    sed "s#\"[^\"]*livingroom1-micro\"#\"$work/scene\"#" > "$work/readme.py"
+  grep -q "$work/scene" "$work/readme.py"
+  (cd "$work" && PYTHONPATH=$(dirname "$pymod") /usr/bin/python3 readme.py) | tee "$work/readme_py.log"
+  grep -q "instances; .* map points" "$work/readme_py.log"
+  test -f "$work/out/instances.json"
 fi
 echo "package consumer: OK"

@@ -152,13 +152,19 @@ TEST(Api, ColourOfAnotherSizeIsResizedWithANotice) {
   esam::test::expect_error([&] { s.push(f.frame); }, "aspect ratio");
 }
 
-TEST(Api, NonFinitePoseIsSkippedNotAnError) {
+TEST(Api, NonFinitePoseAndEmptyDepthAreSkippedNotErrors) {
   MemoryFrame f(0);
   f.frame.pose[3] = std::nan("");
   esam::Session s(small_config());
   const esam::FrameReport r = s.push(f.frame);
   EXPECT_TRUE(r.skipped);
   EXPECT_NE(r.skip_reason.find("pose"), std::string::npos) << r.skip_reason;
+  EXPECT_EQ(s.frames_merged(), 0u);
+  MemoryFrame dropout(1);  // a sensor dropout: no depth reading at all
+  std::fill(dropout.depth.begin(), dropout.depth.end(), 0);
+  const esam::FrameReport d = s.push(dropout.frame);
+  EXPECT_TRUE(d.skipped);
+  EXPECT_NE(d.skip_reason.find("valid"), std::string::npos) << d.skip_reason;
   EXPECT_EQ(s.frames_merged(), 0u);
   esam::test::expect_error([&] { s.write((fs::temp_directory_path() / "esam_api_never").string()); }, "no frame has been merged");
 }
@@ -182,7 +188,6 @@ TEST(Api, BadFramesAreCleanErrorsAndChangeNothing) {
                  "not both");
   expect_refused([](MemoryFrame& f) { f.frame.num_masks = 2; }, "num_masks is 2 but masks is null");
   expect_refused([](MemoryFrame& f) { f.labels[5] = -1, f.frame.mask_labels = f.labels.data(); }, "negative label");
-  expect_refused([](MemoryFrame& f) { std::fill(f.depth.begin(), f.depth.end(), 0); }, "empty depth");
   EXPECT_EQ(s.frames_pushed(), 1u);
   const auto after = s.instances();
   ASSERT_EQ(after.size(), before.size());

@@ -38,9 +38,6 @@ io::RgbdImages frame_images(const Frame& f, std::vector<std::string>& notices) {
   img.height = f.height;
   const size_t n = size_t(f.width) * size_t(f.height);
   img.depth.assign(f.depth, f.depth + n);
-  bool any = false;
-  for (uint16_t d : img.depth) any = any || d > 0;
-  require(any, "Session::push", "empty depth: no pixel has a measurement");
   if (!f.color) {
     img.rgb.assign(3 * n, 0);
     return img;

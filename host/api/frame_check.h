@@ -11,7 +11,8 @@ namespace esam::api {
 
 // The frame's depth and colour as RgbdImages (copied: the caller may reuse its buffers), the colour resized
 // to the depth's size when it differs (a notice says so). Throws esam::Error on a null depth, sizes ≤ 0 or
-// beyond kMaxPixels, colour of another aspect ratio, bad intrinsics or depth scale, both mask forms.
+// beyond kMaxPixels, colour of another aspect ratio, bad intrinsics or depth scale, both mask forms. An empty
+// depth is no error here: the frame comes back skipped.
 io::RgbdImages frame_images(const Frame& frame, std::vector<std::string>& notices);
 
 // The frame's masks (either form) as a MaskSet over the caller's buffers: valid while they are.

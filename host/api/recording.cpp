@@ -17,7 +17,8 @@ Frame RecordedFrame::view() const {
   f.depth_scale = depth_scale;
   f.K = K;
   f.pose = pose;
-  f.masks = num_masks > 0 ? masks.data() : nullptr;
+  static const uint8_t no_masks = 0;  // non-null with num_masks 0: "this frame has no masks", not "make some"
+  f.masks = has_masks ? (masks.empty() ? &no_masks : masks.data()) : nullptr;
   f.num_masks = num_masks;
   f.name = name;
   return f;
@@ -70,6 +71,7 @@ RecordedFrame Recording::frame(size_t i) const {
   io::RgbdImages images = io::read_images(files);
   RecordedFrame f;
   if (impl_->masks) {
+    f.has_masks = true;
     const pipeline::MaskSet set = impl_->masks->masks_for(impl_->seq, i, images);
     const size_t plane = size_t(images.width) * size_t(images.height);
     f.num_masks = int(set.masks.size());

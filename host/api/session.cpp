@@ -2,6 +2,7 @@
 // masks, and the per-frame results for summary.json.
 #include "esam/session.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -107,12 +108,14 @@ FrameReport Session::push(const Frame& frame) {
   const size_t index = impl_->online->frames_pushed();
   const io::Pose pose = frame.pose;
   const bool pose_ok = io::pose_is_finite(pose);
+  // A frame without a depth reading (a sensor dropout) is skipped by the preparation; no masks are made for it.
+  const bool has_depth = std::any_of(images.depth.begin(), images.depth.end(), [](uint16_t d) { return d > 0; });
 
   double masks_ms = 0;
   pipeline::MaskSet masks;
   if (frame.masks || frame.mask_labels) {
     masks = api::frame_masks(frame);
-  } else if (pose_ok) {
+  } else if (pose_ok && has_depth) {
     const auto tm = Clock::now();
     io::Sequence stream;  // the mask sources read only the depth scale from it
     stream.depth_scale = frame.depth_scale;

@@ -37,7 +37,8 @@ struct ESAM_API RecordedFrame {
   double depth_scale = 1e-3;
   Intrinsics K;
   Pose pose{};
-  std::vector<uint8_t> masks;  // num_masks × height × width (from RecordingOptions::masks; empty otherwise)
+  bool has_masks = false;      // the recording has a mask folder (num_masks may still be 0 for this frame)
+  std::vector<uint8_t> masks;  // num_masks × height × width, 255 = inside (from RecordingOptions::masks)
   int num_masks = 0;
   std::vector<std::string> notices;
   Frame view() const;

@@ -48,9 +48,10 @@ class ESAM_API Session {
   Session& operator=(Session&&) noexcept;
 
   // Pushes one frame (the buffers are read before push returns). Throws esam::Error on buffers that cannot
-  // be right: null depth, sizes ≤ 0 or not matching the masks, a colour image of another aspect ratio,
-  // non-positive focal lengths or depth scale, both mask forms given. A frame ESAM cannot use (a non-finite
-  // pose, too few depth pixels) is not an error: it comes back skipped and changes nothing.
+  // be right: null depth, sizes ≤ 0 or over 64 megapixels, a colour image of another aspect ratio,
+  // non-positive focal lengths or depth scale, both mask forms given, a negative mask label; the session is
+  // then unchanged. A frame ESAM cannot use (a non-finite pose, fewer than 100 depth pixels, an empty depth)
+  // is not an error: it comes back skipped and changes nothing.
   FrameReport push(const Frame& frame);
   // Pushes frame i of a recording (any layout, processed frames included), with the recording's masks
   // when it has a mask folder, else the session's mask source. Errors name the file.
@@ -75,7 +76,7 @@ class ESAM_API Session {
 
   size_t frames_pushed() const;
   size_t frames_merged() const;
-  std::string segmenter() const;     // "learned ESAM-E (…)" or "geometric baseline"
+  std::string segmenter() const;     // "learned (esam-e, PATH)" or "geometric (superpoints as instances)"
   std::string mask_source() const;   // the source used for frames without masks
   std::string device_name() const;   // "" when no device was needed
 

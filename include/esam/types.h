@@ -33,7 +33,8 @@ struct Frame {
   Intrinsics K;               // of the depth image
   Pose pose{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   // Optional 2D masks at the depth's size, in one of two forms (at most one may be given):
-  //   masks:       num_masks × height × width bytes, non-zero = inside; masks may overlap (SAM's output)
+  //   masks:       num_masks × height × width bytes, non-zero = inside; masks may overlap (SAM's output);
+  //                non-null with num_masks = 0 says the frame has no masks (none are made for it)
   //   mask_labels: height × width int32 label image, 0 = no mask, k > 0 = inside mask k
   // With neither, the session's own mask source makes them (SessionConfig::masks).
   const uint8_t* masks = nullptr;
