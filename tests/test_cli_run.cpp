@@ -202,6 +202,40 @@ TEST(CliRun, SplitOfRecordingsGivesOneRunPerScene) {
   fs::remove_all(root);
 }
 
+// Shards of a split: every N-th scene from the K-th, into one OUT; a scene whose run folder is complete is
+// skipped, so a shard killed half-way resumes with the scenes it had not finished.
+TEST(CliRun, SplitShardsCoverTheSplitAndResume) {
+  TinyRecording a("shard_a", 2), b("shard_b", 2), c("shard_c", 2);
+  const fs::path root = fs::temp_directory_path() / ("esam_cli_run_shards_" + std::to_string(::getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root / "in");
+  for (auto [rec, name] : {std::pair{&a, "s1"}, std::pair{&b, "s2"}, std::pair{&c, "s3"}})
+    fs::copy(rec->dir, root / "in" / name, fs::copy_options::recursive);
+  const std::string in = (root / "in").string(), out = (root / "out").string();
+  const std::string base = "run " + in + " --scenes all --out " + out + " --points 800 ";
+  const auto shard0 = run_esam(base + "--shard 0/2"), shard1 = run_esam(base + "--shard 1/2");
+  ASSERT_EQ(shard0.code, 0) << shard0.output;
+  ASSERT_EQ(shard1.code, 0) << shard1.output;
+  EXPECT_NE(shard0.output.find("scene 2 of 2: s3"), std::string::npos) << shard0.output;  // s1, s3
+  EXPECT_NE(shard1.output.find("scene 1 of 1: s2"), std::string::npos) << shard1.output;
+  for (const char* s : {"s1", "s2", "s3"}) EXPECT_TRUE(fs::exists(root / "out" / s / "instances.json")) << s;
+  // A shard killed while writing s3: its index file never appeared. The rerun does s3 only.
+  fs::remove(root / "out" / "s3" / "instances.json");
+  const auto again = run_esam(base + "--shard 0/2");
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("s1 already done"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("scene 2 of 2: s3\n"), std::string::npos) << again.output;
+  EXPECT_TRUE(fs::exists(root / "out" / "s3" / "instances.json"));
+  const auto forced = run_esam("run " + in + " --scenes s1 --force --out " + out + " --points 800");
+  EXPECT_EQ(forced.code, 0) << forced.output;
+  EXPECT_EQ(forced.output.find("already done"), std::string::npos) << forced.output;
+  expect_failure(run_esam(base + "--shard 3/2"), "--shard", "must be below N");
+  expect_failure(run_esam(base + "--shard 0/0"), "--shard", "at least 1");
+  expect_failure(run_esam(base + "--shard 1"), "--shard", "is not K/N");
+  expect_failure(run_esam("run " + in + "/s1 --out " + out + " --shard 0/2"), "--shard", "apply to a split");
+  fs::remove_all(root);
+}
+
 TEST(CliRun, UnreadableImage) {
   TinyRecording rec("unreadable");
   write_text(rec.dir / "depth" / "2.png", "this is not a PNG");

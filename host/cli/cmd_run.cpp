@@ -3,7 +3,9 @@
 
 #include "cli/commands.h"
 #include "cli/sam_options.h"
+#include "esam/error.h"
 #include "session/run_recording.h"
+#include "session/run_split.h"
 
 namespace esam::cli {
 
@@ -11,6 +13,7 @@ namespace {
 
 struct RunArgs {
   session::RunOptions o;
+  session::SplitOptions split;
   SamCliOptions sam;
   std::string intrinsics;
   double depth_scale = 0, max_depth = 0;
@@ -21,7 +24,9 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   auto* sub = app.add_subcommand("run", "Segment a posed RGB-D recording into 3D instances, frame by frame");
   sub->add_option("input", a->o.input, "Recording folder (esam, redwood, tum or processed layout), or a split of scenes with --scenes")->required();
   sub->add_option("--out", a->o.out_dir, "Output folder (created if needed); with --scenes, one OUT/<scene>/ per scene")->required();
-  sub->add_option("--scenes", a->o.scenes, "INPUT is a split (ESAM's processed points/<scene>/ layout or a folder of recordings): run these scenes, comma-separated, or all");
+  auto* scenes = sub->add_option("--scenes", a->split.scenes, "INPUT is a split (ESAM's processed points/<scene>/ layout or a folder of recordings): run these scenes, comma-separated, or all");
+  sub->add_option("--shard", a->split.shard, "With --scenes: run every N-th chosen scene starting at the K-th (K/N, K from 0), for a job array");
+  sub->add_flag("--force", a->split.force, "With --scenes: run scenes whose run folder is already complete again (default: skip them)");
   sub->add_option("--weights", a->o.weights, "Network weights (safetensors with official keys): segment with the learned ESAM model and merge with its learned rule");
   sub->add_option("--masks", a->o.masks, "2D masks: auto (DIR/masks if present, else SAM if installed, else segmenter), sam, segmenter, or a mask folder");
   a->sam.add_to(*sub);
@@ -40,13 +45,15 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   auto* md = sub->add_option("--max-depth", a->max_depth, "Drop depth beyond M metres");
   sub->add_option("--points", a->o.points, "Points sampled per frame (ESAM: 20000)");
   sub->add_option("--dump", a->o.dump_dir, "Write each frame's inputs, instances and (with --weights) every network stage as .npy under DIR/frame_NNNN/");
-  return [a, ds, md] {
+  return [a, ds, md, scenes] {
     if (ds->count()) a->o.depth_scale = a->depth_scale;
     if (md->count()) a->o.max_depth = a->max_depth;
     if (!a->intrinsics.empty()) a->o.intrinsics = session::parse_intrinsics(a->intrinsics);
     a->o.sam = a->sam.resolve();
     a->o.sam_weights = a->sam.weights;
-    return a->o.scenes.empty() ? session::run_recording(a->o) : session::run_split(a->o);
+    if (scenes->count()) return session::run_split(a->o, a->split);
+    require(a->split.shard.empty() && !a->split.force, "--shard/--force", "apply to a split: add --scenes all (or a list)");
+    return session::run_recording(a->o);
   };
 });
 

@@ -1,6 +1,5 @@
 #include "session/run_recording.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -8,15 +7,15 @@
 
 #include "esam/error.h"
 #include "esam/gpu/context.h"
-#include "session/online_session.h"
 #include "io/sequence.h"
+#include "output/atomic_file.h"
 #include "session/frame_dump.h"
+#include "session/online_session.h"
 #include "session/progress.h"
 #include "session/run_outputs.h"
 #include "session/run_summary.h"
-#include "session/session_setup.h"
-#include "output/atomic_file.h"
 #include "session/sequence_frames.h"
+#include "session/session_setup.h"
 
 namespace esam::session {
 
@@ -82,7 +81,7 @@ std::string frame_line(const FrameResult& r) {
 
 }  // namespace
 
-int run_recording(const RunOptions& o) {
+int run_recording(const RunOptions& o, size_t* frames_run) {
   const auto t0 = std::chrono::steady_clock::now();
   require(!o.out_dir.empty(), "esam run", "--out DIR is required");
   require(o.every >= 1, "--every", "must be at least 1");
@@ -196,54 +195,13 @@ int run_recording(const RunOptions& o) {
   info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double write_ms = write_run_outputs(o.out_dir, session, info, results);
 
+  if (frames_run) *frames_run = results.size();
   std::fprintf(stderr, "\n%s", stage_table(results).c_str());
   std::fprintf(stderr, "writing outputs  %.1f ms\n", write_ms);
   std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
                session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),
                session.map().size(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
   return 0;
-}
-
-int run_split(const RunOptions& o) {
-  require(!o.out_dir.empty(), "esam run", "--out DIR is required");
-  const std::vector<std::string> available = io::list_scenes(o.input);
-  std::vector<std::string> chosen;
-  if (o.scenes == "all") {
-    chosen = available;
-  } else {
-    std::stringstream ss(o.scenes);
-    for (std::string name; std::getline(ss, name, ',');) {
-      require(!name.empty(), "--scenes", "empty scene name in '" + o.scenes + "'");
-      require(std::find(available.begin(), available.end(), name) != available.end(), "--scenes",
-              "no scene '" + name + "' in " + o.input + " (it has " + std::to_string(available.size()) +
-                  " scenes, first: " + available.front() + ")");
-      chosen.push_back(name);
-    }
-  }
-  std::vector<std::string> failed;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (size_t k = 0; k < chosen.size(); ++k) {
-    std::fprintf(stderr, "esam run: scene %zu of %zu: %s\n", k + 1, chosen.size(), chosen[k].c_str());
-    RunOptions one = o;
-    one.scenes.clear();
-    one.scene = chosen[k];
-    one.out_dir = o.out_dir + "/" + chosen[k];
-    if (!o.dump_dir.empty()) one.dump_dir = o.dump_dir + "/" + chosen[k];
-    try {
-      run_recording(one);
-    } catch (const Error& e) {
-      std::fprintf(stderr, "esam: error: scene %s: %s\n", chosen[k].c_str(), e.what());
-      failed.push_back(chosen[k]);
-    }
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::fprintf(stderr, "esam run: %zu of %zu scenes done in %.0f s, about %.0f s left\n", k + 1, chosen.size(), s,
-                 s / double(k + 1) * double(chosen.size() - k - 1));
-  }
-  if (failed.empty()) return 0;
-  std::string names;
-  for (const auto& f : failed) names += (names.empty() ? "" : ", ") + f;
-  std::fprintf(stderr, "esam run: %zu of %zu scenes failed: %s\n", failed.size(), chosen.size(), names.c_str());
-  return 1;
 }
 
 }  // namespace esam::session

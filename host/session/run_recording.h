@@ -11,7 +11,6 @@ namespace esam::session {
 
 struct RunOptions {
   std::string input, out_dir;
-  std::string scenes;             // run_split: "all" or comma-separated scene names of the split at `input`
   std::string scene;              // one scene of the split at `input` ("" = input is one recording)
   std::string weights;            // learned model weights; "" = the geometric baseline
   // auto | segmenter | sam | a mask folder (pipeline/mask_source.h). auto: the recording's masks/ folder,
@@ -33,14 +32,9 @@ struct RunOptions {
   std::string dump_dir;
 };
 
-// Runs the whole recording; returns the exit code (0). Bad input throws esam::Error naming the file
+// Runs the whole recording; returns the exit code (0) and, when frames_run is given, the frames it ran. Bad input throws esam::Error naming the file
 // (the tool prints it and exits non-zero); a recording whose every frame had to be skipped is an error.
-int run_recording(const RunOptions& options);
-
-// Every chosen scene of the split at options.input (io::list_scenes) into options.out_dir/<scene>/, one
-// run_recording each, with "scene k of n" progress. A scene that fails is reported and the others still
-// run; returns 1 when any failed (naming them), 0 otherwise. Unknown scene names are an error up front.
-int run_split(const RunOptions& options);
+int run_recording(const RunOptions& options, size_t* frames_run = nullptr);
 
 // "fx,fy,cx,cy" → intrinsics; throws esam::Error naming --intrinsics on anything else.
 io::Intrinsics parse_intrinsics(const std::string& text);
