@@ -197,6 +197,7 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
 
   if (frames_run) *frames_run = results.size();
   std::fprintf(stderr, "\n%s", stage_table(results).c_str());
+  std::fprintf(stderr, "%s", latency_line(latency_stats(results)).c_str());
   std::fprintf(stderr, "writing outputs  %.1f ms\n", write_ms);
   std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
                session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),

@@ -1,9 +1,19 @@
 #include "session/run_summary.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace esam::session {
+
+namespace {
+
+nlohmann::json latency_json(const LatencyStats& st) {
+  return {{"frames", st.frames}, {"first", st.first_ms}, {"p50", st.p50_ms}, {"p95", st.p95_ms}, {"p99", st.p99_ms},
+          {"max", st.max_ms},    {"max_frame", st.max_index}, {"mean", st.mean_ms}};
+}
+
+}  // namespace
 
 std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames) {
   std::vector<StageTotal> totals;
@@ -15,6 +25,34 @@ std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames) {
       it->total_ms += s.ms;
     }
   return totals;
+}
+
+LatencyStats latency_stats(const std::vector<FrameResult>& frames) {
+  LatencyStats st;
+  std::vector<double> ms;
+  for (const auto& f : frames) {
+    if (f.skipped) continue;
+    if (ms.empty()) st.first_ms = f.total_ms;
+    if (f.total_ms >= st.max_ms) st.max_ms = f.total_ms, st.max_index = f.index;
+    ms.push_back(f.total_ms);
+  }
+  st.frames = ms.size();
+  if (ms.empty()) return st;
+  double sum = 0;
+  for (double v : ms) sum += v;
+  st.mean_ms = sum / double(ms.size());
+  std::sort(ms.begin(), ms.end());
+  // Nearest rank: the smallest value with at least q of the frames at or below it.
+  auto rank = [&](double q) { return ms[size_t(std::max(1.0, std::ceil(q * double(ms.size())))) - 1]; };
+  st.p50_ms = rank(0.50), st.p95_ms = rank(0.95), st.p99_ms = rank(0.99);
+  return st;
+}
+
+std::string latency_line(const LatencyStats& st) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "latency over %zu frames: first %.1f ms, p50 %.1f, p95 %.1f, p99 %.1f, max %.1f ms (frame %zu)\n",
+                st.frames, st.first_ms, st.p50_ms, st.p95_ms, st.p99_ms, st.max_ms, st.max_index);
+  return buf;
 }
 
 nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const OnlineSession& session) {
@@ -59,6 +97,7 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
           {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
           {"wall_s", info.wall_s},
           {"frames_per_s", info.wall_s > 0 ? double(frames.size()) / info.wall_s : 0.0},
+          {"latency_ms", latency_json(latency_stats(frames))},
           {"stages", stages},
           {"per_frame", per_frame}};
 }

@@ -23,6 +23,18 @@ struct StageTotal {
   double total_ms = 0;
 };
 
+// Per-frame latency of the processed (not skipped) frames: the first frame apart (it pays the pipeline
+// compilation), and the nearest-rank percentiles of all of them.
+struct LatencyStats {
+  size_t frames = 0;
+  double first_ms = 0, p50_ms = 0, p95_ms = 0, p99_ms = 0, max_ms = 0, mean_ms = 0;
+  size_t max_index = 0;  // stream position of the slowest frame
+};
+LatencyStats latency_stats(const std::vector<FrameResult>& frames);
+
+// "latency: first 2403 ms, p50 … ms, p95 …, p99 …, max … (frame 17)" for the end-of-run table.
+std::string latency_line(const LatencyStats& stats);
+
 // Per-stage totals over the frames, in the order the stages first appeared.
 std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames);
 
