@@ -300,6 +300,94 @@ TEST(EvalAp, ClassAwareVersusAgnostic) {
   EXPECT_DOUBLE_EQ(r.diagnostics.fragmentation, 1.0);
 }
 
+TEST(EvalAp, ClassAwareRightMaskWrongLabelIsAMissAndAFalsePositive) {
+  // Things {3, 5, 7}. GT A = [0,200) class 3 (3001), B = [200,400) class 5 (5002), C = [400,600) class 5
+  // (5003). P1 = exactly A but labelled 5 (0.9), P2 = B labelled 5 (0.8), P3 = C labelled 5 (0.7).
+  // Class 3: A has GT but no class-3 prediction → a hard miss, AP 0 at every threshold.
+  // Class 5: P1 matches no class-5 GT and lies on A, which is a thing (not void) of another class, so
+  //   nothing of it is ignorable → FP 0.9. Entries 0.7T 0.8T 0.9F, no miss:
+  //   s=.7: tp 2 fp 1 fn 0 → p 2/3 r 1; s=.8: tp 1 fp 1 fn 1 → p 1/2 r 1/2; s=.9: p 0 r 0; (1, 0)
+  //   r = [1, 1/2, 0, 0] → widths [1/4, 1/2, 1/4, 0] → AP = 1/6 + 1/4 = 5/12.
+  // Class 7: no GT → NaN, left out. Mean (0 + 5/12)/2 = 5/24 for AP, AP50 and AP25 alike.
+  std::vector<uint32_t> gt(800, 0);
+  paint(gt, 0, 200, 3001);
+  paint(gt, 200, 400, 5002);
+  paint(gt, 400, 600, 5003);
+  Scene s{gt, {pred(range(0, 200), 0.9, 5), pred(range(200, 400), 0.8, 5), pred(range(400, 600), 0.7, 5)}};
+  ApOptions aware = agnostic({3, 5, 7});
+  aware.class_agnostic = false;
+  const ApResult r = evaluate_instances({s}, aware);
+  ASSERT_EQ(r.classes.size(), 3u);
+  for (size_t t = 0; t < r.thresholds.size(); ++t) {
+    EXPECT_EQ(r.classes[0].ap[t], 0.0) << r.thresholds[t];
+    EXPECT_NEAR(r.classes[1].ap[t], 5.0 / 12.0, 1e-12) << r.thresholds[t];
+    EXPECT_TRUE(std::isnan(r.classes[2].ap[t]));
+    EXPECT_EQ(r.classes[0].counts[t].hard_fn, 1u);
+    EXPECT_EQ(r.classes[0].counts[t].predictions, 0u);
+    EXPECT_EQ(r.classes[1].counts[t].tp, 2u);
+    EXPECT_EQ(r.classes[1].counts[t].fp, 1u);
+    EXPECT_EQ(r.classes[1].counts[t].ignored, 0u);
+    EXPECT_EQ(r.classes[1].counts[t].predictions, 3u);
+  }
+  EXPECT_NEAR(r.ap, 5.0 / 24.0, 1e-12);
+  EXPECT_NEAR(r.ap50, 5.0 / 24.0, 1e-12);
+  EXPECT_NEAR(r.ap25, 5.0 / 24.0, 1e-12);
+  // Class-agnostic the same masks are all TPs → 1.
+  expect_all_thresholds(evaluate_instances({s}, agnostic({3, 5, 7})), 1.0, "agnostic");
+
+  // What is ignorable is decided per class too. S = [600,690) class 3 (3004, 90 vertices: too small, not
+  // a GT); P4 = [600,700) (90 on S, 10 void; 0.95).
+  // P4 labelled 5: S is not of its class, so only the void counts: share 10/100 <= every th → FP 0.95
+  //   in class 5. Entries 0.7T 0.8T 0.9F 0.95F: s=.7: p 1/2 r 1; s=.8: p 1/3 r 1/2; s=.9, .95: p 0 r 0;
+  //   (1, 0): r = [1, 1/2, 0, 0, 0] → widths [1/4, 1/2, 1/4, 0, 0] → AP = 1/8 + 1/6 = 7/24. Mean 7/48.
+  // P4 labelled 3: IoU with S is 0.9 (a "match" with a GT that does not count, up to th 0.85), and at 0.9
+  //   its ignorable share (10 void + 90 on a small class-3 GT)/100 = 1 > th → ignored: classes as before.
+  paint(gt, 600, 690, 3004);
+  Scene s5 = s, s3 = s;
+  s5.gt_ids = s3.gt_ids = gt;
+  s5.predictions.push_back(pred(range(600, 700), 0.95, 5));
+  s3.predictions.push_back(pred(range(600, 700), 0.95, 3));
+  const ApResult r5 = evaluate_instances({s5}, aware), r3 = evaluate_instances({s3}, aware);
+  for (size_t t = 0; t < r.thresholds.size(); ++t) {
+    EXPECT_NEAR(r5.classes[1].ap[t], 7.0 / 24.0, 1e-12) << r.thresholds[t];
+    EXPECT_EQ(r5.classes[1].counts[t].fp, 2u);
+    EXPECT_NEAR(r3.classes[1].ap[t], 5.0 / 12.0, 1e-12) << r.thresholds[t];
+    EXPECT_EQ(r3.classes[0].ap[t], 0.0);
+    EXPECT_EQ(r3.classes[0].counts[t].fp, 0u);
+  }
+  EXPECT_NEAR(r5.ap25, 7.0 / 48.0, 1e-12);
+  EXPECT_NEAR(r3.ap25, 5.0 / 24.0, 1e-12);
+  EXPECT_EQ(r3.classes[0].counts[8].ignored, 1u);  // th 0.90: no "match" with S, then ignored
+  EXPECT_EQ(r3.classes[0].counts[0].ignored, 0u);  // th 0.50: it "matches" S, neither counted nor ignored
+}
+
+TEST(EvalAp, ClassAwarePooledOverScenesPerClass) {
+  // Things {3, 5}. Scene 1: A class 3 [0,200) with P = A labelled 3 (0.9). Scene 2: B class 3 [0,200)
+  // with F = [0,150) ∪ [200,300) labelled 3 (0.95): IoU 150/(200+250−150) = 1/2 → no match at 0.5, a TP
+  // at 0.25; and D class 5 [200,400) with Q = D labelled 5 (0.8).
+  // Class 3 at 0.5: entries 0.9T 0.95F, 1 miss → s=.9: p 1/2 r 1/2; s=.95: p 0 r 0; (1, 0) → widths
+  //   [1/4, 1/4, 0] → 1/8; at 0.25 both TPs → 1. Class 5: 1 everywhere. Pooled per class, then averaged:
+  //   AP50 = (1/8 + 1)/2 = 9/16, AP25 = 1. (F's 100 vertices on D are not void for class 3: the FP stays.)
+  std::vector<uint32_t> g1(300, 0), g2(500, 0);
+  paint(g1, 0, 200, 3001);
+  paint(g2, 0, 200, 3001);
+  paint(g2, 200, 400, 5002);
+  ApOptions aware = agnostic({3, 5});
+  aware.class_agnostic = false;
+  const ApResult r = evaluate_instances(
+      {Scene{g1, {pred(range(0, 200), 0.9, 3)}},
+       Scene{g2, {pred(cat(range(0, 150), range(200, 300)), 0.95, 3), pred(range(200, 400), 0.8, 5)}}},
+      aware);
+  EXPECT_NEAR(r.classes[0].ap[kThresholdAp50], 0.125, 1e-12);
+  EXPECT_NEAR(r.classes[0].ap[kThresholdAp25], 1.0, 1e-12);
+  EXPECT_NEAR(r.ap50, 9.0 / 16.0, 1e-12);
+  EXPECT_NEAR(r.ap25, 1.0, 1e-12);
+  ASSERT_EQ(r.scenes.size(), 2u);
+  EXPECT_EQ(r.scenes[1].gt, 2u);
+  EXPECT_EQ(r.scenes[1].matched[kThresholdAp50], 1u);
+  EXPECT_EQ(r.scenes[1].matched[kThresholdAp25], 2u);
+}
+
 TEST(EvalAp, PooledOverScenesNotAveraged) {
   // Scene 1: GT A, P = A (0.9). Scene 2: GT B = [0,1000), F = [0,150) (0.95): B missed, F an FP.
   // Per-scene AP would be (1 + 0)/2 = 0.5; pooled entries (0.9 T), (0.95 F), 1 miss:

@@ -51,9 +51,10 @@ TEST(EvalRun, GroundTruthAsPredictionIsOneEverywhere) {
   const fs::path root = fresh_dir("gt_as_pred");
   write_synthetic_gt(root / "scene", four_objects_and_a_wall());
   // The run's map points are the vertices themselves; one instance per GT object (the 50-vertex table
-  // too: it is dropped as too small, like its GT).
+  // too: it is dropped as too small, like its GT). Labels are the model's class indices: 0 = the first
+  // thing class (4 chair), 1 = the second (5 table).
   write_run(root / "run", line_vertices(700),
-            {{0.9, 4, iota(0, 200)}, {0.8, 5, iota(200, 350)}, {0.7, 4, iota(350, 450)}, {0.6, 5, iota(450, 500)}});
+            {{0.9, 0, iota(0, 200)}, {0.8, 1, iota(200, 350)}, {0.7, 0, iota(350, 450)}, {0.6, 1, iota(450, 500)}});
   for (bool class_aware : {false, true}) {
     EvalOptions o;
     o.class_aware = class_aware;
@@ -137,42 +138,57 @@ TEST(EvalRun, HandComputedAp) {
 }
 
 TEST(EvalRun, ClassAwareMatchesOnlyWithinAClass) {
-  // P1 covers chair 4001 exactly but is labelled table (5): class-aware it is an FP of "table" and
-  // chair 4001 is missed; class-agnostic it is a TP. P2 = table 5002 (label 5), P3 = chair 4003
-  // (label 4), P4 labelled 1 (wall, not a thing class) is dropped as a bad label.
+  // P1 covers chair 4001 exactly but is labelled table: class-aware it is an FP of "table" and chair
+  // 4001 is missed; class-agnostic it is a TP. P2 = table 5002, P3 = chair 4003, P4 has a label that is
+  // no thing class and is dropped as a bad label.
   // Class-aware, at every threshold — chair: GT {4001, 4003}, entries 0.7T, 1 hard FN → p 1 r 1/2,
   //   (1, 0) → AP 1/2; table: GT {5002}, entries 0.9F 0.8T → s=.8: p 1/2 r 1; s=.9: tp 0 fp 1 → p 0 r 0;
   //   (1, 0): r = [1, 0, 0] → widths [1/2, 1/2, 0] → AP 1/4. Mean over the classes: 3/8.
   // Class-agnostic: all three kept predictions are TPs on three GT, P4 ([500,700), on the wall) ignored → 1.
+  // The labels are written twice: as the model's class indices (the default: 0 = chair, 1 = table, 7 is
+  // beyond the 2 thing classes) and as class ids (--label-ids: 4 chair, 5 table, 1 wall is not a thing).
   const fs::path root = fresh_dir("class_aware");
   write_synthetic_gt(root / "scene", four_objects_and_a_wall());
   write_run(root / "run", line_vertices(700),
+            {{0.9, 1, iota(0, 200)}, {0.8, 1, iota(200, 350)}, {0.7, 0, iota(350, 450)}, {0.6, 7, iota(500, 700)}});
+  write_run(root / "run_ids", line_vertices(700),
             {{0.9, 5, iota(0, 200)}, {0.8, 5, iota(200, 350)}, {0.7, 4, iota(350, 450)}, {0.6, 1, iota(500, 700)}});
   EvalOptions aware;
   aware.class_aware = true;
-  const EvalReport r = evaluate_dirs(root / "run", root / "scene", aware);
-  expect_every_threshold(r, 3.0 / 8.0);
-  ASSERT_EQ(r.ap.classes.size(), 2u);
-  EXPECT_EQ(r.ap.classes[0].label, 4);
-  EXPECT_NEAR(r.ap.classes[0].ap_mean, 0.5, 1e-12);
-  EXPECT_NEAR(r.ap.classes[1].ap_mean, 0.25, 1e-12);
-  EXPECT_EQ(r.ap.predictions_bad_label, 1u);
-  const std::string table = format_report_table(r);
-  EXPECT_NE(table.find("4 chair"), std::string::npos) << table;
-  EXPECT_NE(table.find("5 table"), std::string::npos) << table;
-  const nlohmann::json j = report_json(r);
-  EXPECT_EQ(j["classes"][1]["name"], "table");
-  EXPECT_NEAR(j["classes"][1]["ap"].get<double>(), 0.25, 1e-12);
-
+  EvalOptions aware_ids = aware;
+  aware_ids.labels = LabelMode::class_id;
+  for (const auto& [run, o] : {std::pair{"run", aware}, std::pair{"run_ids", aware_ids}}) {
+    const EvalReport r = evaluate_dirs(root / run, root / "scene", o);
+    expect_every_threshold(r, 3.0 / 8.0);
+    ASSERT_EQ(r.ap.classes.size(), 2u);
+    EXPECT_EQ(r.ap.classes[0].label, 4);
+    EXPECT_NEAR(r.ap.classes[0].ap_mean, 0.5, 1e-12);
+    EXPECT_NEAR(r.ap.classes[1].ap_mean, 0.25, 1e-12);
+    EXPECT_EQ(r.ap.predictions_bad_label, 1u);
+    const std::string table = format_report_table(r);
+    EXPECT_NE(table.find("4 chair"), std::string::npos) << table;
+    EXPECT_NE(table.find("5 table"), std::string::npos) << table;
+    const nlohmann::json j = report_json(r);
+    EXPECT_EQ(j["classes"][1]["name"], "table");
+    EXPECT_NEAR(j["classes"][1]["ap"].get<double>(), 0.25, 1e-12);
+    EXPECT_EQ(j["labels"], o.labels == LabelMode::class_id ? "class-id" : "thing-index");
+  }
   expect_every_threshold(evaluate_dirs(root / "run", root / "scene"), 1.0);
 
-  // A class-agnostic run (all labels 0) scored class-aware: everything is dropped, and a note says why.
+  // A class-agnostic run (all labels 0) scored class-aware. As class ids, everything is dropped; as class
+  // indices, label 0 is the first thing class (chair): P = chair 4001 is a chair TP, chair 4003 a miss
+  // → chair AP 1/2; table has GT and no prediction → 0; mean 1/4. A note says what happened either way.
   write_run(root / "run0", line_vertices(700), {{0.9, 0, iota(0, 200)}});
-  const EvalReport r0 = evaluate_dirs(root / "run0", root / "scene", aware);
+  const EvalReport r0 = evaluate_dirs(root / "run0", root / "scene", aware_ids);
   EXPECT_EQ(r0.ap.predictions_bad_label, 1u);
   EXPECT_EQ(r0.ap.ap, 0.0);
   ASSERT_EQ(r0.notes.size(), 1u);
   EXPECT_NE(r0.notes[0].find("every predicted label is 0"), std::string::npos);
+  const EvalReport r0i = evaluate_dirs(root / "run0", root / "scene", aware);
+  EXPECT_EQ(r0i.ap.predictions_bad_label, 0u);
+  EXPECT_NEAR(r0i.ap.ap, 0.25, 1e-12);
+  ASSERT_EQ(r0i.notes.size(), 1u);
+  EXPECT_NE(r0i.notes[0].find("first thing class, 4 chair"), std::string::npos) << r0i.notes[0];
 }
 
 TEST(EvalRun, NearestNeighbourAndSmoothingAsComputedByHand) {
@@ -280,6 +296,7 @@ TEST(EvalRun, RandomRunOverPermutedVerticesEqualsDirectEvaluation) {
     for (bool class_aware : {false, true}) {
       EvalOptions o;
       o.class_aware = class_aware;
+      o.labels = LabelMode::class_id;  // the random labels are class ids (4, 5)
       o.segment_smoothing = false;
       const EvalReport got = evaluate_dirs(root / "run", root / "scene", o);
       Scene s;

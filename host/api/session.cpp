@@ -161,6 +161,7 @@ std::vector<Instance> Session::instances() const {
     inst.box = s.aabb;
     inst.first_frame = s.first_frame;
     inst.last_frame = s.last_frame;
+    inst.model_order = s.model_order;
     out.push_back(std::move(inst));
   }
   return out;

@@ -76,6 +76,8 @@ GroundTruth load_synthetic_gt(const std::string& gt_dir, const std::optional<std
                     seg_path = (d / "segments.json").string();
   GroundTruth gt;
   gt.source = "synthetic scene " + gt_dir;
+  gt.layout = "synthetic";
+  gt.gt_order = GtOrder::encoded_id;
   gt.vertices_xyz = read_vertices(points_path);
   const size_t nv = gt.vertices_xyz.size() / 3;
   const std::vector<int64_t> inst = read_per_vertex(inst_path, nv, points_path);
@@ -143,6 +145,8 @@ GroundTruth load_scannet_gt(const std::string& root, const std::string& scene, c
                     seg_path = (r / "scans" / scene / (scene + "_vh_clean_2.0.010000.segs.json")).string();
   GroundTruth gt;
   gt.source = "ScanNet layout " + root + ", scene " + scene + " (" + label_set + " labels)";
+  gt.layout = "processed";
+  gt.gt_order = GtOrder::object_id;
   gt.vertices_xyz = read_vertices(points_path);
   const size_t nv = gt.vertices_xyz.size() / 3;
   const std::vector<int64_t> inst = read_per_vertex(inst_path, nv, points_path);
@@ -159,19 +163,75 @@ GroundTruth load_scannet_gt(const std::string& root, const std::string& scene, c
   require(!gt.thing_labels.empty(), kWhere, "--stuff-ids leaves no thing class of " + label_set);
 
   gt.gt_ids.resize(nv);
+  // The class of each object id's thing vertices, and the first vertex that gave it.
+  std::vector<std::pair<int64_t, size_t>> object_class(kLabelDivisor, {-1, 0});
   for (size_t v = 0; v < nv; ++v) {
     const int64_t id = inst[v], s = sem[v];
     require(s >= 0, kWhere, sem_path + ": vertex " + std::to_string(v) + " has negative class " + std::to_string(s));
     require(id >= 0 && id < int64_t(kLabelDivisor), kWhere,
             inst_path + ": vertex " + std::to_string(v) + " has object id " + std::to_string(id) +
                 " (must be 0..999 to be encoded as 1000·class + id)");
-    if (id > 0 && thing_set.count(s)) gt.gt_ids[v] = uint32_t(s * kLabelDivisor + id);
+    if (id > 0 && thing_set.count(s)) {
+      auto& [cls, first] = object_class[size_t(id)];
+      if (cls < 0) cls = s, first = v;
+      require(cls == s, kWhere,
+              inst_path + ": object id " + std::to_string(id) + " has thing class " + std::to_string(cls) + " at vertex " +
+                  std::to_string(first) + " but class " + std::to_string(s) + " at vertex " + std::to_string(v) + " (" +
+                  sem_path + "): one object must have one class");
+      gt.gt_ids[v] = uint32_t(s * kLabelDivisor + id);
+    }
   }
   if (fs::exists(seg_path)) {
     gt.segments = read_segments(seg_path, nv);
     gt.segments_file = seg_path;
   }
   return gt;
+}
+
+namespace {
+
+bool is_synthetic_scene(const fs::path& d) {
+  return fs::exists(d / "gt" / "points.bin") || (fs::exists(d / "points.bin") && fs::exists(d / "instance_mask.bin"));
+}
+
+}  // namespace
+
+GtSplit list_gt_scenes(const std::string& root) {
+  require(fs::is_directory(root), kWhere, root + ": not a directory");
+  const fs::path r(root);
+  GtSplit split;
+  split.root = root;
+  if (fs::is_directory(r / "points") && fs::is_directory(r / "instance_mask")) {
+    split.layout = "processed";
+    bool frame_folders = false;
+    for (const auto& e : fs::directory_iterator(r / "points")) {
+      if (e.is_directory()) frame_folders = true;
+      if (e.is_regular_file() && e.path().extension() == ".bin") split.scenes.push_back(e.path().stem().string());
+    }
+    require(!split.scenes.empty() || !frame_folders, kWhere,
+            root + ": points/ holds per-frame folders (points/<scene>/<i>.bin, ESAM's multi-view split), not the "
+                   "reconstructed scenes points/<scene>.bin that ground truth is read from");
+    require(!split.scenes.empty(), kWhere, (r / "points").string() + ": no <scene>.bin files");
+  } else {
+    require(!is_synthetic_scene(r), kWhere,
+            root + ": is one synthetic scene's ground truth, not a folder of scenes (evaluate it without --scenes)");
+    split.layout = "synthetic";
+    for (const auto& e : fs::directory_iterator(r))
+      if (e.is_directory() && is_synthetic_scene(e.path())) split.scenes.push_back(e.path().filename().string());
+    require(!split.scenes.empty(), kWhere,
+            root + ": no scenes found (expected the ESAM processed layout points/<scene>.bin + instance_mask/ + "
+                   "semantic_mask/, or sub-folders <scene>/gt/ of synthetic scenes)");
+  }
+  std::sort(split.scenes.begin(), split.scenes.end());
+  return split;
+}
+
+GroundTruth load_split_scene(const GtSplit& split, const std::string& scene, const GtOptions& options) {
+  require(std::binary_search(split.scenes.begin(), split.scenes.end(), scene), kWhere,
+          "no scene \"" + scene + "\" in the ground truth at " + split.root);
+  if (split.layout == "processed") return load_scannet_gt(split.root, scene, options.label_set, options.stuff_ids);
+  const fs::path d = fs::path(split.root) / scene;
+  return load_synthetic_gt(fs::exists(d / "gt" / "points.bin") ? (d / "gt").string() : d.string(), options.stuff_ids);
 }
 
 GroundTruth load_ground_truth(const std::string& dir, const GtOptions& options) {

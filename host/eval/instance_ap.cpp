@@ -1,12 +1,13 @@
 // ScanNet instance AP (see instance_ap.h). Structure mirrors the script: a per-scene association step
-// (assign_instances_for_scan) that is threshold independent, then per threshold and class the greedy
-// matching and PR integration (evaluate_matches).
+// (assign_instances_for_scan) that is threshold independent and runs as each scene is added, then per
+// threshold and class the greedy matching and PR integration over all scenes (evaluate_matches).
 #include "eval/instance_ap.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 
 #include "esam/error.h"
@@ -40,6 +41,7 @@ struct PredInst {
 // A scene after association: the script's gt2pred / pred2gt.
 struct Assoc {
   std::vector<GtInst> gts;  // ascending id (np.unique order)
+  std::vector<uint32_t> order;  // the GT visiting order of the matching (indices into gts)
   std::vector<PredInst> preds;  // input order, small / bad-label ones removed
   // Per GT: the same-class predictions touching it, in prediction order, with the intersection.
   std::vector<std::vector<Overlap>> gt_preds;  // Overlap::gt holds the prediction index here
@@ -73,6 +75,12 @@ Assoc associate(const Scene& scene, const ApOptions& opt, const std::map<int32_t
     if (id != 0 && thing_class(id) >= 0) gt_of_vertex[v] = int32_t(index_of_id[id]);
   }
   a.gt_preds.resize(a.gts.size());
+  a.order.resize(a.gts.size());
+  for (uint32_t g = 0; g < a.order.size(); ++g) a.order[g] = g;
+  if (scene.gt_order == GtOrder::object_id)  // gts are in ascending encoded id: equal numbers keep that order
+    std::stable_sort(a.order.begin(), a.order.end(), [&](uint32_t x, uint32_t y) {
+      return a.gts[x].id % kLabelDivisor < a.gts[y].id % kLabelDivisor;
+    });
 
   std::vector<uint32_t> inter(a.gts.size(), 0);
   std::vector<uint32_t> touched;
@@ -216,29 +224,56 @@ double integrate_precision_recall(std::vector<ScoredEntry> entries, uint64_t har
   return ap;
 }
 
-ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& opt) {
-  require(!opt.thing_labels.empty(), kWhere, "no thing labels given");
+const char* gt_order_name(GtOrder order) { return order == GtOrder::object_id ? "object-id" : "encoded-id"; }
+
+struct InstanceEvaluator::State {
+  ApOptions opt;
   std::map<int32_t, int> class_of_label;
+  std::vector<Assoc> assoc;
+  ApResult counters;  // predictions_kept / _too_small / _bad_label, accumulated by associate()
+};
+
+InstanceEvaluator::InstanceEvaluator(const ApOptions& opt) : state_(std::make_unique<State>()) {
+  require(!opt.thing_labels.empty(), kWhere, "no thing labels given");
   for (int32_t l : opt.thing_labels) {
     require(l > 0, kWhere, "thing label " + std::to_string(l) + " is not > 0 (0 is the group/void label)");
-    require(class_of_label.emplace(l, int(class_of_label.size())).second, kWhere,
+    require(state_->class_of_label.emplace(l, int(state_->class_of_label.size())).second, kWhere,
             "thing label " + std::to_string(l) + " given twice");
   }
+  state_->opt = opt;
+}
 
+InstanceEvaluator::~InstanceEvaluator() = default;
+InstanceEvaluator::InstanceEvaluator(InstanceEvaluator&&) noexcept = default;
+InstanceEvaluator& InstanceEvaluator::operator=(InstanceEvaluator&&) noexcept = default;
+
+void InstanceEvaluator::add_scene(const Scene& scene) {
+  state_->assoc.push_back(associate(scene, state_->opt, state_->class_of_label, state_->counters));
+}
+
+size_t InstanceEvaluator::num_scenes() const { return state_->assoc.size(); }
+
+ApResult InstanceEvaluator::result() const {
+  const ApOptions& opt = state_->opt;
+  const std::vector<Assoc>& assoc = state_->assoc;
   ApResult res;
+  res.predictions_kept = state_->counters.predictions_kept;
+  res.predictions_too_small = state_->counters.predictions_too_small;
+  res.predictions_bad_label = state_->counters.predictions_bad_label;
   res.thresholds = iou_thresholds();
   const size_t nt = res.thresholds.size();
   const size_t nc = opt.class_agnostic ? 1 : opt.thing_labels.size();
 
-  std::vector<Assoc> assoc;
-  assoc.reserve(scenes.size());
-  for (const Scene& s : scenes) assoc.push_back(associate(s, opt, class_of_label, res));
-
   std::vector<bool> has_gt(nc, false), has_pred(nc, false);
-  for (const Assoc& a : assoc) {
+  res.scenes.resize(assoc.size());
+  for (size_t si = 0; si < assoc.size(); ++si) {
+    const Assoc& a = assoc[si];
+    SceneCounts& sc = res.scenes[si];
     for (const GtInst& g : a.gts)
-      if (g.eligible) has_gt[g.cls] = true;
+      if (g.eligible) has_gt[g.cls] = true, ++sc.gt;
     for (const PredInst& p : a.preds) has_pred[p.cls] = true;
+    sc.predictions_kept = a.preds.size();
+    sc.matched.assign(nt, 0);
   }
 
   res.classes.resize(nc);
@@ -260,8 +295,9 @@ ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& o
       std::vector<char> matched(a.gts.size(), 0);
       for (const PredInst& p : a.preds) ++res.classes[p.cls].counts[ti].predictions;
 
-      // GT side: walk each GT's predictions in prediction order (not by score).
-      for (size_t gi = 0; gi < a.gts.size(); ++gi) {
+      // GT side: the GT in the scene's visiting order, each walking its predictions in prediction
+      // (model output) order, not by score.
+      for (uint32_t gi : a.order) {
         const GtInst& g = a.gts[gi];
         if (!g.eligible) continue;
         ThresholdCounts& cnt = res.classes[g.cls].counts[ti];
@@ -287,6 +323,7 @@ ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& o
         if (matched[gi]) {
           entries[g.cls].push_back({gt_score, true});
           ++cnt.tp;
+          ++res.scenes[si].matched[ti];
         } else {
           ++hard_fn[g.cls];
           ++cnt.hard_fn;
@@ -294,7 +331,7 @@ ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& o
       }
 
       // Prediction side: one matching no GT of its class above th is a FP unless it mostly lies on
-      // what the evaluation ignores (void, or GT too small to count).
+      // what the evaluation ignores (void, or GT of its class too small to count).
       for (const PredInst& p : a.preds) {
         bool found = false;
         uint64_t ignore = p.void_inter;
@@ -348,6 +385,12 @@ ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& o
                                       ? double(res.diagnostics.fragments) / double(res.diagnostics.matched_gt)
                                       : kNaN;
   return res;
+}
+
+ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& opt) {
+  InstanceEvaluator ev(opt);
+  for (const Scene& s : scenes) ev.add_scene(s);
+  return ev.result();
 }
 
 }  // namespace esam::eval

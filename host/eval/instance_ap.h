@@ -2,12 +2,42 @@
 // ScanNet 3D instance-segmentation AP as ESAM reports it (mmdet3d's port of the ScanNet benchmark script,
 // called through oneformer3d's UnifiedSegMetric). The decisions — which predictions and GT count, which
 // prediction matches which GT, what is a false positive, how the PR curve is integrated — follow that
-// script exactly; see shared/notes/evaluation_and_synthetic_data.md §3.3 and spec/esam_inference.md §9.
+// script exactly. Everything is counted in mesh vertices. The rules that change the numbers, and why:
 //
-// Everything is counted in mesh vertices. Results are pooled over all scenes before AP is computed
-// (not averaged per scene), as the script does.
+// * Pooling. All scenes of a split are evaluated together: per class and IoU threshold the scored
+//   entries and the misses of every scene are collected first and one PR curve is integrated over
+//   them (the script's evaluate_matches over all scans). This is not the mean of per-scene APs: a
+//   scene with many confident false positives lowers the precision of every other scene's matches.
+//   InstanceEvaluator takes the scenes one at a time (association only, the masks are not kept) so a
+//   whole split fits in memory; evaluate_instances is the same for scenes already in memory.
+// * GT visiting order (Scene::gt_order). Matching is greedy, GT instance by GT instance, and a
+//   prediction taken as the match of an earlier GT is not available to later ones at that threshold,
+//   so the order decides who gets a prediction that overlaps two objects above the threshold. That
+//   is possible at IoU 0.25 only (above 0.5 a prediction qualifies for at most one GT), so the order
+//   moves AP25 and never AP or AP50. The script visits the GT in ascending order of the ids it is given. ESAM gives it
+//   the processed data's object ids (instance_mask), so over that layout the order is ascending
+//   object id, whatever the class (GtOrder::object_id). Where the GT arrives as ScanNet-encoded ids
+//   (1000·class + instance, e.g. the synthetic scenes' instance_mask.bin) the script sees those ids
+//   and the order is ascending encoded id (GtOrder::encoded_id). Class-aware matching is per class,
+//   where both orders agree, so the order matters in class-agnostic mode only.
+// * Prediction order (Scene::predictions). For one GT the script walks the predictions that overlap
+//   it in the order the model returned them, not by score; the first unused one above the threshold
+//   is the match, so the order also changes which GT a shared prediction serves (again at 0.25 only:
+//   above 0.5 the GT keeps the best score and the rest are false positives in any order). The predictions
+//   must therefore be given in the model's output order (a run's "model_order", run_loader.h).
+// * Class-aware (ApOptions::class_agnostic false). One class per thing label: a prediction is
+//   matched only against GT of its own label, so the right mask with the wrong label is a miss of
+//   the GT's class and a false positive of the predicted class (its overlap with another class's GT
+//   is not void, so it is not ignored). AP is computed per class and averaged over the classes that
+//   have GT (NaN-aware); a class with GT and no prediction scores 0. Here a prediction's label is
+//   the thing class id itself; a class-aware model's output label k names the k-th thing class, and
+//   evaluate_run.h (LabelMode) makes that translation as ESAM's evaluation does. Class-agnostic
+//   (ESAM's CA protocol): every thing instance is one class "object" and prediction labels are
+//   ignored. ESAM picks the mode from the labels (all 0 in the first scene → class-agnostic); here
+//   the caller picks it (`esam eval --class-aware`).
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace esam::eval {
@@ -26,10 +56,18 @@ struct Prediction {
                         // class-agnostic mode: ignored
 };
 
+// The order in which the matching visits a scene's GT instances (see the header comment).
+enum class GtOrder {
+  encoded_id,  // ascending ScanNet id 1000·class + instance
+  object_id,   // ascending object number (id % 1000) over all classes; equal numbers by encoded id
+};
+const char* gt_order_name(GtOrder order);  // "encoded-id" | "object-id"
+
 // One scene: GT over its mesh vertices and the predictions over the same vertex list.
 struct Scene {
-  std::vector<uint32_t> gt_ids;  // one id per vertex, encoding above
-  std::vector<Prediction> predictions;
+  std::vector<uint32_t> gt_ids;         // one id per vertex, encoding above
+  std::vector<Prediction> predictions;  // in the model's output order: the matching visits them so
+  GtOrder gt_order = GtOrder::encoded_id;  // the GT layout's official order (gt_loader.h sets it)
 };
 
 struct ApOptions {
@@ -84,6 +122,13 @@ struct Diagnostics {
   uint64_t merge_errors = 0;
 };
 
+// What one scene contributed to a pooled evaluation (all classes together).
+struct SceneCounts {
+  uint64_t gt = 0;                // eligible GT instances
+  uint64_t predictions_kept = 0;  // predictions that entered the matching
+  std::vector<uint64_t> matched;  // per threshold (iou_thresholds() order): GT matched by a prediction
+};
+
 struct ApResult {
   std::vector<double> thresholds;  // iou_thresholds()
   std::vector<ClassAp> classes;    // one (label 0) when class-agnostic, else one per thing label, in order
@@ -93,10 +138,30 @@ struct ApResult {
   uint64_t predictions_too_small = 0;  // fewer than min_region_size vertices
   uint64_t predictions_bad_label = 0;  // class-aware: label not a thing label
   Diagnostics diagnostics;
+  std::vector<SceneCounts> scenes;  // one per scene, in the order given
 };
 
-// Evaluates all scenes together. Throws esam::Error on malformed input (mask index out of range or
-// repeated, bitset of the wrong size, both mask forms given, non-finite score, bad thing labels).
+// Pooled evaluation fed one scene at a time. Throws esam::Error on malformed input (mask index out of
+// range or repeated, bitset of the wrong size, both mask forms given, non-finite score; bad thing labels
+// in the constructor).
+class InstanceEvaluator {
+ public:
+  explicit InstanceEvaluator(const ApOptions& options);
+  ~InstanceEvaluator();
+  InstanceEvaluator(InstanceEvaluator&&) noexcept;
+  InstanceEvaluator& operator=(InstanceEvaluator&&) noexcept;
+  // The scene's GT–prediction overlaps are computed now; its masks are not kept.
+  void add_scene(const Scene& scene);
+  size_t num_scenes() const;
+  // Matching and AP over every scene added so far.
+  ApResult result() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+// Evaluates all scenes together (an InstanceEvaluator over `scenes`).
 ApResult evaluate_instances(const std::vector<Scene>& scenes, const ApOptions& options);
 
 // The prediction's mask as sorted vertex indices / as flags, validated against num_vertices.

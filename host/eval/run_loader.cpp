@@ -61,6 +61,7 @@ RunResult load_run(const std::string& dir) {
   const nlohmann::json& list = key(doc, "instances", json_path);
   require(list.is_array(), kWhere, json_path + ": \"instances\" is not an array");
   std::set<int64_t> seen_ids;
+  std::vector<int64_t> holder_of_position(list.size(), -1);  // model_order → JSON index
   uint64_t covered = 0;
   double previous_score = std::numeric_limits<double>::infinity();
   for (size_t j = 0; j < list.size(); ++j) {
@@ -91,6 +92,21 @@ RunResult load_run(const std::string& dir) {
     const int64_t last = json_integer(key(inst, "last_frame", what), 0, INT64_MAX, what + " \"last_frame\"");
     require(first <= last, kWhere, what + ": first_frame after last_frame");
 
+    const bool has_order = inst.contains("model_order");
+    if (j == 0) run.model_order_given = has_order;
+    require(has_order == run.model_order_given, kWhere,
+            what + (has_order ? " has" : " has no") + " \"model_order\" but instance 0 " + (has_order ? "has none" : "has one") +
+                " (all instances or none must carry it)");
+    uint32_t position = uint32_t(j);
+    if (has_order) {
+      const int64_t m = json_integer(inst["model_order"], 0, int64_t(list.size()) - 1, what + " \"model_order\"");
+      require(holder_of_position[size_t(m)] < 0, kWhere,
+              what + ": model_order " + std::to_string(m) + " repeats instance " + std::to_string(holder_of_position[size_t(m)]) + "'s");
+      holder_of_position[size_t(m)] = int64_t(j);
+      position = uint32_t(m);
+    }
+    run.model_order.push_back(position);
+
     Prediction p;
     p.score = s;
     p.label = label;
@@ -110,6 +126,20 @@ RunResult load_run(const std::string& dir) {
           index_path + ": holds " + std::to_string(indices.size()) + " indices but the instances of " + json_path +
               " account for " + std::to_string(covered));
   return run;
+}
+
+std::vector<Prediction> predictions_in_model_order(const RunResult& run) {
+  require(run.model_order.size() == run.predictions.size(), "eval::predictions_in_model_order",
+          run.dir + ": model_order and predictions differ in length");
+  std::vector<Prediction> out(run.predictions.size());
+  std::vector<char> filled(out.size(), 0);
+  for (size_t j = 0; j < run.predictions.size(); ++j) {
+    const uint32_t m = run.model_order[j];
+    require(m < out.size() && !filled[m], "eval::predictions_in_model_order", run.dir + ": model_order is not a permutation");
+    filled[m] = 1;
+    out[m] = run.predictions[j];
+  }
+  return out;
 }
 
 }  // namespace esam::eval

@@ -46,7 +46,8 @@ InstanceFiles instances_bytes(const Scene& scene) {
                     {"aabb", inst.aabb},
                     {"box", inst.box},
                     {"first_frame", inst.first_frame},
-                    {"last_frame", inst.last_frame}});
+                    {"last_frame", inst.last_frame},
+                    {"model_order", inst.model_order}});
     flat.insert(flat.end(), inst.points.begin(), inst.points.end());
   }
   const nlohmann::json doc = {{"format", "esam-vk-instances"},
@@ -90,6 +91,7 @@ Scene read_run_directory(const std::string& dir) {
   std::memcpy(flat.data(), idx.data(), idx.size());
   for (const auto& j : doc.at("instances")) {
     SceneInstance inst;
+    inst.model_order = j.contains("model_order") ? j.at("model_order").get<uint32_t>() : uint32_t(scene.instances.size());
     inst.id = j.at("id");
     inst.score = j.at("score");
     inst.label = j.at("label");

@@ -1,7 +1,8 @@
 #pragma once
 // The run directory read by `esam eval --pred DIR` (README "A run directory"): points.bin (float32 P×6),
 // instance_points.bin (uint32, each instance's sorted point indices, concatenated in instances.json
-// order) and instances.json (format "esam-vk-instances", version 1; instances in descending score).
+// order) and instances.json (format "esam-vk-instances", version 1; instances in descending score, each
+// with its "model_order", the position in the model's output).
 #include <string>
 
 #include "output/scene.h"
@@ -23,6 +24,7 @@ void write_instances(const std::string& dir, const Scene& scene);
 
 // Reads a run directory back (used by the tests and by tools); throws esam::Error naming the file on a
 // malformed one: size not a multiple of the record, offsets or indices out of range, unsorted indices.
+// A file without "model_order" (written before it existed) gives each instance its file position.
 Scene read_run_directory(const std::string& dir);
 
 }  // namespace esam::output

@@ -19,6 +19,9 @@ struct SceneInstance {
   std::array<float, 6> aabb{};     // x1, y1, z1, x2, y2, z2 of its map points
   std::array<float, 6> box{};      // the merger's box (running mean of the observed corner boxes)
   uint32_t first_frame = 0, last_frame = 0;
+  // Position in the model's output (the merger's returned view: registration order up to its cap, by
+  // descending score above it); the evaluator visits predictions in this order, as ESAM's does.
+  uint32_t model_order = 0;
 };
 
 struct Camera {

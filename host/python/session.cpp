@@ -63,7 +63,7 @@ std::string report_line(const esam::FrameReport& r) {
 
 py::dict instances_dict(std::vector<esam::Instance>&& list) {
   const auto n = static_cast<py::ssize_t>(list.size());
-  py::array_t<uint32_t> ids(n), first(n), last(n);
+  py::array_t<uint32_t> ids(n), first(n), last(n), model_order(n);
   py::array_t<float> scores(n);
   py::array_t<int32_t> labels(n);
   py::array_t<float> boxes({n, py::ssize_t(6)});
@@ -76,6 +76,7 @@ py::dict instances_dict(std::vector<esam::Instance>&& list) {
     std::copy(inst.box.begin(), inst.box.end(), boxes.mutable_data() + 6 * i);
     first.mutable_data()[i] = inst.first_frame;
     last.mutable_data()[i] = inst.last_frame;
+    model_order.mutable_data()[i] = inst.model_order;
     const auto np = static_cast<py::ssize_t>(inst.points.size());
     points.append(adopt(std::move(inst.points), {np}));
   }
@@ -86,6 +87,7 @@ py::dict instances_dict(std::vector<esam::Instance>&& list) {
   d["boxes"] = boxes;
   d["first_frame"] = first;
   d["last_frame"] = last;
+  d["model_order"] = model_order;
   d["points"] = points;
   return d;
 }
@@ -334,6 +336,7 @@ The current instances, in descending score (ties: smaller id first), as numpy ar
     "boxes"        float32 (n, 6)  x1, y1, z1, x2, y2, z2 of its map points (metres)
     "first_frame"  uint32 (n,)     merged-frame counter of its first observation
     "last_frame"   uint32 (n,)     ... and of its latest
+    "model_order"  uint32 (n,)     position in the model's own output order (what ScanNet's evaluator visits)
     "points"       list of n uint32 arrays: indices into scene() points, ascending, unique
 The point lists are the library's own buffers handed over (no copy).)doc")
       .def(

@@ -140,6 +140,7 @@ std::vector<output::SceneInstance> OnlineSession::instances() const {
     const auto& m = state[id];
     output::SceneInstance s;
     s.id = id;
+    s.model_order = uint32_t(out.size());  // position in the view: the model's output order
     s.score = merger_.reported_score(m);
     s.label = m.label;
     s.points = merger_.mask(m);

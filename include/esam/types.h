@@ -52,6 +52,9 @@ struct Instance {
   std::vector<uint32_t> points;   ///< indices into SceneMap points, ascending, unique
   std::array<float, 6> box{};     ///< x1, y1, z1, x2, y2, z2: axis-aligned box of its map points (metres)
   uint32_t first_frame = 0, last_frame = 0;  ///< merged-frame counters of its first and latest observation
+  /// Position in the model's own output order (the merger's returned view: registration order up to
+  /// ESAM's cap of returned instances, by score above it), which ScanNet's evaluator visits predictions in.
+  uint32_t model_order = 0;
 };
 
 /// The scene's map: one point per occupied 2 cm voxel (voxel centre's mean position and colour), and for

@@ -28,6 +28,7 @@ def assert_instances_match_run(inst, run_dir):
     np.testing.assert_array_equal(inst["boxes"], np.array([j["aabb"] for j in js], dtype=np.float32))
     np.testing.assert_array_equal(inst["first_frame"], np.array([j["first_frame"] for j in js], dtype=np.uint32))
     np.testing.assert_array_equal(inst["last_frame"], np.array([j["last_frame"] for j in js], dtype=np.uint32))
+    np.testing.assert_array_equal(inst["model_order"], np.array([j["model_order"] for j in js], dtype=np.uint32))
     assert len(inst["points"]) == len(lists)
     for got, want in zip(inst["points"], lists):
         np.testing.assert_array_equal(got, want)
