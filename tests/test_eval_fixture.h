@@ -13,9 +13,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include "kernel_expect.h"
 #include "test_rng.h"
 
 namespace esam::test::eval_fixture {
+
+// Expects an esam::Error whose message contains every one of the texts.
+template <class F>
+void expect_error_with(F&& f, std::initializer_list<std::string> texts) {
+  const std::string msg = esam::test::error_of(f);
+  ASSERT_FALSE(msg.empty()) << "no error; expected one mentioning " << *texts.begin();
+  for (const std::string& t : texts) EXPECT_NE(msg.find(t), std::string::npos) << "message: " << msg << "\nmissing: " << t;
+}
 
 namespace fs = std::filesystem;
 

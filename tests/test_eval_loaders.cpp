@@ -20,13 +20,6 @@ namespace {
 using namespace esam::test::eval_fixture;
 using esam::test::error_of;
 
-// Expects an esam::Error whose message contains every one of the texts.
-template <class F>
-void expect_error_with(F&& f, std::initializer_list<std::string> texts) {
-  const std::string msg = error_of(f);
-  ASSERT_FALSE(msg.empty()) << "no error; expected one mentioning " << *texts.begin();
-  for (const std::string& t : texts) EXPECT_NE(msg.find(t), std::string::npos) << "message: " << msg << "\nmissing: " << t;
-}
 
 SyntheticGt small_gt() {
   SyntheticGt g;

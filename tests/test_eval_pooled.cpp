@@ -22,12 +22,6 @@ namespace {
 using namespace esam::test::eval_fixture;
 using esam::test::error_of;
 
-template <class F>
-void expect_error_with(F&& f, std::initializer_list<std::string> texts) {
-  const std::string msg = error_of(f);
-  ASSERT_FALSE(msg.empty()) << "no error; expected one mentioning " << *texts.begin();
-  for (const std::string& t : texts) EXPECT_NE(msg.find(t), std::string::npos) << "message: " << msg << "\nmissing: " << t;
-}
 
 void set_model_order(const fs::path& run, const std::vector<uint32_t>& order) {
   std::ifstream in(run / "instances.json");
