@@ -326,7 +326,12 @@ TEST(CliRun, LearnedPathWithTinyWeights) {
   for (const char* f : {"point_feats.npy", "mask_logits_3.npy", "inst_merge_feats.npy", "input_points.npy"})
     EXPECT_TRUE(fs::exists(dump + "/frame_0000/" + f)) << f;
   std::ifstream sj(rec.out() + "/summary.json");
-  EXPECT_EQ(nlohmann::json::parse(sj)["merge"], "learned");
+  const nlohmann::json summary = nlohmann::json::parse(sj);
+  EXPECT_EQ(summary["merge"], "learned");
+  // The first frame builds the network's pipelines; the summary counts them and the frame latencies.
+  EXPECT_GT(summary["per_frame"][0]["new_pipelines"].get<int>(), 0);
+  EXPECT_EQ(summary["latency_ms"]["frames"], 3);
+  EXPECT_EQ(summary["latency_ms"]["first"], summary["per_frame"][0]["total_ms"]);
   // The merge ablation is recorded in the summary.
   const auto r2 = run_esam(rec.run_args("--weights " + weights + " --merge-terms feature"));
   ASSERT_EQ(r2.code, 0) << r2.output;

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "esam/error.h"
+#include "esam/gpu/context.h"
 
 namespace esam::session {
 
@@ -72,6 +73,12 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
   r.masks = frame.num_masks;
   r.stages = std::move(prepare_stages);
   ++pushed_;
+  // Pipelines created for this frame (its preparation included): after warm-up there should be none.
+  auto count_new_pipelines = [&] {
+    if (!ctx_) return;
+    r.new_pipelines = ctx_->pipeline_count() - std::min(pipelines_seen_, ctx_->pipeline_count());
+    pipelines_seen_ = ctx_->pipeline_count();
+  };
   const std::optional<output::Camera> camera = std::move(pending_camera_);
   pending_camera_.reset();
   if (frame.skipped) {
@@ -81,6 +88,7 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
     r.merge.total = merger_.instances().size();
     r.map_points = map_.size();
     for (auto& s : r.stages) r.total_ms += s.ms;
+    count_new_pipelines();
     return r;
   }
   const auto& in = frame.input;
@@ -119,6 +127,7 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
     ++cameras_;
   }
   for (auto& s : r.stages) r.total_ms += s.ms;
+  count_new_pipelines();
   return r;
 }
 

@@ -52,6 +52,7 @@ struct FrameResult {
   std::string skip_reason;
   size_t points = 0, superpoints = 0, masks = 0;
   merge::MergeStats merge;           // frame instances, matched, added, total stored
+  size_t new_pipelines = 0;          // compute pipelines the device created since the previous push (warm-up)
   size_t map_points = 0;             // occupied voxels after this frame
   std::vector<StageTime> stages;     // this frame's wall time per stage
   double total_ms = 0;
@@ -105,6 +106,7 @@ class OnlineSession {
   std::array<double, 3> up_sum_{0, 0, 0}, position_sum_{0, 0, 0};
   size_t cameras_ = 0;
   size_t pushed_ = 0, merged_ = 0;
+  size_t pipelines_seen_ = 0;        // the device's pipeline count after the previous push
   model::FrameInstances last_instances_;
 };
 

@@ -72,6 +72,7 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
               {"added", f.merge.added},
               {"stored", f.merge.total},
               {"map_points", f.map_points},
+              {"new_pipelines", f.new_pipelines},
               {"total_ms", f.total_ms},
               {"stage_ms", ms}});
     per_frame.push_back(std::move(j));
