@@ -339,6 +339,27 @@ TEST(CliRun, LearnedPathWithTinyWeights) {
   EXPECT_EQ(nlohmann::json::parse(sj2)["merge"], "learned (feature term only)");
 }
 
+// The warm-up runs the network on synthetic frames before the stream and forgets them: the results are
+// bit-identical with and without it.
+TEST(CliRun, WarmUpLeavesTheResultsUnchanged) {
+  TinyRecording rec("warmup");
+  const std::string weights = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
+  auto read = [](const std::string& p) {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  const auto warm = run_esam(rec.run_args("--weights " + weights));
+  ASSERT_EQ(warm.code, 0) << warm.output;
+  EXPECT_NE(warm.output.find("network warmed up in"), std::string::npos) << warm.output;
+  const std::string with = read(rec.out() + "/instances.json"), with_points = read(rec.out() + "/instance_points.bin");
+  EXPECT_GT(nlohmann::json::parse(read(rec.out() + "/summary.json"))["warm_up_ms"].get<double>(), 0.0);
+  const auto cold = run_esam(rec.run_args("--weights " + weights + " --no-warm-up"));
+  ASSERT_EQ(cold.code, 0) << cold.output;
+  EXPECT_EQ(read(rec.out() + "/instances.json"), with);
+  EXPECT_EQ(read(rec.out() + "/instance_points.bin"), with_points);
+  EXPECT_EQ(nlohmann::json::parse(read(rec.out() + "/summary.json"))["warm_up_ms"].get<double>(), 0.0);
+}
+
 TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {
   TinyRecording rec("rerun");
   ASSERT_EQ(run_esam(rec.run_args()).code, 0);

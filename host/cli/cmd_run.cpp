@@ -17,6 +17,7 @@ struct RunArgs {
   SamCliOptions sam;
   std::string intrinsics;
   double depth_scale = 0, max_depth = 0;
+  bool no_warm_up = false;
 };
 
 const Command run_command(20, [](CLI::App& app) -> Command::Run {
@@ -44,8 +45,10 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--intrinsics", a->intrinsics, "fx,fy,cx,cy (overrides the recording's)");
   auto* md = sub->add_option("--max-depth", a->max_depth, "Drop depth beyond M metres");
   sub->add_option("--points", a->o.points, "Points sampled per frame (ESAM: 20000)");
+  sub->add_flag("--no-warm-up", a->no_warm_up, "Do not run the network once on a synthetic frame before the first real one (the first frame then pays for building the pipelines)");
   sub->add_option("--dump", a->o.dump_dir, "Write each frame's inputs, instances and (with --weights) every network stage as .npy under DIR/frame_NNNN/");
   return [a, ds, md, scenes] {
+    a->o.warm_up = !a->no_warm_up;
     if (ds->count()) a->o.depth_scale = a->depth_scale;
     if (md->count()) a->o.max_depth = a->max_depth;
     if (!a->intrinsics.empty()) a->o.intrinsics = session::parse_intrinsics(a->intrinsics);

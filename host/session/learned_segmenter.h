@@ -17,6 +17,9 @@ class LearnedSegmenter : public FrameSegmenter {
   void reset() override { model_->reset(); }
   std::vector<std::pair<std::string, double>> last_stage_times() const override;
   const model::Model& model() const { return *model_; }
+  // Runs two synthetic frames of num_points points (session/warm_up.h) and forgets them: the pipelines a
+  // real frame needs are then built before the stream starts. Returns the milliseconds it took.
+  double warm_up(size_t num_points) override;
 
  private:
   std::unique_ptr<model::Model> model_;

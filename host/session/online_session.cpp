@@ -49,6 +49,7 @@ OnlineSession::OnlineSession(gpu::Context* ctx, const SessionOptions& options, s
       map_(options.voxel_size),
       merger_(merger_options(options), ctx) {
   require(segmenter_ != nullptr, "Session", "no frame segmenter given");
+  if (ctx_) pipelines_seen_ = ctx_->pipeline_count();  // what a warm-up built before the session is not the first frame's
 }
 
 OnlineSession::~OnlineSession() = default;

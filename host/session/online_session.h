@@ -52,7 +52,7 @@ struct FrameResult {
   std::string skip_reason;
   size_t points = 0, superpoints = 0, masks = 0;
   merge::MergeStats merge;           // frame instances, matched, added, total stored
-  size_t new_pipelines = 0;          // compute pipelines the device created since the previous push (warm-up)
+  size_t new_pipelines = 0;          // compute pipelines the device created since the previous push (or the session's start)
   size_t map_points = 0;             // occupied voxels after this frame
   std::vector<StageTime> stages;     // this frame's wall time per stage
   double total_ms = 0;

@@ -141,6 +141,9 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   opt.frame.seed = o.seed;
   opt.frame.pixel_ground_truth = !o.dump_dir.empty();  // --dump writes gt_instance / gt_semantic
   std::unique_ptr<FrameSegmenter> segmenter = make_segmenter(ctx.get(), o.weights, opt, o.dump_dir);
+  // The network's pipelines are built before the first frame (not while dumping: the warm-up would dump too).
+  const double warm_up_ms = o.warm_up && o.dump_dir.empty() ? segmenter->warm_up(opt.frame.num_points) : 0;
+  if (warm_up_ms > 0) std::fprintf(stderr, "esam run: network warmed up in %.0f ms (pipelines built before the first frame)\n", warm_up_ms);
   OnlineSession session(ctx.get(), opt, std::move(segmenter));
   output::ensure_directory(o.out_dir);
   if (!o.dump_dir.empty()) output::ensure_directory(o.dump_dir);
@@ -192,6 +195,7 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   info.device = device;
   info.seed = o.seed;
   info.sequence_frames = feeder.size();
+  info.warm_up_ms = warm_up_ms;
   info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double write_ms = write_run_outputs(o.out_dir, session, info, results);
 

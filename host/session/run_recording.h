@@ -30,6 +30,7 @@ struct RunOptions {
   std::optional<double> depth_scale, max_depth;
   std::optional<io::Intrinsics> intrinsics;
   std::string dump_dir;
+  bool warm_up = true;            // run the network once on a synthetic frame before the first real one
 };
 
 // Runs the whole recording; returns the exit code (0) and, when frames_run is given, the frames it ran. Bad input throws esam::Error naming the file

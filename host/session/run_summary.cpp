@@ -97,6 +97,7 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
           {"map_points", session.map().size()},
           {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
           {"wall_s", info.wall_s},
+          {"warm_up_ms", info.warm_up_ms},
           {"frames_per_s", info.wall_s > 0 ? double(frames.size()) / info.wall_s : 0.0},
           {"latency_ms", latency_json(latency_stats(frames))},
           {"stages", stages},

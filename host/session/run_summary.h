@@ -15,6 +15,7 @@ struct RunInfo {
   uint64_t seed = 0;
   size_t sequence_frames = 0;  // frames of the recording after --every / --max-frames
   double wall_s = 0;
+  double warm_up_ms = 0;       // the network's warm-up before the first frame (0: none)
 };
 
 struct StageTotal {

@@ -19,6 +19,9 @@ class FrameSegmenter {
   virtual model::FrameInstances segment(const model::FrameInput& frame) = 0;
   // Starts a new sequence (the model clears its adapter memory, spec §3.4).
   virtual void reset() {}
+  // Builds what the first frame of num_points points would build (pipelines), before the stream starts;
+  // leaves no trace in the results. Returns the milliseconds it took (0: nothing to warm up).
+  virtual double warm_up(size_t /*num_points*/) { return 0; }
   // Wall time of the last segment() call split into the segmenter's own stages (empty: not split).
   virtual std::vector<std::pair<std::string, double>> last_stage_times() const { return {}; }
 };
