@@ -1,13 +1,12 @@
 #include "api/frame_check.h"
 
 #include <cmath>
-#include <cstring>
-#include <set>
 
-#include <opencv2/imgproc.hpp>
+#include <opencv2/core.hpp>
 
 #include "esam/error.h"
 #include "io/color_resize.h"
+#include "pipeline/mask_files.h"
 
 namespace esam::api {
 
@@ -69,18 +68,9 @@ pipeline::MaskSet frame_masks(const Frame& f) {
       set.masks.emplace_back(f.height, f.width, CV_8UC1, const_cast<uint8_t*>(f.masks + size_t(k) * plane));
     return set;
   }
-  std::set<int32_t> labels;
-  for (size_t p = 0; p < plane; ++p) {
+  for (size_t p = 0; p < plane; ++p)
     require(f.mask_labels[p] >= 0, "Session::push", "mask_labels holds a negative label");
-    if (f.mask_labels[p] > 0) labels.insert(f.mask_labels[p]);
-  }
-  const cv::Mat label_image(f.height, f.width, CV_32SC1, const_cast<int32_t*>(f.mask_labels));
-  for (int32_t label : labels) {
-    cv::Mat m;
-    cv::compare(label_image, label, m, cv::CMP_EQ);
-    set.masks.push_back(m);
-  }
-  return set;
+  return pipeline::masks_from_labels(cv::Mat(f.height, f.width, CV_32SC1, const_cast<int32_t*>(f.mask_labels)));
 }
 
 }  // namespace esam::api

@@ -6,12 +6,9 @@
 #include <chrono>
 #include <cmath>
 
-#include <opencv2/imgproc.hpp>
-
 #include "api/api_internal.h"
 #include "api/frame_check.h"
 #include "esam/error.h"
-#include "pipeline/frame_input.h"
 #include "pipeline/segmenter.h"
 #include "sam/sam_auto_masks.h"
 #include "session/online_session.h"
@@ -101,32 +98,22 @@ Session::Session(Session&&) noexcept = default;
 Session& Session::operator=(Session&&) noexcept = default;
 
 FrameReport Session::push(const Frame& frame) {
-  const auto t0 = Clock::now();
   std::vector<std::string> notices;
   const io::RgbdImages images = api::frame_images(frame, notices);
   const double max_depth = impl_->config.max_depth ? *impl_->config.max_depth : io::kNoMaxDepth;
-  const size_t index = impl_->online->frames_pushed();
-  const io::Pose pose = frame.pose;
-  const bool pose_ok = io::pose_is_finite(pose);
-  // A frame without a depth reading (a sensor dropout) is skipped by the preparation; no masks are made for it.
-  const bool has_depth = std::any_of(images.depth.begin(), images.depth.end(), [](uint16_t d) { return d > 0; });
-
-  double masks_ms = 0;
+  const auto t0 = Clock::now();
   pipeline::MaskSet masks;
   if (frame.masks || frame.mask_labels) {
     masks = api::frame_masks(frame);
-  } else if (pose_ok && has_depth) {
-    const auto tm = Clock::now();
+  } else if (io::pose_is_finite(frame.pose) &&
+             std::any_of(images.depth.begin(), images.depth.end(), [](uint16_t d) { return d > 0; })) {
+    // Frames the preparation will skip (a non-finite pose, a sensor dropout without depth) get no masks.
     io::Sequence stream;  // the mask sources read only the depth scale from it
     stream.depth_scale = frame.depth_scale;
-    masks = impl_->default_masks->masks_for(stream, index, images);
-    masks_ms = ms_since(tm);
+    masks = impl_->default_masks->masks_for(stream, impl_->online->frames_pushed(), images);
   }
-  pipeline::PreparedFrame prepared = pipeline::prepare_rgbd_frame(images, to_io(frame.K), pose, frame.depth_scale,
-                                                                  max_depth, masks, impl_->options.frame, index);
-  prepared.name = frame.name.empty() ? std::to_string(index) : frame.name;
-  if (pose_ok) impl_->online->set_camera({pose, to_io(frame.K), images.width, images.height});
-  session::FrameResult r = impl_->online->push(prepared, {{"2D masks", masks_ms}, {"prepare", ms_since(t0) - masks_ms}});
+  session::FrameResult r = impl_->online->push_rgbd(images, to_io(frame.K), frame.pose, frame.depth_scale, max_depth,
+                                                    masks, {{"2D masks", ms_since(t0)}}, frame.name);
   impl_->check_device("Session::push");
   FrameReport report = to_report(r);
   report.notices = std::move(notices);

@@ -49,22 +49,9 @@ cv::Mat read_png(const fs::path& path, const MaskSize& size, bool allow_16bit) {
 }
 
 MaskSet label_masks(const fs::path& path, const MaskSize& size) {
-  const int width = size.width, height = size.height;
-  cv::Mat labels = read_png(path, size, true);
-  if (labels.type() == CV_8UC1) labels.convertTo(labels, CV_16UC1);
-  std::map<uint16_t, cv::Mat> by_label;  // ordered by label value
-  for (int v = 0; v < height; ++v) {
-    const uint16_t* row = labels.ptr<uint16_t>(v);
-    for (int u = 0; u < width; ++u) {
-      if (row[u] == 0) continue;
-      cv::Mat& m = by_label[row[u]];
-      if (m.empty()) m = cv::Mat::zeros(height, width, CV_8UC1);
-      m.at<uint8_t>(v, u) = 255;
-    }
-  }
-  MaskSet set{width, height, {}};
-  for (auto& [label, m] : by_label) set.masks.push_back(m);
-  return set;
+  cv::Mat labels;
+  read_png(path, size, true).convertTo(labels, CV_32SC1);
+  return masks_from_labels(labels);
 }
 
 MaskSet binary_masks(const fs::path& dir, const MaskSize& size) {
@@ -86,6 +73,23 @@ MaskSet binary_masks(const fs::path& dir, const MaskSize& size) {
 }
 
 }  // namespace
+
+MaskSet masks_from_labels(const cv::Mat& labels) {
+  const int width = labels.cols, height = labels.rows;
+  std::map<int32_t, cv::Mat> by_label;  // ordered by label value
+  for (int v = 0; v < height; ++v) {
+    const int32_t* row = labels.ptr<int32_t>(v);
+    for (int u = 0; u < width; ++u) {
+      if (row[u] == 0) continue;
+      cv::Mat& m = by_label[row[u]];
+      if (m.empty()) m = cv::Mat::zeros(height, width, CV_8UC1);
+      m.at<uint8_t>(v, u) = 255;
+    }
+  }
+  MaskSet set{width, height, {}};
+  for (auto& [label, m] : by_label) set.masks.push_back(m);
+  return set;
+}
 
 MaskFileLayout detect_mask_layout(const std::string& dir) {
   if (!fs::is_directory(dir)) fail(dir, "no such mask folder");

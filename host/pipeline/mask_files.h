@@ -24,6 +24,10 @@ MaskFileLayout detect_mask_layout(const std::string& dir);
 MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
                          int height, int color_width = 0, int color_height = 0);
 
+// One mask per distinct label > 0 of a CV_32SC1 label image (labels ≥ 0), in ascending label order; each
+// mask CV_8UC1, 255 inside. Shared by label PNGs and label images handed to the library.
+MaskSet masks_from_labels(const cv::Mat& labels);
+
 class MaskFileSource : public MaskSource {
  public:
   explicit MaskFileSource(std::string dir);  // detects the layout

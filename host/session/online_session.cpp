@@ -133,11 +133,13 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
 }
 
 FrameResult OnlineSession::push_rgbd(const io::RgbdImages& images, const io::Intrinsics& K, const io::Pose& pose,
-                               double depth_scale, double max_depth, const pipeline::MaskSet& masks) {
-  std::vector<StageTime> stages;
+                                     double depth_scale, double max_depth, const pipeline::MaskSet& masks,
+                                     std::vector<StageTime> earlier_stages, const std::string& name) {
+  std::vector<StageTime> stages = std::move(earlier_stages);
   StageClock clock(stages);
-  const pipeline::PreparedFrame frame =
+  pipeline::PreparedFrame frame =
       pipeline::prepare_rgbd_frame(images, K, pose, depth_scale, max_depth, masks, options_.frame, pushed_);
+  frame.name = name.empty() ? std::to_string(pushed_) : name;
   clock.lap("prepare");
   set_camera({pose, K, images.width, images.height});
   return push(frame, std::move(stages));

@@ -68,9 +68,11 @@ class OnlineSession {
   // A frame already turned into points and superpoints (pipeline/frame_input.h). `prepare_stages` are
   // the times its preparation took, reported first in the result. A skipped frame changes nothing.
   FrameResult push(const pipeline::PreparedFrame& frame, std::vector<StageTime> prepare_stages = {});
-  // An RGB-D frame with its own camera (the stream use): prepared here, then pushed.
+  // An RGB-D frame with its own camera (the stream use): prepared here, then pushed. `earlier_stages` (e.g.
+  // the 2D masks) are reported before "prepare"; `name` "" = the frame's position in the stream.
   FrameResult push_rgbd(const io::RgbdImages& images, const io::Intrinsics& K, const io::Pose& pose,
-                        double depth_scale, double max_depth, const pipeline::MaskSet& masks);
+                        double depth_scale, double max_depth, const pipeline::MaskSet& masks,
+                        std::vector<StageTime> earlier_stages = {}, const std::string& name = "");
   // Tells the session which camera saw the frame pushed next (for the render and the "up" estimate);
   // push_rgbd does it itself.
   void set_camera(const output::Camera& camera);
