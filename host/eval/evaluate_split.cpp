@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <optional>
 #include <set>
-#include <sstream>
 
 #include "esam/error.h"
 #include "eval/run_loader.h"
+#include "io/sequence.h"
 
 namespace esam::eval {
 namespace {
@@ -52,10 +52,8 @@ std::vector<std::string> select_split_scenes(const GtSplit& gt, const std::strin
                 gt.root + ": " + name_list(missing));
     return gt.scenes;
   }
-  std::stringstream ss(scenes);
   std::set<std::string> seen;
-  for (std::string name; std::getline(ss, name, ',');) {
-    require(!name.empty(), kOption, "empty scene name in \"" + scenes + "\"");
+  for (const std::string& name : io::split_scene_names(scenes, kOption)) {
     require(seen.insert(name).second, kOption, "scene " + name + " is listed twice");
     require(in_gt.count(name), kOption,
             "unknown scene " + name + ": the ground truth at " + gt.root + " has no such scene (it has " +

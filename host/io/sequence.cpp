@@ -382,6 +382,16 @@ Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   return s;
 }
 
+std::vector<std::string> split_scene_names(const std::string& text, const char* option) {
+  std::vector<std::string> names;
+  std::stringstream ss(text);
+  for (std::string name; std::getline(ss, name, ',');) {
+    require(!name.empty(), option, "empty scene name in '" + text + "'");
+    names.push_back(name);
+  }
+  return names;
+}
+
 std::vector<std::string> list_scenes(const std::string& root) {
   if (!fs::is_directory(root)) fail(root, "no such folder");
   if (is_processed_split(root)) return processed_split_scenes(root);

@@ -66,6 +66,9 @@ Sequence open_sequence(const std::string& dir, const SequenceOptions& options = 
 // scene has points/<scene>/ but no super_points/<scene>/.
 std::vector<std::string> list_scenes(const std::string& root);
 
+// "a,b,c" → {a, b, c} (a --scenes list); throws esam::Error naming `option` on an empty name.
+std::vector<std::string> split_scene_names(const std::string& text, const char* option);
+
 struct RgbdImages {
   int width = 0, height = 0;    // the depth's size, which the colour is brought to
   std::vector<uint16_t> depth;  // width × height

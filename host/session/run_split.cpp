@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
 
 #include "esam/error.h"
 #include "io/sequence.h"
@@ -33,9 +32,7 @@ std::vector<std::string> choose_scenes(const std::vector<std::string>& available
   if (o.scenes == "all") {
     chosen = available;
   } else {
-    std::stringstream ss(o.scenes);
-    for (std::string name; std::getline(ss, name, ',');) {
-      require(!name.empty(), "--scenes", "empty scene name in '" + o.scenes + "'");
+    for (const std::string& name : io::split_scene_names(o.scenes, "--scenes")) {
       require(std::find(available.begin(), available.end(), name) != available.end(), "--scenes",
               "no scene '" + name + "' in " + root + " (it has " + std::to_string(available.size()) +
                   " scenes, first: " + available.front() + ")");
