@@ -360,6 +360,61 @@ TEST(CliRun, WarmUpLeavesTheResultsUnchanged) {
   EXPECT_EQ(nlohmann::json::parse(read(rec.out() + "/summary.json"))["warm_up_ms"].get<double>(), 0.0);
 }
 
+// Preparing frame t+1 on a second thread while frame t is on the device changes when the work runs, not
+// what it computes: the outputs are bit-identical with --no-overlap, for a CPU mask source (everything
+// ahead) and for SAM on the device (only the image decoding ahead).
+TEST(CliRun, OverlapLeavesTheResultsUnchanged) {
+  TinyRecording rec("overlap", 4);
+  const std::string weights = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
+  const std::string sam = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/sam_tiny/weights.safetensors";
+  auto read = [](const std::string& p) {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  for (const std::string& masks : {std::string("--masks segmenter"), "--masks sam --sam-weights " + sam + " --sam-policy sam"}) {
+    SCOPED_TRACE(masks);
+    const auto ahead = run_esam(rec.run_args("--weights " + weights + " " + masks));
+    ASSERT_EQ(ahead.code, 0) << ahead.output;
+    const std::string instances = read(rec.out() + "/instances.json"), points = read(rec.out() + "/instance_points.bin"),
+                      map = read(rec.out() + "/points.bin");
+    const auto with = nlohmann::json::parse(read(rec.out() + "/summary.json"));
+    EXPECT_TRUE(with["overlap"].get<bool>());
+    // Frame 0 is prepared when its turn comes; every later one ran ahead and the push waited for it.
+    EXPECT_FALSE(with["per_frame"][0].contains("ahead_ms"));
+    for (size_t i = 1; i < 4; ++i) {
+      EXPECT_TRUE(with["per_frame"][i].contains("ahead_ms")) << i;
+      EXPECT_TRUE(with["per_frame"][i]["stage_ms"].contains("wait for input")) << i;
+    }
+    const bool sam_masks = masks.find("sam") != std::string::npos;
+    EXPECT_EQ(with["per_frame"][1]["ahead_ms"].contains("read images"), sam_masks);
+    EXPECT_EQ(with["per_frame"][1]["stage_ms"].contains("2D masks"), sam_masks);  // SAM runs on the pushing thread
+
+    const auto inline_run = run_esam(rec.run_args("--weights " + weights + " " + masks + " --no-overlap"));
+    ASSERT_EQ(inline_run.code, 0) << inline_run.output;
+    EXPECT_EQ(read(rec.out() + "/instances.json"), instances);
+    EXPECT_EQ(read(rec.out() + "/instance_points.bin"), points);
+    EXPECT_EQ(read(rec.out() + "/points.bin"), map);
+    const auto without = nlohmann::json::parse(read(rec.out() + "/summary.json"));
+    EXPECT_FALSE(without["overlap"].get<bool>());
+    for (const auto& f : without["per_frame"]) EXPECT_FALSE(f.contains("ahead_ms"));
+  }
+}
+
+// A bad frame prepared ahead fails at its own push, after the frames before it were merged, with the same
+// message as without overlap.
+TEST(CliRun, OverlapReportsABadFrameAtItsTurn) {
+  TinyRecording rec("overlap_bad", 4);
+  write_text(rec.dir / "depth" / "2.png", "garbage");
+  const auto ahead = run_esam(rec.run_args("--masks segmenter"));
+  const auto inline_run = run_esam(rec.run_args("--masks segmenter --no-overlap"));
+  expect_failure(ahead, "2.png", "");
+  EXPECT_EQ(ahead.code, inline_run.code);
+  auto error_line = [](const std::string& out) { return out.substr(out.find("esam: error: ")); };
+  EXPECT_EQ(error_line(ahead.output), error_line(inline_run.output));
+  // Frames 0 and 1 were pushed (their progress lines are there) before frame 2 failed.
+  EXPECT_NE(ahead.output.find("1: "), std::string::npos) << ahead.output;
+}
+
 TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {
   TinyRecording rec("rerun");
   ASSERT_EQ(run_esam(rec.run_args()).code, 0);

@@ -21,6 +21,10 @@ nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o);
 // SAM: encoder, batched decoder, the automatic mask generator, beside the PyTorch reference (bench_sam.cpp).
 nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o);
 
+// A recording streamed through the whole online session (2D masks, superpoints, network, merge), frames
+// prepared in order and overlapped with the device, per-frame latency beside the stage sums (bench_stream.cpp).
+nlohmann::json bench_stream(gpu::Context& ctx, const BenchOptions& o);
+
 // Uploads uniform random values in [-1, 1) (seeded) into an f32 tensor.
 void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed);
 

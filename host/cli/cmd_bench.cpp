@@ -51,6 +51,7 @@ int run_bench(const BenchOptions& o) {
     if (w == "spconv") out["spconv"] = bench_spconv(ctx, o);
     if (w == "model") out["model"] = bench_model(ctx, o);
     if (w == "sam") out["sam"] = bench_sam(ctx, o);
+    if (w == "stream") out["stream"] = bench_stream(ctx, o);
   }
   if (!o.json_path.empty()) {
     std::ofstream f(o.json_path);
@@ -65,16 +66,19 @@ namespace {
 const Command bench_command(20, [](CLI::App& app) -> Command::Run {
   auto o = std::make_shared<BenchOptions>();
   auto* sub = app.add_subcommand("bench", "Benchmark kernels against CPU baselines measured in the same run");
-  sub->add_option("what", o->what, "gemm, copy, dispatch, sort, spconv, model, sam or all (default all; model only with --weights)")
-      ->check(CLI::IsMember({"gemm", "copy", "dispatch", "sort", "spconv", "model", "sam", "all"}));
+  sub->add_option("what", o->what, "gemm, copy, dispatch, sort, spconv, model, sam, stream or all (default all: all but stream; model only with --weights)")
+      ->check(CLI::IsMember({"gemm", "copy", "dispatch", "sort", "spconv", "model", "sam", "stream", "all"}));
   sub->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   sub->add_option("--reps", o->reps, "Timed repetitions per case (best is reported)")->check(CLI::Range(1, 1000));
   sub->add_option("--layers", o->layers, "spconv: only the layers whose name contains one of these strings (tuning sweeps)")
       ->delimiter(',');
   sub->add_flag("--quick", o->quick, "Small sizes: a smoke test, not a measurement");
-  sub->add_option("--weights", o->weights_path, "model: weights file (safetensors, official keys)");
-  sub->add_option("--frames", o->frames_dir, "model: recording to take two frames from (default livingroom1-micro)");
-  sub->add_option("--points", o->points, "model: points per frame (default 20000)")->check(CLI::Range(100, 1000000));
+  sub->add_option("--weights", o->weights_path, "model, stream: weights file (safetensors, official keys; stream without: the geometric baseline)");
+  sub->add_option("--frames", o->frames_dir, "model: recording to take two frames from; stream: the recording to stream (default livingroom1-micro)");
+  sub->add_option("--stream-frames", o->stream_frames, "stream: frames of the recording to stream (default 30)")->check(CLI::Range(1, 100000));
+  sub->add_option("--masks", o->masks, "stream: 2D masks as for esam run: segmenter (default), sam, auto or a mask folder");
+  sub->add_option("--rounds", o->rounds, "stream: rounds of (in order, overlapped); the last round is reported (default 2)")->check(CLI::Range(1, 20));
+  sub->add_option("--points", o->points, "model, stream: points per frame (default 20000)")->check(CLI::Range(100, 1000000));
   sub->add_flag("--no-reference", o->no_reference, "model, sam: skip the PyTorch-on-CPU baseline");
   sub->add_option("--sam-weights", o->sam_weights, "sam: SAM weights (default: models/sam/minisam.safetensors; --quick: the tiny test model)");
   sub->add_option("--dump", o->dump_dir, "model: write both frames' inputs and stage dumps here (compare with tools/reference)");

@@ -90,7 +90,7 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics
 }
 
 PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, MaskSource& source,
-                                     const FrameOptions& o) {
+                                     const FrameOptions& o, const io::RgbdImages* decoded) {
   require(index < seq.frames.size(), "prepare_sequence_frame", seq.dir + " has no frame " + std::to_string(index));
   require(seq.format != "processed", "prepare_sequence_frame", seq.dir + " is processed (use prepare_processed_frame)");
   const io::FrameFiles& f = seq.frames[index];
@@ -101,7 +101,8 @@ PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, Mask
     out.skipped = true;
     out.skip_reason = f.pose_source + ": non-finite pose";
   } else {
-    const io::RgbdImages img = io::read_images(f);
+    const io::RgbdImages read = decoded ? io::RgbdImages{} : io::read_images(f);
+    const io::RgbdImages& img = decoded ? *decoded : read;
     out = prepare_rgbd_frame(img, seq.K, f.pose, seq.depth_scale, seq.max_depth, source.masks_for(seq, index, img), o,
                              index);
     if (out.skipped) out.skip_reason = f.depth + ": " + out.skip_reason;

@@ -50,11 +50,12 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& images, const io::Intrins
                                  double depth_scale, double max_depth, const MaskSet& masks,
                                  const FrameOptions& options, size_t index);
 
-// Frame `index` of an RGB-D sequence (esam / redwood / tum): reads the images, asks `masks` for the
-// frame's masks (not asked when the pose is non-finite), prepare_rgbd_frame. Image and mask-file
-// errors throw esam::Error naming the file.
+// Frame `index` of an RGB-D sequence (esam / redwood / tum): reads the images (or takes `decoded`, the
+// same frame's io::read_images, when the caller read them ahead), asks `masks` for the frame's masks (not
+// asked when the pose is non-finite), prepare_rgbd_frame. Image and mask-file errors throw esam::Error
+// naming the file.
 PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, MaskSource& masks,
-                                     const FrameOptions& options);
+                                     const FrameOptions& options, const io::RgbdImages* decoded = nullptr);
 
 // Frame `index` of a processed sequence: the stored points and superpoints as they are (no sampling;
 // ids compacted if not contiguous), colours normalised, GT copied. Errors as io::read_processed_frame.

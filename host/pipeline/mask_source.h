@@ -25,6 +25,9 @@ class MaskSource {
   // The masks of frame `index` of `seq`, whose images are `images`. Throws esam::Error naming the file
   // on a missing or wrong-sized mask file.
   virtual MaskSet masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) = 0;
+  // True when masks_for runs work on the Vulkan device: such a source is only called from the thread that
+  // drives the device, never from a background preparation thread.
+  virtual bool uses_device() const { return false; }
 };
 
 // The mask source a user asked for (`esam run --masks SPEC`):

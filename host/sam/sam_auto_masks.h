@@ -88,6 +88,7 @@ class SamMaskSource : public pipeline::MaskSource {
   SamMaskSource(gpu::Context& ctx, const std::string& weights_path, SamAutoOptions options = {});
   std::string name() const override { return auto_.describe(); }
   pipeline::MaskSet masks_for(const io::Sequence& seq, size_t index, const io::RgbdImages& images) override;
+  bool uses_device() const override { return true; }
   const SamAutoResult& last() const { return last_; }
 
  private:

@@ -55,7 +55,10 @@ struct FrameResult {
   size_t new_pipelines = 0;          // compute pipelines the device created since the previous push (or the session's start)
   size_t map_points = 0;             // occupied voxels after this frame
   std::vector<StageTime> stages;     // this frame's wall time per stage
-  double total_ms = 0;
+  double total_ms = 0;               // the sum of `stages`: the frame's time on the pushing thread
+  // Host work for this frame that ran ahead on a background thread while the previous frame was pushed
+  // (session/sequence_frames.h); not part of total_ms.
+  std::vector<StageTime> ahead;
 };
 
 class OnlineSession {

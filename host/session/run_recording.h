@@ -31,6 +31,7 @@ struct RunOptions {
   std::optional<io::Intrinsics> intrinsics;
   std::string dump_dir;
   bool warm_up = true;            // run the network once on a synthetic frame before the first real one
+  bool overlap = true;            // prepare frame t+1 on the host while frame t is on the device (sequence_frames.h)
 };
 
 // Runs the whole recording; returns the exit code (0) and, when frames_run is given, the frames it ran. Bad input throws esam::Error naming the file

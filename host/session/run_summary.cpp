@@ -15,10 +15,10 @@ nlohmann::json latency_json(const LatencyStats& st) {
 
 }  // namespace
 
-std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames) {
+std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames, bool ahead) {
   std::vector<StageTotal> totals;
   for (const auto& f : frames)
-    for (const auto& s : f.stages) {
+    for (const auto& s : ahead ? f.ahead : f.stages) {
       auto it = std::find_if(totals.begin(), totals.end(), [&](const StageTotal& t) { return t.stage == s.stage; });
       if (it == totals.end()) it = totals.insert(totals.end(), StageTotal{s.stage, 0, 0});
       ++it->calls;
@@ -63,6 +63,8 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
     nlohmann::json ms = nlohmann::json::object();
     for (const auto& s : f.stages) ms[s.stage] = s.ms;
     nlohmann::json j = {{"index", f.index}, {"name", f.name}, {"skipped", f.skipped}};
+    nlohmann::json ahead_ms = nlohmann::json::object();
+    for (const auto& s : f.ahead) ahead_ms[s.stage] = s.ms;
     if (f.skipped) j["reason"] = f.skip_reason;
     j.update({{"points", f.points},
               {"masks", f.masks},
@@ -75,12 +77,16 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
               {"new_pipelines", f.new_pipelines},
               {"total_ms", f.total_ms},
               {"stage_ms", ms}});
+    if (!f.ahead.empty()) j["ahead_ms"] = ahead_ms;
     per_frame.push_back(std::move(j));
   }
-  nlohmann::json stages = nlohmann::json::array();
-  for (const auto& t : stage_totals(frames))
-    stages.push_back({{"stage", t.stage}, {"calls", t.calls}, {"total_ms", t.total_ms},
-                      {"mean_ms", t.calls ? t.total_ms / double(t.calls) : 0.0}});
+  auto totals_json = [&](bool ahead) {
+    nlohmann::json stages = nlohmann::json::array();
+    for (const auto& t : stage_totals(frames, ahead))
+      stages.push_back({{"stage", t.stage}, {"calls", t.calls}, {"total_ms", t.total_ms},
+                        {"mean_ms", t.calls ? t.total_ms / double(t.calls) : 0.0}});
+    return stages;
+  };
   const size_t processed = frames.size() - skipped;
   return {{"format", "esam-vk-run-summary"},
           {"version", 1},
@@ -98,9 +104,11 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
           {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
           {"wall_s", info.wall_s},
           {"warm_up_ms", info.warm_up_ms},
+          {"overlap", info.overlap},
           {"frames_per_s", info.wall_s > 0 ? double(frames.size()) / info.wall_s : 0.0},
           {"latency_ms", latency_json(latency_stats(frames))},
-          {"stages", stages},
+          {"stages", totals_json(false)},
+          {"stages_ahead", totals_json(true)},
           {"per_frame", per_frame}};
 }
 
@@ -116,7 +124,14 @@ std::string stage_table(const std::vector<FrameResult>& frames) {
     out += line;
   }
   std::snprintf(line, sizeof line, "%-15s %6s %11.1f\n", "all", "", all);
-  return out + line;
+  out += line;
+  // Host work that ran on the background thread, overlapped with the previous frame (not in "all").
+  for (const auto& t : stage_totals(frames, true)) {
+    std::snprintf(line, sizeof line, "%-15s %6zu %11.1f %11.2f   ahead\n", t.stage.c_str(), t.calls, t.total_ms,
+                  t.calls ? t.total_ms / double(t.calls) : 0.0);
+    out += line;
+  }
+  return out;
 }
 
 }  // namespace esam::session

@@ -16,6 +16,7 @@ struct RunInfo {
   size_t sequence_frames = 0;  // frames of the recording after --every / --max-frames
   double wall_s = 0;
   double warm_up_ms = 0;       // the network's warm-up before the first frame (0: none)
+  bool overlap = false;        // frame t+1 prepared on a background thread while frame t was pushed
 };
 
 struct StageTotal {
@@ -36,8 +37,9 @@ LatencyStats latency_stats(const std::vector<FrameResult>& frames);
 // "latency: first 2403 ms, p50 … ms, p95 …, p99 …, max … (frame 17)" for the end-of-run table.
 std::string latency_line(const LatencyStats& stats);
 
-// Per-stage totals over the frames, in the order the stages first appeared.
-std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames);
+// Per-stage totals over the frames, in the order the stages first appeared: of the stages on the pushing
+// thread, or (ahead) of the host work that ran ahead on the background thread.
+std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames, bool ahead = false);
 
 nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const OnlineSession& session);
 
