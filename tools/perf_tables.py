@@ -22,7 +22,7 @@ import sys
 
 BEGIN = "<!-- perf-tables:begin -->"
 END = "<!-- perf-tables:end -->"
-BENCHES = ["gemm", "copy", "dispatch", "sort", "spconv", "model", "sam"]
+BENCHES = ["gemm", "copy", "dispatch", "sort", "spconv", "model", "sam", "stream"]
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -218,6 +218,36 @@ def rows_sam(sec, _doc):
     return facts, cols, rows
 
 
+def rows_stream(sec, _doc):
+    """One row per order (in order = the baseline, overlapped), then the ratio row."""
+    cols = [("order", "text"), ("first ms", "num"), ("p50 ms", "num"), ("p95 ms", "num"), ("p99 ms", "num"),
+            ("max ms", "num"), ("p99/p50", "ratio"), ("first/p50", "ratio"), ("frames/s", "num"),
+            ("stage sum ms", "num"), ("measured push ms", "num")]
+    rows = []
+    for key in ("in_order", "overlapped"):
+        r = sec.get(key) or {}
+        lat = r.get("latency_ms") or {}
+        rows.append((key, {"order": r.get("order", key), "first ms": lat.get("first"), "p50 ms": lat.get("p50"),
+                           "p95 ms": lat.get("p95"), "p99 ms": lat.get("p99"), "max ms": lat.get("max"),
+                           "p99/p50": r.get("p99_over_p50"), "first/p50": r.get("first_over_p50"),
+                           "frames/s": r.get("frames_per_s"), "stage sum ms": r.get("stage_sum_mean_ms"),
+                           "measured push ms": (r.get("wall_ms") or {}).get("mean")}))
+    a, b = sec.get("in_order") or {}, sec.get("overlapped") or {}
+    rows.append(("ratio", {"order": "**speed-up of overlapped over in order**",
+                           "p50 ms": div((a.get("latency_ms") or {}).get("p50"), (b.get("latency_ms") or {}).get("p50")),
+                           "frames/s": sec.get("overlap_speedup_fps")}))
+    weights = os.path.basename(str(sec.get("weights") or "")) or "none (geometric baseline)"
+    facts = [f"recording {short_path(str(sec.get('recording', '?')))}, {sec.get('frames', '?')} frames of "
+             f"{num(sec.get('points'), 0)} points, masks {sec.get('masks', '?')}, weights {weights}",
+             f"the last of {len(sec.get('rounds', [])) // 2} rounds of both orders; the network warmed up before each "
+             "stream; stage sum = the mean sum of a frame's timed stages, measured push = the mean time around the call"]
+    return facts, cols, rows
+
+
+def variant_of_stream(sec):
+    return f"{os.path.basename(str(sec.get('weights')))}|{sec.get('frames')}|{sec.get('points')}|{sec.get('masks')}"
+
+
 def short_path(text):
     """The last two components of every absolute or relative path in text (table cells stay short)."""
     words = []
@@ -300,6 +330,8 @@ def variant_of(bench, sec):
         return f"{sec.get('variant')}|{os.path.basename(str(sec.get('weights')))}|{sec.get('points')}"
     if bench == "sam":
         return f"{os.path.basename(str(sec.get('weights')))}|{sec.get('img_size')}|{sec.get('frame')}"
+    if bench == "stream":
+        return variant_of_stream(sec)
     if bench == "copy":
         return str(sec.get("bytes"))
     if bench == "sort":
@@ -343,9 +375,10 @@ def tables(paths):
               "sort": "`esam bench sort`: radix sort against std::stable_sort",
               "spconv": "`esam bench spconv`: the backbone's sparse-conv layers against the dense GEMM",
               "model": "`esam bench model`: one online frame through the network against the PyTorch reference",
-              "sam": "`esam bench sam`: SAM's encoder, decoder and mask generator against the PyTorch reference"}
+              "sam": "`esam bench sam`: SAM's encoder, decoder and mask generator against the PyTorch reference",
+              "stream": "`esam bench stream`: a recording through the whole online session, overlapped against in order"}
     extract = {"gemm": rows_gemm, "copy": rows_copy, "dispatch": rows_dispatch, "sort": rows_sort,
-               "spconv": rows_spconv, "model": rows_model, "sam": rows_sam}
+               "spconv": rows_spconv, "model": rows_model, "sam": rows_sam, "stream": rows_stream}
     for b in BENCHES:
         for (bench, device, driver, quick, _), runs in sorted(((k, v) for k, v in groups.items() if k[0] == b),
                                                               key=lambda kv: kv[0][1:]):

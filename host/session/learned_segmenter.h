@@ -1,5 +1,5 @@
 #pragma once
-// The learned ESAM network as the session's frame segmenter (spec §3–§6, §7.1).
+// The learned ESAM network as the session's frame segmenter (docs/inference.md §3–§6, §7.1).
 #include <memory>
 #include <string>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The online session (issue 5, spec §8): frames go in one at a time, each is turned into points and
+// The online session (docs/inference.md §8): frames go in one at a time, each is turned into points and
 // superpoints, segmented into 3-D instances (the learned model or the geometric baseline), mapped onto
 // the global 2 cm voxel map and merged into the scene's instances. `esam run` is a thin loop over it.
 //
@@ -28,7 +28,7 @@ namespace esam::session {
 
 struct SessionOptions {
   merge::MergeRule merge = merge::MergeRule::geometric;
-  size_t view_cap = 100;             // inscat_topk_insts (spec §1; 200 in the stream config)
+  size_t view_cap = 100;             // inscat_topk_insts (docs/inference.md §1; 200 in the stream config)
   double min_overlap = 0.25;         // geometric rule (merge/similarity_rules.h)
   int overlap_cell = 4;              // geometric rule: overlap measured on cells of 4³ map voxels
   bool class_aware = false;          // label gating of the learned rule
@@ -80,7 +80,7 @@ class OnlineSession {
   // push_rgbd does it itself.
   void set_camera(const output::Camera& camera);
 
-  // The returned view (spec §7.4 step 10) as output instances, in descending score.
+  // The returned view (docs/inference.md §7.4 step 10) as output instances, in descending score.
   std::vector<output::SceneInstance> instances() const;
   // Map points and instances, ready for the writers (output/).
   output::Scene scene() const;

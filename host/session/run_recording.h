@@ -1,6 +1,6 @@
 #pragma once
-// `esam run`: a recording on disk → a run directory (README "A run directory" plus instances.ply,
-// render.png, summary.json), with progress and a per-stage time table on stderr.
+// `esam run`: a recording on disk → a run directory (docs/formats.md: points.bin, instance_points.bin,
+// instances.json, instances.ply, render.png, summary.json), with progress and a per-stage time table on stderr.
 #include <optional>
 #include <string>
 
