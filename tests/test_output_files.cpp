@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include <sys/wait.h>
 #include <unistd.h>
 #include <filesystem>
 #include <fstream>
@@ -254,5 +255,41 @@ TEST(OutputAtomicFile, BatchReplacesAllOrNothing) {
   batch.commit();
   EXPECT_EQ(slurp(dir + "/a"), "new a");
   EXPECT_EQ(slurp(dir + "/b"), "new b");
+  fs::remove_all(dir);
+}
+
+// The last file of a batch marks the set complete: commit() removes its old version before it replaces
+// anything, so a commit that stops half-way (here a target that cannot be replaced; for a killed process,
+// the kill) leaves no old marker beside new files.
+TEST(OutputAtomicFile, BatchCommitRemovesTheOldMarkerFirst) {
+  const auto dir = temp_dir("marker");
+  output::write_file_atomic(dir + "/a", std::string("old a"));
+  output::write_file_atomic(dir + "/index", std::string("old index"));
+  fs::create_directories(dir + "/b/held");  // a non-empty folder: renaming a file over it fails
+  output::FileBatch batch;
+  batch.stage(dir + "/a", "new a");
+  batch.stage(dir + "/b", "new b");
+  batch.stage(dir + "/index", "new index");
+  test::expect_error([&] { batch.commit(); }, "/b");
+  EXPECT_FALSE(fs::exists(dir + "/index")) << "the old marker must be gone once any file was replaced";
+  EXPECT_EQ(slurp(dir + "/a"), "new a");
+  for (auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  fs::remove_all(dir);
+}
+
+// Temporaries of a process that no longer runs are removed; those of a live process are kept.
+TEST(OutputAtomicFile, StaleTemporariesOfDeadProcessesAreRemoved) {
+  const auto dir = temp_dir("stale");
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  int status = 0;
+  ::waitpid(dead, &status, 0);
+  std::ofstream(dir + "/points.bin.tmp." + std::to_string(dead)) << "left by a killed run";
+  std::ofstream(dir + "/points.bin.tmp." + std::to_string(::getppid())) << "a live writer's";
+  std::ofstream(dir + "/notes.txt.tmp.1") << "not a target: kept";
+  EXPECT_EQ(output::remove_stale_temporaries({dir + "/points.bin", dir + "/instances.json"}), 1u);
+  EXPECT_FALSE(fs::exists(dir + "/points.bin.tmp." + std::to_string(dead)));
+  EXPECT_TRUE(fs::exists(dir + "/points.bin.tmp." + std::to_string(::getppid())));
+  EXPECT_TRUE(fs::exists(dir + "/notes.txt.tmp.1"));
   fs::remove_all(dir);
 }

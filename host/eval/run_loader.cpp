@@ -2,7 +2,9 @@
 #include "eval/run_loader.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <set>
 
@@ -39,6 +41,20 @@ RunResult load_run(const std::string& dir) {
           json_path + ": \"format\" is not \"esam-vk-instances\"");
   require(json_integer(key(doc, "version", json_path), 0, INT32_MAX, json_path + " \"version\"") == 1, kWhere,
           json_path + ": unsupported \"version\" (this reader knows version 1)");
+
+  // A run stopped by Ctrl-C is a valid run of fewer frames: scored, with a warning.
+  const fs::path summary_path = fs::path(dir) / "summary.json";
+  if (fs::is_regular_file(summary_path)) {
+    std::ifstream in(summary_path);
+    const nlohmann::json summary = nlohmann::json::parse(in, nullptr, false);
+    run.partial = summary.is_object() && summary.value("partial", false);
+    if (run.partial) {
+      const auto frames = summary.value("frames", nlohmann::json::object());
+      std::fprintf(stderr, "esam eval: warning: %s is a partial run (stopped after %s of %s frames)\n", dir.c_str(),
+                   frames.value("processed", nlohmann::json("?")).dump().c_str(),
+                   frames.value("sequence", nlohmann::json("?")).dump().c_str());
+    }
+  }
 
   const std::string points_path = (fs::path(dir) / string_key(doc, "points_file", json_path)).string();
   const std::string index_path = (fs::path(dir) / string_key(doc, "instance_points_file", json_path)).string();

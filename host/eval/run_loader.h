@@ -26,6 +26,7 @@ struct RunResult {
   // JSON position when the file has none (model_order_given false).
   std::vector<uint32_t> model_order;
   bool model_order_given = false;
+  bool partial = false;                  // summary.json says the run was stopped before its last frame
   size_t num_points() const { return points_xyz.size() / 3; }
 };
 

@@ -2,9 +2,11 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 
+#include <signal.h>
 #include <unistd.h>
 
 #include "esam/error.h"
@@ -50,6 +52,11 @@ void FileBatch::stage(const std::string& path, std::string_view bytes) { staged_
 void FileBatch::commit() {
   auto staged = std::move(staged_);
   staged_.clear();
+  if (!staged.empty() && std::remove(staged.back().second.c_str()) != 0 && errno != ENOENT) {
+    const int e = errno;
+    for (auto& [tmp, target] : staged) std::remove(tmp.c_str());
+    fail(staged.back().second, std::string("cannot replace the file: ") + std::strerror(e));
+  }
   for (size_t i = 0; i < staged.size(); ++i) {
     try {
       replace_with(staged[i].first, staged[i].second);
@@ -62,6 +69,28 @@ void FileBatch::commit() {
 
 void write_file_atomic(const std::string& path, const std::vector<uint8_t>& bytes) {
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+}
+
+size_t remove_stale_temporaries(const std::vector<std::string>& targets) {
+  namespace fs = std::filesystem;
+  size_t removed = 0;
+  for (const auto& target : targets) {
+    const fs::path t(target);
+    std::error_code ec;
+    if (!fs::is_directory(t.parent_path().empty() ? "." : t.parent_path(), ec)) continue;
+    const std::string prefix = t.filename().string() + ".tmp.";
+    for (const auto& e : fs::directory_iterator(t.parent_path().empty() ? "." : t.parent_path(), ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.compare(0, prefix.size(), prefix) != 0) continue;
+      const std::string pid_text = name.substr(prefix.size());
+      if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
+      const long pid = std::strtol(pid_text.c_str(), nullptr, 10);
+      // Another process still writing it (or one we may not signal) keeps its temporary.
+      if (pid == ::getpid() || ::kill(pid_t(pid), 0) == 0 || errno != ESRCH) continue;
+      if (fs::remove(e.path(), ec)) ++removed;
+    }
+  }
+  return removed;
 }
 
 void ensure_directory(const std::string& dir) {

@@ -15,7 +15,10 @@ void write_file_atomic(const std::string& path, const std::vector<uint8_t>& byte
 
 // Several files that belong together (a run directory): each is staged under a temporary name beside
 // its target, and commit() renames them all in staging order, so a failure while producing any of them
-// leaves every old file untouched. Uncommitted temporaries are removed on destruction.
+// leaves every old file untouched. The last file staged marks the set complete: commit() removes its old
+// version before replacing any other file, so a process killed during commit() leaves the folder without
+// the marker (an unfinished result), never the old marker beside new files. Uncommitted temporaries are
+// removed on destruction; those of a killed process by remove_stale_temporaries.
 class FileBatch {
  public:
   FileBatch() = default;
@@ -28,6 +31,9 @@ class FileBatch {
  private:
   std::vector<std::pair<std::string, std::string>> staged_;  // (temporary, target)
 };
+
+// Removes the temporaries that a killed process (no longer running) left beside `targets`. Returns how many.
+size_t remove_stale_temporaries(const std::vector<std::string>& targets);
 
 // Creates `dir` (and parents) if needed; throws naming it when that fails or it is not a folder.
 void ensure_directory(const std::string& dir);

@@ -10,6 +10,7 @@
 #include "io/sequence.h"
 #include "output/atomic_file.h"
 #include "session/frame_dump.h"
+#include "session/interrupt.h"
 #include "session/online_session.h"
 #include "session/progress.h"
 #include "session/run_outputs.h"
@@ -56,6 +57,7 @@ std::string frame_line(const FrameResult& r) {
 int run_recording(const RunOptions& o, size_t* frames_run) {
   const auto t0 = std::chrono::steady_clock::now();
   require(!o.out_dir.empty(), "esam run", "--out DIR is required");
+  InterruptGuard interrupt;
   RecordingStream stream(o);
   const io::Sequence& seq = stream.sequence();
   const SequenceFeeder& feeder = stream.feeder();
@@ -63,6 +65,7 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   const double warm_up_ms = stream.warm_up_ms();
   if (warm_up_ms > 0) std::fprintf(stderr, "esam run: network warmed up in %.0f ms (pipelines built before the first frame)\n", warm_up_ms);
   output::ensure_directory(o.out_dir);
+  output::remove_stale_temporaries(run_output_paths(o.out_dir));
   if (!o.dump_dir.empty()) output::ensure_directory(o.dump_dir);
   std::fprintf(stderr, "esam run: %s (%s layout, %zu frames), masks: %s, segmenter: %s\n", seq.dir.c_str(),
                seq.format.c_str(), feeder.size(), feeder.mask_source_name().c_str(), session.segmenter().name().c_str());
@@ -70,7 +73,7 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   std::vector<FrameResult> results;
   Progress progress(feeder.size());
   std::string last_notice;
-  for (size_t i = 0; i < feeder.size(); ++i) {
+  for (size_t i = 0; i < feeder.size() && !InterruptGuard::requested(); ++i) {
     FrameResult r = stream.push(i);
     if (r.skipped) progress.message("esam run: warning: frame " + r.name + " skipped: " + r.skip_reason);
     // Notices (e.g. colour resized to the depth's size) are said once per kind, not for every frame.
@@ -82,11 +85,17 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
     results.push_back(std::move(r));
   }
   progress.finish();
+  const bool partial = results.size() < feeder.size();
+  if (partial && session.frames_merged() == 0) {
+    std::fprintf(stderr, "esam run: interrupted before any frame was merged: nothing written to %s\n", o.out_dir.c_str());
+    return InterruptGuard::exit_code();
+  }
   if (session.frames_merged() == 0)
     fail(seq.dir, "no frame could be processed: all " + std::to_string(results.size()) + " frames were skipped (first: " +
                       (results.empty() ? std::string("none") : results[0].skip_reason) + ")");
 
   RunInfo info = stream.info();
+  info.partial = partial;
   info.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double write_ms = write_run_outputs(o.out_dir, session, info, results);
 
@@ -97,6 +106,13 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
                session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),
                session.map().size(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
+  if (InterruptGuard::requested()) {
+    std::fprintf(stderr, "esam run: interrupted: %s\n",
+                 partial ? ("stopped after frame " + std::to_string(results.size()) + " of " + std::to_string(feeder.size()) +
+                            "; the result in " + o.out_dir + " is partial (summary.json \"partial\": true)").c_str()
+                         : "the run had finished; its result is complete");
+    return InterruptGuard::exit_code();
+  }
   return 0;
 }
 

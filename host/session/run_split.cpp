@@ -4,9 +4,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "esam/error.h"
 #include "io/sequence.h"
+#include "session/interrupt.h"
+#include "session/run_outputs.h"
 
 namespace esam::session {
 
@@ -46,14 +51,18 @@ std::vector<std::string> choose_scenes(const std::vector<std::string>& available
   return mine;
 }
 
+// All six files, and not a partial result of an interrupted run.
 bool run_is_complete(const std::string& dir) {
-  for (const char* f : {"points.bin", "instance_points.bin", "instances.ply", "render.png", "summary.json", "instances.json"})
-    if (!std::filesystem::is_regular_file(std::filesystem::path(dir) / f)) return false;
-  return true;
+  for (const std::string& f : run_output_paths(dir))
+    if (!std::filesystem::is_regular_file(f)) return false;
+  std::ifstream in(dir + "/summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in, nullptr, false);
+  return !summary.is_discarded() && !summary.value("partial", false);
 }
 
 int run_split(const RunOptions& o, const SplitOptions& split) {
   require(!o.out_dir.empty(), "esam run", "--out DIR is required");
+  InterruptGuard interrupt;  // Ctrl-C: the scene on hand stops after its frame, the rest are not started
   const std::vector<std::string> scenes = choose_scenes(io::list_scenes(o.input), split, o.input);
   std::vector<std::string> failed;
   size_t skipped = 0, ran = 0, frames = 0;
@@ -72,8 +81,13 @@ int run_split(const RunOptions& o, const SplitOptions& split) {
     std::fprintf(stderr, "esam run: scene %zu of %zu: %s\n", k + 1, scenes.size(), scenes[k].c_str());
     try {
       size_t n = 0;
-      run_recording(one, &n);
+      const int code = run_recording(one, &n);
       frames += n;
+      if (code != 0 && InterruptGuard::requested()) {
+        std::fprintf(stderr, "esam run: interrupted in scene %zu of %zu (%s); %zu scenes not started; rerun the same "
+                     "command to finish the split\n", k + 1, scenes.size(), scenes[k].c_str(), scenes.size() - k - 1);
+        return code;
+      }
     } catch (const Error& e) {
       std::fprintf(stderr, "esam: error: scene %s: %s\n", scenes[k].c_str(), e.what());
       failed.push_back(scenes[k]);

@@ -98,6 +98,7 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
           {"device", info.device},
           {"seed", info.seed},
           {"points_per_frame", session.options().frame.num_points},
+          {"partial", info.partial},
           {"frames", {{"sequence", info.sequence_frames}, {"processed", processed}, {"skipped", skipped}}},
           {"instances", {{"stored", session.merger().instances().size()}, {"returned", session.merger().view().size()}}},
           {"map_points", session.map().size()},

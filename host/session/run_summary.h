@@ -17,6 +17,7 @@ struct RunInfo {
   double wall_s = 0;
   double warm_up_ms = 0;       // the network's warm-up before the first frame (0: none)
   bool overlap = false;        // frame t+1 prepared on a background thread while frame t was pushed
+  bool partial = false;        // stopped on request (Ctrl-C) before the last frame
 };
 
 struct StageTotal {
