@@ -317,6 +317,15 @@ TEST(CliRun, WarmUpLeavesTheResultsUnchanged) {
   ASSERT_EQ(warm.code, 0) << warm.output;
   EXPECT_NE(warm.output.find("network warmed up in"), std::string::npos) << warm.output;
   const std::string with = read(rec.out() + "/instances.json"), with_points = read(rec.out() + "/instance_points.bin");
+  {
+    // The memory record: host RSS and the device memory the context holds, at frame 0 and the last.
+    const auto mem = nlohmann::json::parse(read(rec.out() + "/summary.json"))["memory_per_100_frames"];
+    ASSERT_EQ(mem.size(), 2u);
+    for (const auto& m : mem) {
+      EXPECT_GT(m["host_rss_bytes"].get<uint64_t>(), 1u << 20);
+      EXPECT_GT(m["device_bytes"].get<uint64_t>(), 0u);
+    }
+  }
   EXPECT_GT(nlohmann::json::parse(read(rec.out() + "/summary.json"))["warm_up_ms"].get<double>(), 0.0);
   const auto cold = run_esam(rec.run_args("--weights " + weights + " --no-warm-up"));
   ASSERT_EQ(cold.code, 0) << cold.output;

@@ -39,3 +39,26 @@ TEST(RunSummaryLatency, NoProcessedFrameGivesZeros) {
   EXPECT_EQ(st.frames, 0u);
   EXPECT_EQ(st.p50_ms, 0);
 }
+
+// Memory is sampled at stream positions 0, 100, 200, … and at the last frame, with each frame's counters.
+TEST(RunSummaryMemory, SampledEveryHundredFramesAndAtTheLast) {
+  std::vector<FrameResult> frames(250);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    frames[i].index = i;
+    frames[i].host_rss_bytes = 1000 + i, frames[i].device_bytes = 2000 + i, frames[i].state_bytes = 3000 + i;
+    frames[i].map_points = 10 * i, frames[i].merge.total = i / 10;
+  }
+  const auto samples = esam::session::memory_samples(frames);
+  ASSERT_EQ(samples.size(), 4u);
+  const size_t at[] = {0, 100, 200, 249};
+  for (size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(samples[k]["frame"].get<size_t>(), at[k]);
+    EXPECT_EQ(samples[k]["host_rss_bytes"].get<uint64_t>(), 1000 + at[k]);
+    EXPECT_EQ(samples[k]["device_bytes"].get<uint64_t>(), 2000 + at[k]);
+    EXPECT_EQ(samples[k]["state_bytes"].get<uint64_t>(), 3000 + at[k]);
+    EXPECT_EQ(samples[k]["map_points"].get<size_t>(), 10 * at[k]);
+    EXPECT_EQ(samples[k]["stored"].get<size_t>(), at[k] / 10);
+  }
+  EXPECT_EQ(esam::session::memory_samples(std::vector<FrameResult>(1)).size(), 1u);
+  EXPECT_TRUE(esam::session::memory_samples({}).empty());
+}

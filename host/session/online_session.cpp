@@ -6,6 +6,7 @@
 
 #include "esam/error.h"
 #include "esam/gpu/context.h"
+#include "session/process_memory.h"
 
 namespace esam::session {
 
@@ -74,9 +75,13 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
   r.masks = frame.num_masks;
   r.stages = std::move(prepare_stages);
   ++pushed_;
-  // Pipelines created for this frame (its preparation included): after warm-up there should be none.
-  auto count_new_pipelines = [&] {
+  // Memory after the frame, and the pipelines created for it (its preparation included): after the
+  // warm-up there should be none.
+  auto record_counters = [&] {
+    r.host_rss_bytes = resident_set_bytes();
+    r.state_bytes = memory_bytes();
     if (!ctx_) return;
+    r.device_bytes = ctx_->device_bytes_allocated();
     r.new_pipelines = ctx_->pipeline_count() - std::min(pipelines_seen_, ctx_->pipeline_count());
     pipelines_seen_ = ctx_->pipeline_count();
   };
@@ -89,7 +94,7 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
     r.merge.total = merger_.instances().size();
     r.map_points = map_.size();
     for (auto& s : r.stages) r.total_ms += s.ms;
-    count_new_pipelines();
+    record_counters();
     return r;
   }
   const auto& in = frame.input;
@@ -128,7 +133,7 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
     ++cameras_;
   }
   for (auto& s : r.stages) r.total_ms += s.ms;
-  count_new_pipelines();
+  record_counters();
   return r;
 }
 

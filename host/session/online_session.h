@@ -54,6 +54,9 @@ struct FrameResult {
   merge::MergeStats merge;           // frame instances, matched, added, total stored
   size_t new_pipelines = 0;          // compute pipelines the device created since the previous push (or the session's start)
   size_t map_points = 0;             // occupied voxels after this frame
+  // Memory after this frame: the process's resident bytes, the device memory the context holds (0 without
+  // a device), and the map's and the merger's own bytes (what grows with the scene).
+  uint64_t host_rss_bytes = 0, device_bytes = 0, state_bytes = 0;
   std::vector<StageTime> stages;     // this frame's wall time per stage
   double total_ms = 0;               // the sum of `stages`: the frame's time on the pushing thread
   // Host work for this frame that ran ahead on a background thread while the previous frame was pushed

@@ -55,6 +55,17 @@ std::string latency_line(const LatencyStats& st) {
   return buf;
 }
 
+nlohmann::json memory_samples(const std::vector<FrameResult>& frames) {
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t i = 0; i < frames.size(); ++i) {
+    if (i % 100 != 0 && i + 1 != frames.size()) continue;
+    const auto& f = frames[i];
+    out.push_back({{"frame", f.index}, {"host_rss_bytes", f.host_rss_bytes}, {"device_bytes", f.device_bytes},
+                   {"state_bytes", f.state_bytes}, {"map_points", f.map_points}, {"stored", f.merge.total}});
+  }
+  return out;
+}
+
 nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const OnlineSession& session) {
   size_t skipped = 0;
   nlohmann::json per_frame = nlohmann::json::array();
@@ -103,6 +114,7 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
           {"instances", {{"stored", session.merger().instances().size()}, {"returned", session.merger().view().size()}}},
           {"map_points", session.map().size()},
           {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
+          {"memory_per_100_frames", memory_samples(frames)},
           {"wall_s", info.wall_s},
           {"warm_up_ms", info.warm_up_ms},
           {"overlap", info.overlap},

@@ -42,6 +42,10 @@ std::string latency_line(const LatencyStats& stats);
 // thread, or (ahead) of the host work that ran ahead on the background thread.
 std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames, bool ahead = false);
 
+// Memory at every 100th frame (stream position 0, 100, 200, …) and at the last: host RSS, device bytes,
+// the map's and merger's bytes, map points and stored instances.
+nlohmann::json memory_samples(const std::vector<FrameResult>& frames);
+
 nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>& frames, const OnlineSession& session);
 
 // The per-stage table printed at the end of `esam run`.

@@ -30,7 +30,7 @@ void Arena::destroy_block(Block& b) {
   for (auto& [key, v] : b.texel_views) vkDestroyBufferView(d, v, nullptr);
   b.texel_views.clear();
   if (b.buffer) vkDestroyBuffer(d, b.buffer, nullptr);
-  if (b.memory) vkFreeMemory(d, b.memory, nullptr);
+  if (b.memory) vkFreeMemory(d, b.memory, nullptr), ctx_.note_device_memory(-int64_t(b.allocated));
   b.buffer = VK_NULL_HANDLE;
   b.memory = VK_NULL_HANDLE;
 }
@@ -59,6 +59,8 @@ Block& Arena::new_block(VkDeviceSize bytes) {
     vkDestroyBuffer(ctx_.device(), b->buffer, nullptr);
     ESAM_VK_CHECK_CTX(r, what);
   }
+  b->allocated = req.size;
+  ctx_.note_device_memory(int64_t(req.size));
   ESAM_VK_CHECK_CTX(vkBindBufferMemory(ctx_.device(), b->buffer, b->memory, 0), what);
   if (host_visible) ESAM_VK_CHECK_CTX(vkMapMemory(ctx_.device(), b->memory, 0, VK_WHOLE_SIZE, 0, &b->mapped), what);
   b->size = bytes;

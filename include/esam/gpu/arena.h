@@ -20,6 +20,7 @@ struct Block {
   VkDeviceMemory memory = VK_NULL_HANDLE;
   VkDeviceSize size = 0;
   VkDeviceSize used = 0;
+  VkDeviceSize allocated = 0;  // bytes of the VkDeviceMemory (the buffer's requirement, ≥ size)
   void* mapped = nullptr;
   bool coherent = true;
   // (offset, range, format) -> view; created on demand, destroyed at reset/destruction.

@@ -61,6 +61,9 @@ class Context {
   void download(const Tensor& src, void* dst, size_t bytes);
 
   uint32_t memory_type(uint32_t type_bits, MemoryKind kind, bool* host_visible, bool* coherent) const;
+  // Bytes of device memory the context's arenas hold now (every vkAllocateMemory less every vkFreeMemory).
+  uint64_t device_bytes_allocated() const { return device_bytes_.load(); }
+  void note_device_memory(int64_t bytes) { device_bytes_ += uint64_t(bytes); }
 
   Profiler& profiler() { return profiler_; }
 
@@ -104,6 +107,7 @@ class Context {
   Profiler profiler_;
   DriverThreadPinning driver_threads_;
   std::atomic<uint32_t> validation_errors_{0}, validation_warnings_{0};
+  std::atomic<uint64_t> device_bytes_{0};
 };
 
 template <class F>
