@@ -514,3 +514,27 @@ TEST_F(SynthScene, InputPosesAreNoisedAndTruePosesKept) {
   }
   EXPECT_EQ(differ, size_t(kFrames));  // written with --pose-noise 0.01
 }
+
+// --laps walks the path back and forth: lap boundaries put the camera back at the path's ends (the eye
+// follows the path exactly; only the look-at jitter is drawn per frame), one lap is the single pass, and
+// the laps are validated.
+TEST(SynthTrajectory, LapsWalkThePathBackAndForth) {
+  const Scene scene = build_scene(kSeed);
+  const auto one = make_trajectory(scene, 31, false, kSeed), single = make_trajectory(scene, 31, false, kSeed, 1);
+  for (int f = 0; f < 31; ++f) EXPECT_EQ(one[f].centre.x, single[f].centre.x) << f;
+  const auto laps = make_trajectory(scene, 31, false, kSeed, 3);  // t = f / 30: laps end at frames 10, 20, 30
+  auto same_eye = [](const CameraPose& a, const CameraPose& b) {
+    return std::abs(a.centre.x - b.centre.x) < 1e-9 && std::abs(a.centre.y - b.centre.y) < 1e-9 &&
+           std::abs(a.centre.z - b.centre.z) < 1e-9;
+  };
+  EXPECT_TRUE(same_eye(laps[0], one[0]));    // lap 1 starts at the path's start
+  EXPECT_TRUE(same_eye(laps[10], one[30]));  // and ends at its end, where lap 2 turns back
+  EXPECT_TRUE(same_eye(laps[20], one[0]));   // lap 2 ends at the start
+  EXPECT_TRUE(same_eye(laps[30], one[30]));  // lap 3 ends at the end
+  EXPECT_TRUE(same_eye(laps[5], laps[15]));  // lap 2 retraces lap 1
+  EXPECT_FALSE(same_eye(laps[5], laps[10]));
+  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 0}); }).find("--laps"), std::string::npos);
+  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 9}); }).find("frame per lap"),
+            std::string::npos);
+  EXPECT_EQ(resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 8}).laps, 8);
+}

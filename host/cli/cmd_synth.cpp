@@ -18,11 +18,12 @@ struct SynthArgs {
   std::optional<int> frames;
   std::optional<std::string> size;
   std::optional<double> pose_noise;
+  std::optional<int> laps;
   bool force = false;
 };
 
 int run_synth(const SynthArgs& a) {
-  synth::SynthOptions o = synth::resolve_options(a.preset, {a.frames, a.size, a.pose_noise});
+  synth::SynthOptions o = synth::resolve_options(a.preset, {a.frames, a.size, a.pose_noise, a.laps});
   o.out = a.out, o.seed = a.seed, o.force = a.force;
   std::printf("esam synth: seed %llu, preset %s, %d frames at %dx%d, pose noise %.3g m → %s\n",
               (unsigned long long)o.seed, o.preset.c_str(), o.frames, o.width, o.height, o.pose_noise, o.out.c_str());
@@ -47,6 +48,7 @@ const Command synth_command(30, [](CLI::App& app) -> Command::Run {
   sub->add_option("--frames", a->frames, "Number of frames (overrides the preset)");
   sub->add_option("--size", a->size, "Image size WxH (intrinsics scaled from ScanNet's 640x480)");
   sub->add_option("--pose-noise", a->pose_noise, "Drift of the input poses in metres (true poses stay in gt/pose)");
+  sub->add_option("--laps", a->laps, "Walk the trajectory N times, back and forth (a long stream revisiting the room; default 1)");
   sub->add_flag("--force", a->force, "Replace the generator's entries in a non-empty --out");
   return [a] { return run_synth(*a); };
 });

@@ -42,6 +42,12 @@ SynthOptions resolve_options(const std::string& preset, const SynthOverrides& o)
     s.frames = *o.frames;
   }
   if (o.size) std::tie(s.width, s.height) = parse_size(*o.size);
+  if (o.laps) {
+    require(*o.laps >= 1 && *o.laps <= 1000, "esam synth --laps", "must be 1..1000, got " + std::to_string(*o.laps));
+    require(*o.laps <= s.frames, "esam synth --laps", "needs at least one frame per lap (" + std::to_string(s.frames) +
+                                                          " frames, " + std::to_string(*o.laps) + " laps)");
+    s.laps = *o.laps;
+  }
   if (o.pose_noise) {
     require(std::isfinite(*o.pose_noise) && *o.pose_noise >= 0 && *o.pose_noise <= 1, "esam synth --pose-noise",
             "must be 0..1 metres, got " + std::to_string(*o.pose_noise));

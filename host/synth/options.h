@@ -19,6 +19,7 @@ struct SynthOptions {
   int width = 640, height = 480;
   double pose_noise = 0;      // metres of input-pose drift (0: input poses = true poses)
   bool fast = false;          // jerky trajectory and motion-blur-like depth dropout
+  int laps = 1;               // times the trajectory walks its path, back and forth (long revisiting streams)
   bool force = false;         // overwrite a non-empty --out
   double mesh_spacing = 0.02; // metres between mesh vertices
   double segment_size = 0.25; // metres: size of the planar segments of gt/segments.json
@@ -29,6 +30,7 @@ struct SynthOverrides {
   std::optional<int> frames;
   std::optional<std::string> size;  // "WxH"
   std::optional<double> pose_noise;
+  std::optional<int> laps;
 };
 
 // Preset defaults plus overrides; throws esam::Error on an unknown preset, frames < 1, a malformed or

@@ -1,5 +1,6 @@
 #include "synth/trajectory.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "synth/rng.h"
@@ -59,9 +60,19 @@ std::vector<Waypoint> waypoints(const Scene& s) {
   };
 }
 
+// Position along the path (0..1) of the frame at `t` (0..1 over the sequence) when the path is walked
+// `laps` times, back and forth.
+double along_laps(double t, int laps) {
+  if (laps <= 1) return t;
+  const double u = t * laps;
+  const int lap = std::min(int(u), laps - 1);
+  const double frac = u - lap;
+  return lap % 2 == 0 ? frac : 1 - frac;
+}
+
 }  // namespace
 
-std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fast, uint64_t seed) {
+std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fast, uint64_t seed, int laps) {
   const auto wp = waypoints(scene);
   const int segs = int(wp.size()) - 1, dense = 128;
   // Dense samples of the spline (eye kept clear of obstacles, and target) with a cumulative length
@@ -82,7 +93,7 @@ std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fas
   Rng rng(hash_combine(seed, 0x7A7EC7));
   std::vector<CameraPose> poses;
   for (int f = 0; f < frames; ++f) {
-    double s = frames == 1 ? 0 : double(f) / (frames - 1);
+    double s = along_laps(frames == 1 ? 0 : double(f) / (frames - 1), laps);
     if (fast && f > 0 && f < frames - 1) s = std::clamp(s + rng.uniform(-0.4, 0.4) / (frames - 1), 0.0, 1.0);
     const double want = s * arc.back();
     size_t i = 0;

@@ -4,6 +4,8 @@
 // a sweep along the sofa (never whole), the poster, the desk, and the table again (a revisit after the
 // table has been out of view for most of the sequence). Frames are spaced evenly in eye travel plus
 // view rotation; the fast preset samples the path unevenly with look-at jitter (larger, jerkier jumps).
+// With `laps` > 1 the frames walk the path that many times, back and forth (a long stream that keeps
+// revisiting the same room); laps = 1 is the single pass.
 #include <cstdint>
 #include <vector>
 
@@ -11,7 +13,7 @@
 
 namespace esam::synth {
 
-std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fast, uint64_t seed);
+std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fast, uint64_t seed, int laps = 1);
 
 // Input-pose noise: a random-walk drift reaching about `metres` in translation (and 1° per 2 cm in
 // rotation about the camera centre) over the sequence. metres = 0 returns the poses unchanged.

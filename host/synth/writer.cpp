@@ -108,8 +108,7 @@ void write_scene_gt(const fs::path& gt, const Scene& scene, const SynthOptions& 
                      {"p_false_alarm", m.p_false_alarm}, {"oracle", m.oracle}};
   }
   const SensorModel& s = o.sensor;
-  write_text(gt / "scene.json",
-             dump({{"generator", "esam-synth"}, {"version", kGeneratorVersion}, {"seed", o.seed}, {"preset", o.preset},
+  nlohmann::json meta = {{"generator", "esam-synth"}, {"version", kGeneratorVersion}, {"seed", o.seed}, {"preset", o.preset},
                    {"frames", o.frames}, {"size", {o.width, o.height}}, {"fast_trajectory", o.fast},
                    {"intrinsics", {{"fx", K.fx}, {"fy", K.fy}, {"cx", K.cx}, {"cy", K.cy}}},
                    {"pose_noise_m", o.pose_noise}, {"room", {scene.room.x, scene.room.y, scene.room.z}},
@@ -118,7 +117,9 @@ void write_scene_gt(const fs::path& gt, const Scene& scene, const SynthOptions& 
                                {"edge_jump_m", s.edge_jump}, {"edge_rim_px", s.edge_rim}, {"dropout", s.dropout},
                                {"noise_scale", s.noise_scale}, {"color_sigma", s.color_sigma},
                                {"exposure_sigma", s.exposure_sigma}}},
-                   {"stuff_parts", stuff_parts}, {"mask_presets", presets}}));
+                   {"stuff_parts", stuff_parts}, {"mask_presets", presets}};
+  if (o.laps > 1) meta["laps"] = o.laps;  // only then: single-pass scenes keep their bytes
+  write_text(gt / "scene.json", dump(meta));
 }
 
 struct FrameContext {
@@ -185,7 +186,7 @@ SynthSummary write_scene(const SynthOptions& o, const std::function<void(const s
   const fs::path root(o.out), gt = root / "gt";
   const Scene scene = build_scene(o.seed);
   const io::Intrinsics K = scaled_intrinsics(o.width, o.height);
-  const auto cameras = make_trajectory(scene, o.frames, o.fast, o.seed);
+  const auto cameras = make_trajectory(scene, o.frames, o.fast, o.seed, o.laps);
   std::vector<io::Pose> true_poses;
   for (const auto& c : cameras) true_poses.push_back(c.matrix());
   const auto input_poses = add_pose_noise(true_poses, o.pose_noise, o.seed);
