@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "cli/sam_options.h"
 #include "esam/error.h"
+#include "io/image_limits.h"
 #include "io/sequence.h"
 #include "output/atomic_file.h"
 #include "sam/sam_auto_masks.h"
@@ -116,7 +117,7 @@ sam::GeneratorOptions parse_variant(const std::string& v, sam::GeneratorOptions 
 }
 
 io::RgbdImages read_image(const std::string& path, const std::string& depth) {
-  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR);
+  cv::Mat bgr = io::read_image(path, cv::IMREAD_COLOR);
   require(!bgr.empty(), "esam sam", "cannot read the image " + path + " (missing, empty or not an image)");
   io::RgbdImages img;
   img.width = bgr.cols;
@@ -125,7 +126,7 @@ io::RgbdImages read_image(const std::string& path, const std::string& depth) {
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   img.rgb.assign(rgb.data, rgb.data + rgb.total() * 3);
   if (!depth.empty()) {
-    cv::Mat d = cv::imread(depth, cv::IMREAD_UNCHANGED);
+    cv::Mat d = io::read_image(depth, cv::IMREAD_UNCHANGED);
     require(!d.empty() && d.type() == CV_16UC1, "esam sam", depth + ": depth must be a 16-bit single-channel PNG");
     require(d.cols == img.width && d.rows == img.height, "esam sam", depth + ": depth and colour sizes differ");
     img.depth.assign(d.ptr<uint16_t>(), d.ptr<uint16_t>() + d.total());

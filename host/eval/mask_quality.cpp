@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "esam/error.h"
+#include "io/image_limits.h"
 #include "io/sequence.h"
 #include "pipeline/mask_files.h"
 #include "pipeline/segmenter.h"
@@ -123,7 +124,7 @@ std::vector<std::string> frame_stems(const std::string& dir) {
 }
 
 cv::Mat read_gt_instance(const fs::path& path) {
-  cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat m = io::read_image(path.string(), cv::IMREAD_UNCHANGED);
   if (m.empty()) fail(path.string(), "cannot read the ground-truth instance image");
   if (m.type() != CV_16UC1 && m.type() != CV_8UC1) fail(path.string(), "ground-truth instance image must be a single-channel 16-bit PNG");
   return m;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
+#include <iterator>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +17,7 @@
 
 #include "esam/error.h"
 #include "io/color_resize.h"
+#include "io/image_limits.h"
 
 namespace fs = std::filesystem;
 
@@ -71,8 +74,10 @@ Pose quaternion_pose(double tx, double ty, double tz, double qx, double qy, doub
           0, 0, 0, 1};
 }
 
+using TumRows = std::vector<std::pair<double, std::vector<std::string>>>;
+
 // TUM list file: "timestamp value..." lines, '#' comments.
-std::vector<std::pair<double, std::vector<std::string>>> read_tum_list(const std::string& path) {
+TumRows read_tum_list(const std::string& path) {
   std::ifstream f(path);
   if (!f) fail(path, "cannot open");
   std::vector<std::pair<double, std::vector<std::string>>> rows;
@@ -89,12 +94,47 @@ std::vector<std::pair<double, std::vector<std::string>>> read_tum_list(const std
   return rows;
 }
 
-template <class Row>
-const Row* nearest(const std::vector<Row>& rows, double t, double max_diff) {
-  const Row* best = nullptr;
-  for (const auto& r : rows)
-    if (std::abs(r.first - t) <= max_diff && (!best || std::abs(r.first - t) < std::abs(best->first - t))) best = &r;
-  return best;
+// The rows of a TUM list by timestamp, for association: nearest(t) is the row closest to t within
+// max_diff, the earliest in the file among equally close ones (what a scan in file order finds), found by
+// binary search so that lists of 100,000 frames associate in milliseconds.
+class TimeIndex {
+ public:
+  explicit TimeIndex(const TumRows& rows) : rows_(rows) {
+    for (size_t i = 0; i < rows.size(); ++i) order_.push_back({rows[i].first, i});
+    std::sort(order_.begin(), order_.end());
+  }
+  const TumRows::value_type* nearest(double t, double max_diff) const {
+    const auto at = std::lower_bound(order_.begin(), order_.end(), std::make_pair(t, size_t(0)));
+    double best = INFINITY;
+    if (at != order_.end()) best = std::abs(at->first - t);
+    if (at != order_.begin()) best = std::min(best, std::abs(std::prev(at)->first - t));
+    if (!(best <= max_diff)) return nullptr;
+    size_t first = SIZE_MAX;  // the earliest row at that distance, on either side
+    for (const double ts : {t - best, t + best}) {
+      const auto range = std::equal_range(order_.begin(), order_.end(), ts,
+                                          [](const auto& a, const auto& b) { return key(a) < key(b); });
+      for (auto it = range.first; it != range.second; ++it)
+        if (std::abs(it->first - t) == best) first = std::min(first, it->second);
+    }
+    return first == SIZE_MAX ? nullptr : &rows_[first];
+  }
+
+ private:
+  static double key(double v) { return v; }
+  static double key(const std::pair<double, size_t>& v) { return v.first; }
+  const TumRows& rows_;
+  std::vector<std::pair<double, size_t>> order_;  // (timestamp, row), sorted
+};
+
+// A number of a TUM line; throws naming the file on anything else.
+double tum_number(const std::string& text, const std::string& path) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {
+  }
+  fail(path, "'" + text + "' is not a finite number");
 }
 
 void open_esam(Sequence& s) {
@@ -174,14 +214,16 @@ void open_tum(Sequence& s) {
     s.intrinsics_source = "TUM ROS defaults";
     s.warnings.push_back(s.dir + ": TUM recordings carry no intrinsics; using fx = fy = 525, cx = 319.5, cy = 239.5 (pass --intrinsics for the freiburg calibrations)");
   }
+  const TimeIndex rgb_index(rgb), gt_index(gt);
   for (const auto& d : depth) {
     if (d.second.empty()) fail((root / "depth.txt").string(), "line without a file name");
-    const auto* c = nearest(rgb, d.first, 0.02);
-    const auto* g = nearest(gt, d.first, 0.02);
+    const auto* c = rgb_index.nearest(d.first, 0.02);
+    const auto* g = gt_index.nearest(d.first, 0.02);
     if (!c || !g) continue;  // unassociated frames are dropped, as TUM's associate.py does
+    if (c->second.empty()) fail((root / "rgb.txt").string(), "line without a file name");
     if (g->second.size() != 7) fail(gt_path, "expected 'timestamp tx ty tz qx qy qz qw'");
     std::vector<double> q;
-    for (const auto& v : g->second) q.push_back(std::stod(v));
+    for (const auto& v : g->second) q.push_back(tum_number(v, gt_path));
     s.frames.push_back({(root / c->second.at(0)).string(), (root / d.second[0]).string(),
                         quaternion_pose(q[0], q[1], q[2], q[3], q[4], q[5], q[6]), gt_path});
     s.frames.back().name = fs::path(c->second.at(0)).stem().string();
@@ -409,10 +451,10 @@ bool pose_is_finite(const Pose& p) {
 }
 
 RgbdImages read_images(const FrameFiles& f) {
-  cv::Mat depth = cv::imread(f.depth, cv::IMREAD_UNCHANGED);
+  cv::Mat depth = read_image(f.depth, cv::IMREAD_UNCHANGED);
   if (depth.empty()) fail(f.depth, "cannot read the depth image");
   if (depth.type() != CV_16UC1) fail(f.depth, "depth must be a 16-bit single-channel PNG");
-  cv::Mat bgr = cv::imread(f.color, cv::IMREAD_COLOR);
+  cv::Mat bgr = read_image(f.color, cv::IMREAD_COLOR);
   if (bgr.empty()) fail(f.color, "cannot read the colour image");
   RgbdImages out;
   out.color_width = bgr.cols;

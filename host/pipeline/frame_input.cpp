@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "esam/error.h"
+#include "io/image_limits.h"
 
 namespace esam::pipeline {
 
@@ -30,7 +31,7 @@ void fill_input(PreparedFrame& out, const io::PointCloud& points, std::vector<in
 std::vector<int64_t> pixel_ground_truth(const io::Sequence& seq, const std::string& kind, const PreparedFrame& f) {
   const std::string path = seq.dir + "/gt/frames/" + kind + "/" + f.name + ".png";
   if (f.skipped || f.pixels.empty() || !std::filesystem::exists(path)) return {};
-  const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  const cv::Mat img = io::read_image(path, cv::IMREAD_UNCHANGED);
   require(!img.empty(), "prepare_sequence_frame", path + ": unreadable ground-truth image");
   require((img.type() == CV_16UC1 || img.type() == CV_8UC1) && img.cols == f.width && img.rows == f.height,
           "prepare_sequence_frame", path + ": ground truth must be an 8- or 16-bit single-channel " +

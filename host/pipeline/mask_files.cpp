@@ -9,6 +9,7 @@
 
 #include "esam/error.h"
 #include "io/color_resize.h"
+#include "io/image_limits.h"
 
 namespace fs = std::filesystem;
 
@@ -39,7 +40,7 @@ cv::Mat to_frame_size(const fs::path& path, const cv::Mat& m, const MaskSize& si
 
 cv::Mat read_png(const fs::path& path, const MaskSize& size, bool allow_16bit) {
   if (!fs::exists(path)) fail(path.string(), "missing mask file");
-  cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  cv::Mat m = io::read_image(path.string(), cv::IMREAD_UNCHANGED);
   if (m.empty()) fail(path.string(), "cannot read the mask image");
   const bool ok_type = m.type() == CV_8UC1 || (allow_16bit && m.type() == CV_16UC1);
   if (!ok_type)
