@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli_util.h"
@@ -132,4 +133,20 @@ TEST(IoLimits, MalformedTumPoseNumberNamesTheFile) {
   EXPECT_NE(msg.find("groundtruth.txt"), std::string::npos) << msg;
   EXPECT_NE(msg.find("'zero' is not a finite number"), std::string::npos) << msg;
   fs::remove_all(d);
+}
+
+// A scene whose map and instances outgrow --max-state-gib stops the run with a clear error, after writing the
+// frames so far as a partial result (nothing computed is lost).
+TEST(IoLimits, AStateOverTheLimitStopsWithAPartialResult) {
+  esam::test::TinyRecording rec("state_limit", 5);
+  const auto r = esam::test::run_esam(rec.run_args("--masks segmenter --max-state-gib 0.000001"));
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("esam: error: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("more than --max-state-gib"), std::string::npos) << r.output;
+  std::ifstream f(rec.out() + "/summary.json");
+  const auto summary = nlohmann::json::parse(f);
+  EXPECT_TRUE(summary["partial"].get<bool>());
+  EXPECT_EQ(summary["frames"]["processed"].get<size_t>(), 1u);
+  const auto bad = esam::test::run_esam(rec.run_args("--max-state-gib -1"));
+  EXPECT_NE(bad.output.find("--max-state-gib"), std::string::npos) << bad.output;
 }

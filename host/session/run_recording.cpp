@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "esam/error.h"
 #include "esam/gpu/context.h"
 #include "io/sequence.h"
@@ -38,6 +40,11 @@ io::Intrinsics parse_intrinsics(const std::string& text) {
   return {v[0], v[1], v[2], v[3]};
 }
 
+double default_max_state_gib() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? 0.5 * double(pages) * double(page) / double(1ull << 30) : 8.0;
+}
+
 namespace {
 
 std::string frame_line(const FrameResult& r) {
@@ -57,6 +64,8 @@ std::string frame_line(const FrameResult& r) {
 int run_recording(const RunOptions& o, size_t* frames_run) {
   const auto t0 = std::chrono::steady_clock::now();
   require(!o.out_dir.empty(), "esam run", "--out DIR is required");
+  require(std::isfinite(o.max_state_gib) && o.max_state_gib >= 0, "--max-state-gib", "must be a positive number of GiB");
+  const double max_state_gib = o.max_state_gib > 0 ? o.max_state_gib : default_max_state_gib();
   InterruptGuard interrupt;
   RecordingStream stream(o);
   const io::Sequence& seq = stream.sequence();
@@ -73,7 +82,8 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   std::vector<FrameResult> results;
   Progress progress(feeder.size());
   std::string last_notice;
-  for (size_t i = 0; i < feeder.size() && !InterruptGuard::requested(); ++i) {
+  std::string stopped;  // why the run ended before its last frame (other than Ctrl-C)
+  for (size_t i = 0; i < feeder.size() && !InterruptGuard::requested() && stopped.empty(); ++i) {
     FrameResult r = stream.push(i);
     if (r.skipped) progress.message("esam run: warning: frame " + r.name + " skipped: " + r.skip_reason);
     // Notices (e.g. colour resized to the depth's size) are said once per kind, not for every frame.
@@ -83,10 +93,18 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
     if (!o.dump_dir.empty()) dump_frame(o.dump_dir, feeder.last_frame(), session.last_instances());
     progress.update(i + 1, frame_line(r));
     results.push_back(std::move(r));
+    const double state_gib = double(session.memory_bytes()) / double(1ull << 30);
+    if (state_gib > max_state_gib && i + 1 < feeder.size()) {
+      char buf[320];
+      std::snprintf(buf, sizeof buf, "the scene's state (map and instances) reached %.3g GiB after frame %zu of %zu, more "
+                    "than --max-state-gib %.3g; the frames so far are written as a partial result. Run the recording in "
+                    "parts (--max-frames, or a split) or raise --max-state-gib", state_gib, i + 1, feeder.size(), max_state_gib);
+      stopped = buf;
+    }
   }
   progress.finish();
   const bool partial = results.size() < feeder.size();
-  if (partial && session.frames_merged() == 0) {
+  if (partial && session.frames_merged() == 0 && stopped.empty()) {
     std::fprintf(stderr, "esam run: interrupted before any frame was merged: nothing written to %s\n", o.out_dir.c_str());
     return InterruptGuard::exit_code();
   }
@@ -106,6 +124,7 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
                session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),
                session.map().size(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
+  if (!stopped.empty()) fail(o.out_dir, stopped);
   if (InterruptGuard::requested()) {
     std::fprintf(stderr, "esam run: interrupted: %s\n",
                  partial ? ("stopped after frame " + std::to_string(results.size()) + " of " + std::to_string(feeder.size()) +

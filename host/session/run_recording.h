@@ -31,12 +31,18 @@ struct RunOptions {
   std::optional<io::Intrinsics> intrinsics;
   std::string dump_dir;
   bool warm_up = true;            // run the network once on a synthetic frame before the first real one
+  // The scene's state (map + merger) may grow to this many GiB; beyond, the run stops and writes what it
+  // has as a partial result (0 = half of the machine's memory).
+  double max_state_gib = 0;
   bool overlap = true;            // prepare frame t+1 on the host while frame t is on the device (sequence_frames.h)
 };
 
 // Runs the whole recording; returns the exit code (0) and, when frames_run is given, the frames it ran. Bad input throws esam::Error naming the file
 // (the tool prints it and exits non-zero); a recording whose every frame had to be skipped is an error.
 int run_recording(const RunOptions& options, size_t* frames_run = nullptr);
+
+// Half of this machine's physical memory, in GiB (the default --max-state-gib).
+double default_max_state_gib();
 
 // "fx,fy,cx,cy" → intrinsics; throws esam::Error naming --intrinsics on anything else.
 io::Intrinsics parse_intrinsics(const std::string& text);

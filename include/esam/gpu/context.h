@@ -24,6 +24,9 @@ struct ContextOptions {
   std::string profile_trace;        // Chrome-trace JSON path written at destruction
   bool allow_push_descriptors = true;
   bool quiet = false;               // no informational messages on stderr
+  // Most device memory the arenas may hold; 0 = from the device: 90 % of its largest device-local heap, or
+  // half of it for CPU drivers, whose "device" memory is the host memory the rest of the process uses too.
+  uint64_t device_memory_limit = 0;
   // CPU drivers: pin the driver's compute workers to distinct CPUs (esam/gpu/cpu_driver_threads.h).
   bool pin_cpu_driver_threads = true;
 
@@ -63,6 +66,8 @@ class Context {
   uint32_t memory_type(uint32_t type_bits, MemoryKind kind, bool* host_visible, bool* coherent) const;
   // Bytes of device memory the context's arenas hold now (every vkAllocateMemory less every vkFreeMemory).
   uint64_t device_bytes_allocated() const { return device_bytes_.load(); }
+  // The limit in effect (ContextOptions::device_memory_limit, or the device's default); 0 = none known.
+  uint64_t device_memory_limit() const;
   void note_device_memory(int64_t bytes) { device_bytes_ += uint64_t(bytes); }
 
   Profiler& profiler() { return profiler_; }
