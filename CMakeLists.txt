@@ -25,7 +25,8 @@ find_package(CLI11 CONFIG REQUIRED)
 include(cmake/Shaders.cmake)
 include(cmake/OpenCVModules.cmake)
 
-# The library: runtime (src/gpu), kernels (src/ops) and the embedded SPIR-V of shaders/.
+# The library: runtime (src/gpu), kernels (src/ops), the sparse engine (src/sparse), the model (src/model), SAM
+# (src/sam) and the embedded SPIR-V of shaders/.
 file(GLOB_RECURSE ESAM_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
 add_library(esam_core STATIC ${ESAM_CORE_SOURCES})
 configure_file(include/esam/version.h.in ${PROJECT_BINARY_DIR}/include/esam/version.h @ONLY)
@@ -46,12 +47,13 @@ if(ESAM_NATIVE_BASELINE)
 endif()
 
 # Host libraries, one per folder of host/ (globbed; a folder without sources yet gives an empty
-# INTERFACE library so that the targets below can always link to it).
+# INTERFACE library so that the targets below can always link to it). They may use the library's private
+# headers (src/, e.g. model/npy.h), which are never installed.
 function(esam_host_library name dir)
   file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/host/${dir}/*.cpp)
   if(srcs)
     add_library(${name} STATIC ${srcs})
-    target_include_directories(${name} PUBLIC host)
+    target_include_directories(${name} PUBLIC host PRIVATE src)
     target_link_libraries(${name} PUBLIC ${ARGN})
     target_compile_options(${name} PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
   else()
@@ -65,7 +67,7 @@ endfunction()
 esam_host_library(esam_io io esam_core esam_opencv nlohmann_json::nlohmann_json)
 # Evaluation: ScanNet instance AP as ESAM computes it, 1-NN mapping to mesh vertices (nanoflann k-d tree).
 esam_host_library(esam_eval eval esam_core esam_io esam_pipeline nlohmann_json::nlohmann_json)
-# Online merging on the host: exact assignment, merger state (spec §7).
+# Online merging on the host: exact assignment, merger state (docs/inference.md §7).
 esam_host_library(esam_merge merge esam_core)
 # Procedural RGB-D scenes with ground truth and fake-SAM masks (`esam synth`).
 esam_host_library(esam_synth synth esam_core esam_io esam_opencv nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
@@ -104,7 +106,7 @@ list(APPEND ESAM_PUBLIC_HEADERS ${PROJECT_BINARY_DIR}/include/esam/version.h)
 # The command-line tool, built at build/esam. Each host/cli/cmd_*.cpp registers its own sub-command.
 file(GLOB ESAM_CLI_SOURCES CONFIGURE_DEPENDS host/cli/*.cpp)
 add_executable(esam ${ESAM_CLI_SOURCES})
-target_include_directories(esam PRIVATE host)
+target_include_directories(esam PRIVATE host src)
 target_link_libraries(esam PRIVATE esam_core ${ESAM_HOST_LIBS} esam_baseline nlohmann_json::nlohmann_json CLI11::CLI11)
 set_target_properties(esam PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 # The benchmark finds the bundled data (../shared/data) and the PyTorch reference (tools/reference) here.

@@ -1,7 +1,10 @@
 # Compiles shaders/*.comp to SPIR-V at build time (glslc, with include dependency tracking), validates each
-# module with spirv-val and embeds it in the library through a generated registry (name -> words).
+# module with spirv-val and embeds it in the library through a generated registry (name -> words and the
+# names of the specialisation constants). The optimised module carries no names, so a second compile without
+# -O gives them (read with spirv-dis; only the name -> constant_id table is embedded).
 find_program(GLSLC glslc REQUIRED)
 find_program(SPIRV_VAL spirv-val REQUIRED)
+find_program(SPIRV_DIS spirv-dis REQUIRED)
 set(ESAM_SPIRV_ENV vulkan1.2 CACHE STRING "SPIR-V target environment of the shaders")
 
 function(esam_add_shaders target shader_dir)
@@ -15,24 +18,28 @@ function(esam_add_shaders target shader_dir)
   foreach(src IN LISTS shader_sources)
     get_filename_component(name "${src}" NAME_WE)
     set(spv "${gen_dir}/${name}.spv")
+    set(named "${gen_dir}/${name}.named.spv")
     set(cpp "${gen_dir}/${name}_spv.cpp")
     add_custom_command(
-      OUTPUT "${spv}"
+      OUTPUT "${spv}" "${named}"
       COMMAND "${GLSLC}" --target-env=${ESAM_SPIRV_ENV} -O -Werror -I "${shader_dir}"
               -MD -MF "${spv}.d" -o "${spv}" "${src}"
       COMMAND "${SPIRV_VAL}" --target-env ${ESAM_SPIRV_ENV} "${spv}"
+      COMMAND "${GLSLC}" --target-env=${ESAM_SPIRV_ENV} -Werror -I "${shader_dir}" -o "${named}" "${src}"
       DEPENDS "${src}"
       DEPFILE "${spv}.d"
       COMMENT "glslc + spirv-val ${name}.comp"
       VERBATIM)
     add_custom_command(
       OUTPUT "${cpp}"
-      COMMAND "${CMAKE_COMMAND}" -DSPV=${spv} -DOUT=${cpp} -DNAME=${name} -P "${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake"
-      DEPENDS "${spv}" "${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake"
+      COMMAND "${CMAKE_COMMAND}" -DSPV=${spv} -DNAMED=${named} -DSPIRV_DIS=${SPIRV_DIS} -DOUT=${cpp} -DNAME=${name}
+              -P "${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake"
+      DEPENDS "${spv}" "${named}" "${PROJECT_SOURCE_DIR}/cmake/embed_spirv.cmake"
       VERBATIM)
     list(APPEND generated "${cpp}")
-    string(APPEND decls "extern const uint32_t ${name}_spv[];\nextern const size_t ${name}_spv_words;\n")
-    string(APPEND entries "  {\"${name}\", shaders::${name}_spv, shaders::${name}_spv_words},\n")
+    string(APPEND decls "extern const uint32_t ${name}_spv[];\nextern const size_t ${name}_spv_words;\n"
+                        "extern const char ${name}_spec_names[];\n")
+    string(APPEND entries "  {\"${name}\", shaders::${name}_spv, shaders::${name}_spv_words, shaders::${name}_spec_names},\n")
   endforeach()
   set(registry "${gen_dir}/shader_registry.cpp")
   file(CONFIGURE OUTPUT "${registry}" CONTENT

@@ -1,5 +1,22 @@
-# cmake -DSPV=in.spv -DOUT=out.cpp -DNAME=shader_name -P embed_spirv.cmake
-# Writes the SPIR-V module as a uint32_t array (little-endian words) for the shader registry.
+# cmake -DSPV=in.spv -DNAMED=in.named.spv -DSPIRV_DIS=spirv-dis -DOUT=out.cpp -DNAME=shader_name -P embed_spirv.cmake
+# Writes the SPIR-V module as a uint32_t array (little-endian words) for the shader registry, and the
+# specialisation constants' names from the unoptimised module as "NAME=constant_id;..." (OpName + SpecId).
+execute_process(COMMAND "${SPIRV_DIS}" --raw-id "${NAMED}" OUTPUT_VARIABLE dis RESULT_VARIABLE dis_rc)
+if(NOT dis_rc EQUAL 0)
+  message(FATAL_ERROR "embed_spirv: spirv-dis failed on ${NAMED}")
+endif()
+string(REGEX MATCHALL "OpDecorate %[0-9]+ SpecId [0-9]+" spec_decorations "${dis}")
+set(spec_names "")
+foreach(d IN LISTS spec_decorations)
+  string(REGEX REPLACE "OpDecorate %([0-9]+) SpecId ([0-9]+)" "\\1;\\2" pair "${d}")
+  list(GET pair 0 id)
+  list(GET pair 1 spec_id)
+  string(REGEX MATCH "OpName %${id} \"[A-Za-z_][A-Za-z0-9_]*\"" op_name "${dis}")
+  if(op_name)
+    string(REGEX REPLACE "OpName %[0-9]+ \"([A-Za-z0-9_]+)\"" "\\1" const_name "${op_name}")
+    string(APPEND spec_names "${const_name}=${spec_id};")
+  endif()
+endforeach()
 file(READ "${SPV}" hex HEX)
 string(LENGTH "${hex}" nchars)
 math(EXPR rem "${nchars} % 8")
@@ -10,6 +27,6 @@ math(EXPR nwords "${nchars} / 8")
 set(b "([0-9a-f][0-9a-f])")
 string(REGEX REPLACE "${b}${b}${b}${b}" "0x\\4\\3\\2\\1u," words "${hex}")
 string(REGEX REPLACE "(([^,]*,){8})" "\\1\n  " words "${words}")
-file(WRITE "${OUT}.tmp" "// Generated from ${SPV}; do not edit.\n#include <cstddef>\n#include <cstdint>\nnamespace esam::shaders {\nextern const uint32_t ${NAME}_spv[] = {\n  ${words}\n};\nextern const size_t ${NAME}_spv_words = ${nwords};\n}\n")
+file(WRITE "${OUT}.tmp" "// Generated from ${SPV}; do not edit.\n#include <cstddef>\n#include <cstdint>\nnamespace esam::shaders {\nextern const uint32_t ${NAME}_spv[] = {\n  ${words}\n};\nextern const size_t ${NAME}_spv_words = ${nwords};\nextern const char ${NAME}_spec_names[] = \"${spec_names}\";\n}\n")
 file(COPY_FILE "${OUT}.tmp" "${OUT}" ONLY_IF_DIFFERENT)
 file(REMOVE "${OUT}.tmp")

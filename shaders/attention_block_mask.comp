@@ -1,8 +1,8 @@
 #version 450
-// Attention mask of a prediction head (spec §5.2): blocked[r, c] = sigmoid(L[r, c]) < 0.5, and a row whose
+// Attention mask of a prediction head (docs/inference.md §5.2): blocked[r, c] = sigmoid(L[r, c]) < 0.5, and a row whose
 // entries are all blocked is unblocked entirely. One invocation per row: a first pass looks for an
 // unblocked entry, the second writes (1 = blocked). Rows are at most a few ten thousand entries, within
-// llvmpipe's 65535 loop iterations per invocation (checked on the host).
+// the CPU drivers' loop limit per invocation (DeviceCaps::loop_budget, checked on the host).
 layout(local_size_x_id = 0) in;
 #include "flat_grid.glsl"
 #include "common.glsl"

@@ -1,5 +1,5 @@
 #version 450
-// Geometric-aware pooling, step 3 (spec §4): q_j = (p_j − c_s) / (d_s + 0.01) with s = superpoint of j,
+// Geometric-aware pooling (docs/inference.md §4): q_j = (p_j − c_s) / (d_s + 0.01) with s = superpoint of j,
 // c_s the mean xyz of s and d_s = max over the axes of (max − min) of s — one scalar per superpoint.
 // The minimum arrives as the segment max of −xyz, so max − min is computed as max + (−min), which is
 // the same fp32 operation. One invocation per point.

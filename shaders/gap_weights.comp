@@ -1,5 +1,5 @@
 #version 450
-// Geometric-aware pooling, steps 6–7 (spec §4): w_j = 2·sigmoid(v · h_j) (v = the bias-free Lin(C→1)) and the
+// Geometric-aware pooling (docs/inference.md §4): w_j = 2·sigmoid(v · h_j) (v = the bias-free Lin(C→1)) and the
 // weighted point features w_j · F_P[j] whose segment mean becomes the superpoint feature. One invocation
 // per point: the C-long dot product is done here instead of a GEMM with a single output column.
 layout(local_size_x_id = 0) in;

@@ -1,5 +1,5 @@
 #version 450
-// Per-instance statistics of the kept mask logits (spec §6 steps 3–7), one invocation per instance row:
+// Per-instance statistics of the kept mask logits (docs/inference.md §6), one invocation per instance row:
 //   P = sigmoid(L) (written, for the soft-intersection GEMM), binary = P > thr (written, 0/1),
 //   stats = (Σ P·[L > 0], Σ [L > 0], Σ P, Σ [P > thr]), sums Kahan-compensated in ascending point order.
 layout(local_size_x_id = 0) in;

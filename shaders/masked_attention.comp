@@ -1,6 +1,6 @@
 #version 450
 // Multi-head scaled dot-product attention with an optional blocked-key mask (PyTorch MHA semantics after
-// the input projection, spec §5.3): for query row i and head h,
+// the input projection, docs/inference.md §5.3): for query row i and head h,
 //   s_k = (q_ih / √d) · k_kh,  blocked keys → −∞,  a = softmax_k(s),  out_ih = Σ_k a_k v_kh.
 // A row whose keys are all blocked gets zeros (PyTorch would give NaN; ESAM's masks never do this).
 // One invocation per (block of QB query rows, head): every key and value texel fetched serves QB queries.

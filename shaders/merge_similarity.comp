@@ -1,6 +1,6 @@
 #version 450
-// Online-merging similarity (spec §7.4): C[m][k] = max(F_m · f_k × IoU(B_m, b_k), 0) × [label_m == label_k].
-// IoU of axis-aligned boxes given as corners (x1, y1, z1, x2, y2, z2): overlap = Π max(0, min(x2) − max(x1)),
+// Online-merging similarity (docs/inference.md §7.4): C[m][k] = max(F_m · f_k × IoU(B_m, b_k), 0) × [label_m ==
+// label_k]. IoU of axis-aligned boxes given as corners (x1, y1, z1, x2, y2, z2): overlap = Π max(0, min(x2) − max(x1)),
 // union = V_m + V_k − overlap clamped below at 1e-6. One invocation per (m, k); features through RGBA32F
 // (VEC4, D % 4 == 0) or R32F texels.
 layout(local_size_x_id = 0) in;

@@ -1,5 +1,5 @@
 #version 450
-// The point-mask MLP's input (spec §5.1, x_pts_mask): row j = [x, y, z, 0, F_P[j]] — the raw coordinates,
+// The point-mask MLP's input (docs/inference.md §5.1, x_pts_mask): row j = [x, y, z, 0, F_P[j]] — the raw coordinates,
 // one zero of padding so that the row (C + 4 floats) stays a whole number of RGBA texels for the GEMM
 // (the matching weight column is zero as well), then the point features. One invocation per point.
 layout(local_size_x_id = 0) in;

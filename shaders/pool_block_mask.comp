@@ -1,5 +1,5 @@
 #version 450
-// Point mask → superpoint attention mask, second half (spec §5.4): blocked[q, s] = score[q, s] > 0.5,
+// Point mask → superpoint attention mask, second half (docs/inference.md §5.4): blocked[q, s] = score[q, s] > 0.5,
 // except that every entry equal to its row's minimum is unblocked (no row is ever fully blocked).
 // One invocation per row.
 layout(local_size_x_id = 0) in;

@@ -1,7 +1,7 @@
 #version 450
-// Point mask → superpoint attention mask, first half (spec §5.4), straight from the point-level logits:
+// Point mask → superpoint attention mask, first half (docs/inference.md §5.4), straight from the point-level logits:
 // B[q, j] = sigmoid(L[q, j]) < 0.5, except in rows where every point is blocked (then B = 0: the
-// row-unblock rule of §5.2, detected from the row maximum because sigmoid is monotone), and
+// row-unblock rule of docs/inference.md §5.2, detected from the row maximum because sigmoid is monotone), and
 // score[q, s] = (Σ_{j ∈ P_s} B[q, j] · w_j) / |P_s| over the points of superpoint s, read in ascending point
 // order from the points sorted by superpoint (Order, segment s at [Start[s], Start[s + 1])).
 // One invocation per (q, s).

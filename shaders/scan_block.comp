@@ -37,7 +37,7 @@ void main() {
   uint prefix = wg_exclusive_sum(s);
   if (HAS_OFFSETS) prefix += texelFetch(offsets, int(block)).x;
   // Second pass: fetch the elements again instead of keeping 4·VECS of them live across the barrier
-  // (texel fetches are cheap on lavapipe; measured no slower).
+  // (texel fetches are cheap on lavapipe).
   for (uint j = 0u; j < VECS; ++j) {
     const uint e = first + 4u * j;
     const uvec4 x = esam_load_u32x4(src, e, p.n, PREDICATE);

@@ -1,5 +1,5 @@
 #version 450
-// Soft mask intersections of matrix NMS (spec §6 step 5): inter[a, b] = Σ_j P[a, j] · P[b, j] over the N
+// Soft mask intersections of matrix NMS (docs/inference.md §6): inter[a, b] = Σ_j P[a, j] · P[b, j] over the N
 // points, Kahan-compensated in ascending point order (a plain fp32 GEMM over 20,000 terms drifts by ~1e-5,
 // which 1 − IoU amplifies). One invocation per (a, b); VEC4 (N % 4 == 0) reads RGBA texels, four
 // compensated partial sums combined at the end.

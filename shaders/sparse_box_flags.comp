@@ -1,5 +1,5 @@
 #version 450
-// flags[i] = coords[i] lies in the inclusive box [lo, hi] (all three axes). See src/ops/sparse_ops.cpp.
+// flags[i] = coords[i] lies in the inclusive box [lo, hi] (all three axes). See src/sparse/sparse_ops.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"
 

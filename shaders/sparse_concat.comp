@@ -1,6 +1,6 @@
 #version 450
 // Channel concatenation on one coordinate set: out[v] = [a[v, 0..Ca), b[v, 0..Cb)], one element per
-// invocation. See src/ops/sparse_ops.cpp.
+// invocation. See src/sparse/sparse_ops.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "fast_div.glsl"
 #include "flat_grid.glsl"

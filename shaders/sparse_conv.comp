@@ -1,5 +1,5 @@
 #version 450
-// Output-stationary sparse convolution (MinkowskiEngine semantics, shared/spec/esam_inference.md §3.2):
+// Output-stationary sparse convolution (MinkowskiEngine semantics, docs/inference.md §3.2):
 //   out[o] = relu?( (Σ_k in[nbr[o][k]] · W[k]) · scale + shift + residual[o] ),  k ascending, absent pairs skipped.
 // in [n_in, Cin], W [K³, Cin, Cout] (row vector times matrix), out [n_out, Cout]; f32.
 // An invocation owns a pool of P output rows × 4·TN4 columns and is the only one to touch them, so the sum
@@ -31,7 +31,7 @@ layout(constant_id = 12) const bool SINGLE = false;
 layout(constant_id = 13) const bool OUT_TEXEL = false;
 // CPU drivers: each workgroup builds its own block's pair lists (what sparse_conv_pairs.comp does in a
 // dispatch of its own), its lanes taking the offsets in turn, then reads them through the texel views after a
-// barrier (plain host memory, as for OUT_TEXEL). Saves a dispatch (~25 us on llvmpipe), which weighs on small layers.
+// barrier (plain host memory, as for OUT_TEXEL). Saves a dispatch, which weighs on small layers.
 // The host takes it only where every lane of the workgroup has columns and one workgroup owns each block.
 layout(constant_id = 14) const bool OWN_LISTS = false;
 // OWN_LISTS with a workgroup that is one subgroup (the host checks): its lanes meet at a subgroup barrier.

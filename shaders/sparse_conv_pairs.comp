@@ -2,7 +2,7 @@
 // Pre-pass of the sparse convolution: for every block of P output rows and every kernel index k, the
 // present (input row, local output row) pairs in ascending row order, and their count. The convolution then
 // loops over present pairs only: llvmpipe executes `if` bodies under a mask even when no lane is active,
-// so a skipped pair would still cost its FMAs (shared/notes/lavapipe.md §4b; measured in sparse_conv.cpp).
+// so a skipped pair would still cost its FMAs (shared/notes/lavapipe.md §4b).
 layout(local_size_x_id = 0) in;
 
 layout(binding = 0) uniform isamplerBuffer nbr;  // i32 [n_out, volume]

@@ -1,6 +1,6 @@
 #version 450
 // Sparse convolution for few input channels (the 5³ input conv on RGB: Cin = 3), MinkowskiEngine semantics
-// (shared/spec/esam_inference.md §3.2): out[o] = relu?((Σ_k Σ_c in[nbr[o][k]][c] · W[k][c]) · scale + shift + residual[o]).
+// (docs/inference.md §3.2): out[o] = relu?((Σ_k Σ_c in[nbr[o][k]][c] · W[k][c]) · scale + shift + residual[o]).
 // With Cin this small the pair-list kernel spends its time on one read-modify-write of the output row per
 // pair (a handful of FMAs each). Here an invocation owns R output rows × 4·TN4 columns in registers, walks
 // every kernel offset of the neighbour table directly (no pair lists, no plan) and stores each row once.

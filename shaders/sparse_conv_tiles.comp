@@ -1,6 +1,6 @@
 #version 450
 // Sparse convolution over tiles of mask-sorted output rows (MinkowskiEngine semantics,
-// shared/spec/esam_inference.md §3.2): out[o] = relu?((Σ_k in[nbr[o][k]] · W[k]) · scale + shift + residual[o]).
+// docs/inference.md §3.2): out[o] = relu?((Σ_k in[nbr[o][k]] · W[k]) · scale + shift + residual[o]).
 // The kernel offsets are split into parts of part_volume offsets; one dispatch per part, in order. The tile plan
 // (shaders/sparse_tile_keys.comp + a stable sort) lists each part's rows sorted by which of the part's offsets
 // they have, so the T rows of a tile share most offsets. An invocation owns T rows × 4·TN4 columns: for each
@@ -9,8 +9,9 @@
 // a part after the first starts from the sums the previous parts stored. So every output element is one fma
 // chain over its present offsets in ascending k, whatever the tiles: deterministic without atomics, and one
 // store per row and part instead of one read-modify-write per pair.
-// The map builders plan small up-sampling maps, in one part (where this measured faster than the pair-list
-// kernel on lavapipe; esam/sparse/sparse_tile_plan.h). Rows of a tile share their offsets, so the offset loop is uniform; it walks the set bits of the tile's mask
+// The map builders plan small up-sampling maps, in one part (where this runs faster than the pair-list kernel
+// on lavapipe; esam/sparse/sparse_tile_plan.h). Rows of a tile share their offsets, so the offset loop is
+// uniform; it walks the set bits of the tile's mask
 // (llvmpipe runs an `if` body under a mask even when no lane is active, so skipping must be a loop exit).
 #extension GL_EXT_control_flow_attributes : require
 

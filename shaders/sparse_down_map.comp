@@ -2,7 +2,7 @@
 // Stride-2, K = 2 down-sampling map, scattered from the input side: input j with coordinate c has parent
 // o = parent[j] at q = c & keep and kernel index k = i_x + 2 i_y + 4 i_z with i = (c - q) / s, so
 // neighbors[o * 8 + k] = j (unique: distinct inputs give distinct (o, k)). neighbors is pre-filled
-// with -1. See src/ops/sparse_kernel_map.cpp.
+// with -1. See src/sparse/sparse_kernel_map.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"
 

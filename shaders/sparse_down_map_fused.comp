@@ -1,12 +1,12 @@
 #version 450
 // The whole stride-2, K = 2 down-sampling in one workgroup that is one subgroup of 8 lanes (small inputs;
-// src/ops/sparse_kernel_map.cpp): parents q = c & keep, their distinct values in order of first occurrence
+// src/sparse/sparse_kernel_map.cpp): parents q = c & keep, their distinct values in order of first occurrence
 // (the same order as unique_coords), the output count and neighbors[o * 8 + k] = j. It gives exactly what
-// the multi-dispatch path gives; it exists because a dispatch costs ~25 us on CPU drivers, more than the
-// work of a coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so an output index is the
+// the multi-dispatch path gives; it exists because a dispatch costs more on CPU drivers than the work of a
+// coarse level. Lane l owns the contiguous rows [l·per, (l+1)·per), so an output index is the
 // first rows of the lanes before its first row's lane plus that lane's own before it: three passes over
 // the rows (insert, read back, write) and three barriers, subgroup barriers (with workgroup barriers
-// llvmpipe runs a kernel as a coroutine: ~10 % slower here).
+// llvmpipe runs a kernel as a coroutine, which is slower).
 // The table is left as a hash of the output coordinates: each parent's slot ends up holding its output row
 // (the last pass), so the coarse level's maps need not hash it again (CoordHash over out_coords, same hash
 // function and probing; the capacity, >= 2n, exceeds twice the output count).
@@ -42,18 +42,18 @@ layout(push_constant) uniform Push {
 shared uint lane_firsts[gl_WorkGroupSize.x];
 shared uint any_over;
 
-// llvmpipe silently ends an invocation's loops after 65535 iterations in all (src/ops/sparse_conv.cpp), and
-// an invocation there is one SIMD vector of the 8 lanes: a probe loop runs as long as its longest lane, so
+// CPU drivers end an invocation's loops after a fixed number of iterations in all (DeviceCaps::max_loop_iterations),
+// and an invocation there is one SIMD vector of the 8 lanes: a probe loop runs as long as its longest lane, so
 // the vector's probe iterations are bounded only by the sum of its lanes' probes. The row loops are bounded by
 // the host's row limit (at most ~8,200 iterations with the probe loops' extra checks, ~2,300 more for the
 // clears); the probes are not (a pathological clustering could make them long), so each lane stops at this
-// budget (8 x 6,800 + 10,500 stays inside the limit) and the host redoes the map on the parallel path.
+// budget (8 x 6,800 + 10,500 stays inside the limit, checked on the host) and the host redoes the map on the
+// parallel path.
 layout(constant_id = 1) const uint PROBE_BUDGET = 6800u;
 // Whether the kernel clears the table and the neighbours itself (small inputs) or finds them filled by the
 // host: a fill is a memset on the queue's thread, and the kernel then runs on a pool thread, often on the
-// other core, where every line of the fill it touches is a cross-core miss (bimodal: about half the runs of
-// the 1,305-row level took 85 us instead of 60 with the fill, against a steady 60 with the clears). Above a
-// few thousand rows the clears cost more than the misses.
+// other core, where every line of the fill it touches is a cross-core miss. Above a few thousand rows the
+// clears cost more than the misses.
 layout(constant_id = 2) const bool CLEARS = true;
 uint probes_spent = 0u;
 bool over = false;

@@ -1,5 +1,5 @@
 #version 450
-// out[r] = coords[idx[r]] for r < count[0] (the compacted selection). See src/ops/sparse_ops.cpp.
+// out[r] = coords[idx[r]] for r < count[0] (the compacted selection). See src/sparse/sparse_ops.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"
 

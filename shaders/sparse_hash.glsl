@@ -1,4 +1,4 @@
-// Exact coordinate hash table shared by the sparse kernels (src/ops/sparse_hash.cpp). The table holds
+// Exact coordinate hash table shared by the sparse kernels (src/sparse/sparse_hash.cpp). The table holds
 // u32 row indices into a key array of ivec4 coordinates (EMPTY = 0xFFFFFFFF), so every probe compares the
 // full (x, y, z) of the stored row: no lossy keys. Linear probing over a power-of-two capacity.
 // The including shader declares `Keys` (isamplerBuffer, RGBA32I) and, for lookups, `Table`

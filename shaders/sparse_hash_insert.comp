@@ -3,7 +3,7 @@
 // slot already holds a row with the same coordinate it keeps the smaller row (atomicMin), so duplicates
 // always resolve to their smallest row whatever the thread timing. A slot's coordinate never changes once
 // claimed, so no coordinate can end up in two slots. Rows that find no slot in a full turn count into
-// overflow[0]. See src/ops/sparse_hash.cpp.
+// overflow[0]. See src/sparse/sparse_hash.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #define ESAM_HASH_NO_FIND
 #include "flat_grid.glsl"

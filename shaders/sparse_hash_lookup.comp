@@ -1,7 +1,7 @@
 #version 450
 // Coordinate lookups: out[e] = row of Keys at Queries[e], or -1. WRITE_FLAGS also writes flags[e] =
 // (out[e] == e) ("row e is its coordinate's representative", used when the queries are the keys
-// themselves), or with MISS_FLAGS flags[e] = (out[e] < 0). See src/ops/sparse_hash.cpp. (Submanifold
+// themselves), or with MISS_FLAGS flags[e] = (out[e] < 0). See src/sparse/sparse_hash.cpp. (Submanifold
 // kernel maps have their own kernel, sparse_submanifold_query.comp.)
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"

@@ -3,8 +3,8 @@
 // of the ~10 of the key kernel plus a radix argsort): the keys of sparse_tile_key.glsl, counted in shared
 // memory, an exclusive scan of the counts, then a stable counting sort that places W entries per step
 // (an entry's rank among the step's entries with the same key comes from subgroup shuffles), so the order is
-// exactly the argsort's (by key, then by entry). Subgroup barriers only: workgroup barriers made it 3x slower
-// on lavapipe.
+// exactly the argsort's (by key, then by entry). Subgroup barriers only: with workgroup barriers lavapipe runs
+// the kernel as a coroutine, which is much slower.
 #extension GL_KHR_shader_subgroup_basic : require
 #extension GL_KHR_shader_subgroup_shuffle : require
 layout(local_size_x_id = 0) in;                  // W = the subgroup size (8 on lavapipe)

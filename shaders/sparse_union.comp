@@ -3,7 +3,7 @@
 // rows of B whose coordinate is not in A, in B's order (newb = their compacted indices, count of them
 // in count[0]). Where both exist the features combine (ADD: a + b, else max(a, b)); where one side is
 // missing the other is copied (max of one value, or + 0). One element per invocation over the upper
-// bound (nA + nB) · C; rows beyond nA + count are skipped. See src/ops/sparse_ops.cpp.
+// bound (nA + nB) · C; rows beyond nA + count are skipped. See src/sparse/sparse_ops.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "fast_div.glsl"
 #include "flat_grid.glsl"

@@ -1,7 +1,7 @@
 #version 450
 // Last step of unique(): representative rows (rep[i] == i) are ranked by the exclusive scan of their
 // flags, so voxel v is the v-th distinct coordinate in order of first occurrence. Writes the unique
-// coordinates and inverse[i] = index of row i's coordinate. See src/ops/sparse_hash.cpp.
+// coordinates and inverse[i] = index of row i's coordinate. See src/sparse/sparse_hash.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"
 

@@ -1,5 +1,5 @@
 #version 450
-// Transposed stride-2, K = 2 map onto a given fine set (spec §3.2, §14.3): fine p at stride s has the
+// Transposed stride-2, K = 2 map onto a given fine set (docs/inference.md §3.2, §14.3): fine p at stride s has the
 // single coarse source q = p & ~(2s - 1) with kernel index k from i = (p - q) / s; its row of 8 is -1
 // except neighbors[p * 8 + k] = row of q in the coarse set (-1 if the coarse set lacks q).
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize

@@ -1,7 +1,7 @@
 #version 450
-// Voxel coordinates of points (spec §3.1): c = floor(x * inv) per axis in float32, exactly as
+// Voxel coordinates of points (docs/inference.md §3.1): c = floor(x * inv) per axis in float32, exactly as
 // MinkowskiEngine's collation (x * 50.0f for 2 cm; a true floor, so negatives round toward -inf).
-// Coordinates outside [-2^20, 2^20] (and NaN/inf points) set err[0]. See src/ops/sparse_voxelize.cpp.
+// Coordinates outside [-2^20, 2^20] (and NaN/inf points) set err[0]. See src/sparse/sparse_voxelize.cpp.
 layout(local_size_x_id = 0) in;  // before the includes: they read gl_WorkGroupSize
 #include "flat_grid.glsl"
 

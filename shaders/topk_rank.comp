@@ -1,5 +1,5 @@
 #version 450
-// Deterministic top-k by rank (spec §6 step 2): the candidate i (a flattened (query, class) pair) with
+// Deterministic top-k by rank (docs/inference.md §6): the candidate i (a flattened (query, class) pair) with
 // score s_i has rank = #{j : s_j > s_i or (s_j == s_i and j < i)}; candidates with rank < k are written to
 // slot rank, so the output is sorted by descending score, ties by ascending index. One invocation per
 // candidate, a loop over all candidates (a few thousand at most; checked on the host).

@@ -1,6 +1,6 @@
 // Workgroup-wide exclusive sum of one uint per invocation, in gl_LocalInvocationID.x order.
 // One barrier, then each invocation adds up the values of the invocations before it: on lavapipe a
-// barrier costs far more than a few shared loads (measured), so this beats a log-step scan for the
+// barrier costs far more than a few shared loads, so this beats a log-step scan for the
 // small workgroups the scan kernels use. No assumption about subgroup size or layout. Every
 // invocation of the workgroup must call it, once per shader.
 // Include it after `layout(local_size_x_id = 0) in;` (before it, glslang folds gl_WorkGroupSize to 1).

@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "cli_util.h"
 #include "harness.h"
 #include "output/run_files.h"

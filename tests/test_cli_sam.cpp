@@ -13,7 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cli_util.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 
 namespace fs = std::filesystem;
 using esam::test::run_esam;

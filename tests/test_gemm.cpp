@@ -83,10 +83,11 @@ TEST(KernelGemm, ShapeMismatchIsAClearError) {
 }
 
 TEST(KernelGemm, OverlongKIsRefusedOnCpuDrivers) {
-  if (test::ctx().caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU) GTEST_SKIP() << "only CPU drivers limit loops";
-  const int64_t K = 4 * 60000;
+  const auto& caps = test::ctx().caps();
+  if (!caps.loop_budget) GTEST_SKIP() << "only CPU drivers limit loops";
+  const int64_t K = 4 * int64_t(caps.loop_budget);
   auto A = test::arena().tensor(DType::f32, {1, K});
   auto C = test::arena().tensor(DType::f32, {1, 1});
   gpu::Recorder rec(test::ctx());
-  test::expect_error([&] { ops::gemm(rec, A, A, nullptr, C); }, "65535");
+  test::expect_error([&] { ops::gemm(rec, A, A, nullptr, C); }, std::to_string(caps.max_loop_iterations));
 }

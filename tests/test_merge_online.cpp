@@ -1,4 +1,4 @@
-// The online merger (spec §7.2–7.5) on hand-built cases and against a brute-force reference of the
+// The online merger (docs/inference.md §7.2–7.5) on hand-built cases and against a brute-force reference of the
 // whole per-frame step on random frames.
 #include <algorithm>
 #include <cmath>

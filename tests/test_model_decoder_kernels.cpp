@@ -1,6 +1,6 @@
 // The decoder's own kernels vs the naive references of tests/ref/decoder_ref.h on random inputs: attention
-// masks (fully blocked rows), the §5.4 mask pooling (M = 1, single-point superpoints), masked multi-head
-// attention (Q not a multiple of the workgroup, fully blocked rows, packed q|k|v views), top-k by rank
+// masks (fully blocked rows), the docs/inference.md §5.4 mask pooling (M = 1, single-point superpoints), masked
+// multi-head attention (Q not a multiple of the workgroup, fully blocked rows, packed q|k|v views), top-k by rank
 // with ties, the instance-mask statistics and the row L2 normalisation.
 #include <algorithm>
 #include <cmath>

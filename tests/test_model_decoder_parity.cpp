@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <string>
 
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "esam/model/pooling.h"
 #include "esam/model/postprocess.h"
 #include "esam/model/query_decoder.h"

@@ -9,9 +9,9 @@
 #include <filesystem>
 #include <map>
 
-#include "esam/model/frame_npy.h"
+#include "model/frame_npy.h"
 #include "esam/model/model.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "harness.h"
 
 namespace fs = std::filesystem;

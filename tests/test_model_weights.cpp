@@ -7,8 +7,8 @@
 #include <fstream>
 #include <random>
 
-#include "esam/model/layout.h"
-#include "esam/model/npy.h"
+#include "model/layout.h"
+#include "model/npy.h"
 #include "esam/model/weights.h"
 #include "kernel_expect.h"
 

@@ -1,5 +1,5 @@
 // Back-projection keeping each point's pixel, the --max-depth cut, and seeded sampling, against a
-// per-pixel reference written from the definition (spec §2.1 steps 4–5).
+// per-pixel reference written from the definition (docs/inference.md §2.1).
 #include <gtest/gtest.h>
 
 #include <cmath>

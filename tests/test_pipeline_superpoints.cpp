@@ -1,4 +1,4 @@
-// Superpoints (spec §2.1 steps 3, 6, 7) against references written from the definitions: painting
+// Superpoints (docs/inference.md §2.1) against references written from the definitions: painting
 // order on overlapping masks, order-preserving compaction, k-means (determinism, recovery of separated
 // clusters, the cluster-count rules) and the whole per-frame recipe.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// ESAM's processed layout (spec §2.2): detection, integer frame order, exact reading of the stored
+// ESAM's processed layout (docs/inference.md §2.2): detection, integer frame order, exact reading of the stored
 // points / superpoints / GT, the frame preparation on top of it, and a clear error naming the file for
 // each kind of bad file.
 #include <gtest/gtest.h>

@@ -21,7 +21,7 @@ using test::error_of;
 namespace {
 
 void copy_kernel(gpu::Recorder& rec, const gpu::Tensor& src, const gpu::Tensor& dst) {
-  auto& p = rec.context().pipeline("copy_u32x4", {{0, 64}});
+  auto& p = rec.context().pipeline("copy_u32x4", {{"local_size_x", 64}});
   const uint32_t n4 = uint32_t(src.bytes() / 16);
   rec.dispatch(p, {gpu::in(src, 4), gpu::out(dst)}, n4, (n4 + 255) / 256, 1, 1, "copy");
 }
@@ -97,9 +97,9 @@ TEST(RuntimeArena, NegativeShapeIsAnError) {
 
 TEST(RuntimePipeline, CachedBySpecializationConstants) {
   auto& ctx = test::ctx();
-  auto& p1 = ctx.pipeline("copy_u32x4", {{0, 64}});
-  auto& p2 = ctx.pipeline("copy_u32x4", {{0, 64}});
-  auto& p3 = ctx.pipeline("copy_u32x4", {{0, 32}});
+  auto& p1 = ctx.pipeline("copy_u32x4", {{"local_size_x", 64}});
+  auto& p2 = ctx.pipeline("copy_u32x4", {{"local_size_x", 64}});
+  auto& p3 = ctx.pipeline("copy_u32x4", {{"local_size_x", 32}});
   EXPECT_EQ(&p1, &p2);
   EXPECT_NE(&p1, &p3);
   ASSERT_EQ(p1.reflection.resources.size(), 2u);
@@ -109,17 +109,29 @@ TEST(RuntimePipeline, CachedBySpecializationConstants) {
   EXPECT_EQ(p1.reflection.push_bytes, 4u);
   EXPECT_NE(error_of([&] { ctx.pipeline("no_such_kernel"); }).find("no embedded shader named 'no_such_kernel'"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { ctx.pipeline("copy_u32x4", {{9, 1}}); }).find("no specialization constant with id 9"),
+  EXPECT_NE(error_of([&] { ctx.pipeline("copy_u32x4", {{"NO_SUCH", 1}}); })
+                .find("copy_u32x4 has no specialization constant named 'NO_SUCH' (known: local_size_x)"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { ctx.pipeline("copy_u32x4", {{"local_size_x", 64}, {"local_size_x", 32}}); }).find("given twice"),
             std::string::npos);
   auto& g = ctx.pipeline("gemm", {});
   EXPECT_EQ(g.reflection.push_bytes, 13u * 4u);
   EXPECT_EQ(g.reflection.resources.size(), 4u);
+  // Spec constants by the names the shader declares (shaders/gemm.comp), the workgroup size as local_size_x.
+  const std::map<std::string, uint32_t> gemm_constants = {{"local_size_x", 0}, {"TM", 1},  {"EPILOGUE", 2}, {"HAS_BIAS", 3},
+                                                          {"VEC4", 4},         {"TN4", 5}, {"LANES_ON_M", 6}};
+  EXPECT_EQ(g.reflection.spec_constants, gemm_constants);
+  const size_t before = ctx.pipeline_count();
+  auto& g1 = ctx.pipeline("gemm", {{"TM", 16}, {"VEC4", 1}});
+  auto& g2 = ctx.pipeline("gemm", {{"VEC4", 1}, {"TM", 16}});  // the order of the names does not matter
+  EXPECT_EQ(&g1, &g2);
+  EXPECT_EQ(ctx.pipeline_count(), before + 1);
 }
 
 TEST(RuntimeRecorder, DispatchArgumentChecks) {
   auto a = test::arena().tensor(DType::u32, {16});
   gpu::Recorder rec(test::ctx());
-  auto& p = test::ctx().pipeline("copy_u32x4", {{0, 64}});
+  auto& p = test::ctx().pipeline("copy_u32x4", {{"local_size_x", 64}});
   uint32_t n4 = 4;
   EXPECT_NE(error_of([&] { rec.dispatch(p, {gpu::in(a, 4)}, n4, 1, 1, 1, "x"); }).find("1 arguments given, the shader has 2"),
             std::string::npos);
@@ -218,15 +230,35 @@ TEST(RuntimeDevice, CapsAreSane) {
   auto j = nlohmann::json::parse(gpu::caps_to_json(c, true));
   EXPECT_EQ(j["name"], c.name);
   EXPECT_EQ(j["subgroup"]["size"], c.subgroup_size);
+  EXPECT_EQ(j["limits"]["max_loop_iterations"], c.max_loop_iterations);
 }
 
-// CPU drivers: the context finds the driver's compute workers (the threads that ran its calibration dispatch)
-// and pins each to its own CPU, leaving the calling thread free; with the option off it touches nothing.
+// The CPU-driver policy is set once when the device is probed: a loop limit with a budget under it, and
+// one-subgroup workgroups; GPUs have neither.
+TEST(RuntimeDevice, DriverPolicyFollowsTheDeviceType) {
+  const auto& c = test::ctx().caps();
+  const bool cpu = c.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  EXPECT_EQ(c.max_loop_iterations != 0, cpu);
+  EXPECT_EQ(c.one_subgroup_workgroups, cpu);
+  EXPECT_LT(c.loop_budget, cpu ? c.max_loop_iterations : 1u);
+  EXPECT_EQ(c.loops_within_budget(c.loop_budget + 1), !cpu);
+  EXPECT_TRUE(c.loops_within_budget(c.loop_budget));
+  EXPECT_EQ(c.loops_below_budget(c.loop_budget), !cpu);
+}
+
+// CPU drivers: with the option on, the context finds the driver's compute workers (the threads that ran its
+// calibration dispatch) and pins each to its own CPU, leaving the calling thread free; off (the default) it
+// touches nothing.
 TEST(RuntimeContext, CpuDriverWorkersPinnedToDistinctCpus) {
-  const gpu::Context& c = test::ctx();
+  EXPECT_FALSE(gpu::ContextOptions{}.pin_cpu_driver_threads);
+  gpu::ContextOptions on_by_default;
+  on_by_default.pin_cpu_driver_threads = true;
+  gpu::ContextOptions on = gpu::ContextOptions::from_env(on_by_default);  // ESAM_PIN_CPU_THREADS=0 still wins
+  on.quiet = true;
   const std::vector<int> allowed = gpu::thread_cpus(0);
-  if (c.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || allowed.size() < 2 || !c.options().pin_cpu_driver_threads)
+  if (test::ctx().caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || allowed.size() < 2 || !on.pin_cpu_driver_threads)
     GTEST_SKIP() << "needs a CPU driver, 2 or more CPUs and pinning on";
+  const gpu::Context c(on);
   if (const char* t = std::getenv("LP_NUM_THREADS"); t && std::atoi(t) < 2) GTEST_SKIP() << "LP_NUM_THREADS < 2";
   const auto& pin = c.driver_threads();
   ASSERT_GE(pin.workers.size(), 2u) << pin.note;
@@ -242,6 +274,7 @@ TEST(RuntimeContext, CpuDriverWorkersPinnedToDistinctCpus) {
 
   gpu::ContextOptions off = gpu::ContextOptions::from_env();
   off.pin_cpu_driver_threads = false;
+  off.quiet = true;
   gpu::Context unpinned(off);
   EXPECT_TRUE(unpinned.driver_threads().workers.empty());
   EXPECT_TRUE(unpinned.driver_threads().cpus.empty());

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "sam/mask_filters.h"
 #include "sam/mask_generator.h"
 #include "sam/mask_postprocess.h"

@@ -14,7 +14,7 @@
 #include <fstream>
 
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "esam/sam/sam_model.h"
 #include "harness.h"
 #include "sam/mask_generator.h"

@@ -76,7 +76,7 @@ TEST(SessionGeometric, StaticRoomGivesOneInstancePerObject) {
   // The two identical boxes far apart (surfaces 5 and 6, both in view during the turn) are one instance
   // each. Every box seen has one main instance holding ≥ 80 % of its map voxels; a box first glimpsed at
   // a corner and next seen only from another side (no shared cell) may keep that first fragment as a
-  // second instance — online merging never fuses two stored instances (spec §7.4).
+  // second instance — online merging never fuses two stored instances (docs/inference.md §7.4).
   ASSERT_TRUE(seen.count(5) && seen.count(6));
   EXPECT_EQ(instances_per_surface[5], 1);
   EXPECT_EQ(instances_per_surface[6], 1);

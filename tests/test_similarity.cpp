@@ -1,4 +1,4 @@
-// Merge similarity matrix vs a CPU reference written from spec §7.4.
+// Merge similarity matrix vs a CPU reference written from docs/inference.md §7.4.
 #include <algorithm>
 #include <random>
 

@@ -1,6 +1,6 @@
 // Sparse convolution kernels (pair lists, tiles, rows for Cin <= 4) vs the naive reference: random neighbour
 // tables with many absent pairs, odd channel counts, volumes 1/8/27/125, every epilogue; and against a dense
-// conv3d on a full grid, which pins the kernel-offset convention (x fastest, §3.2 of the spec).
+// conv3d on a full grid, which pins the kernel-offset convention (x fastest, docs/inference.md §3.2).
 #include <algorithm>
 #include <random>
 

@@ -79,8 +79,8 @@ TEST(KernelSparseTilePlan, LongerThanOneStepAndManyEqualKeys) {
   check_plan(3000, 8, 8, 1.0, 90);
   check_plan(3000, 27, 9, 0.0, 91);
   check_plan(4099, 27, 9, 0.3, 92);
-  // Past the one-workgroup path's loop budget per lane (conservative: llvmpipe measured fine at ~2x): the
-  // radix path takes over with the same order.
+  // Past the one-workgroup path's loop budget per lane (a conservative bound): the radix path takes over
+  // with the same order.
   check_plan(40000, 8, 8, 0.5, 93);
 }
 

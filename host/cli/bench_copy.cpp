@@ -18,7 +18,7 @@ nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o) {
   rec.fill(src, 0x3f800000u);
   rec.run();
   rec.set_timing(true);
-  auto& p = ctx.pipeline("copy_u32x4", {{0, 64}});
+  auto& p = ctx.pipeline("copy_u32x4", {{"local_size_x", 64}});
   const uint32_t n4 = uint32_t(bytes / 16);
   const uint32_t groups = (n4 + 255) / 256;
   for (int r = 0; r < o.reps + 1; ++r) rec.dispatch(p, {gpu::in(src, 4), gpu::out(dst)}, n4, groups, 1, 1, "copy_u32x4");

@@ -14,10 +14,10 @@
 
 #include "cli/bench_cases.h"
 #include "esam/error.h"
-#include "esam/model/flops.h"
-#include "esam/model/frame_npy.h"
+#include "model/flops.h"
+#include "model/frame_npy.h"
 #include "esam/model/model.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "io/sequence.h"
 #include "pipeline/frame_input.h"
 #include "pipeline/segmenter.h"

@@ -11,7 +11,7 @@
 
 #include "cli/bench_cases.h"
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "esam/sam/sam_model.h"
 #include "io/sequence.h"
 #include "sam/model_frame.h"

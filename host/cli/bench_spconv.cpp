@@ -1,4 +1,4 @@
-// esam bench spconv: the ESAM backbone's sparse-conv layer shapes (spec §3.3) on a real frame — 20,000
+// esam bench spconv: the ESAM backbone's sparse-conv layer shapes (docs/inference.md §3.3) on a real frame — 20,000
 // points of ../shared/data/livingroom1-micro frame 0 voxelised at 2 cm — with kernel-map build time,
 // conv time, effective GFLOP/s (2 · pairs · Cin · Cout / time) and the ratio to the dense GEMM of the
 // same run.
@@ -79,8 +79,8 @@ io::PointCloud bench_frame(size_t n) {
 // `prelude` (untimed) first builds what the frame has built before this map in the same manager (the
 // coarser levels' coordinates and the tables they hand over, see bench_spconv). In a frame every map build
 // but conv0's is recorded after other work of the batch it runs in (a down-sampling submits the convs
-// recorded before it; the other maps follow a conv), and on lavapipe a batch's first command costs ~8 us
-// more than the same command later on: unless `first_in_batch`, a 16-byte fill opens the build's batch and
+// recorded before it; the other maps follow a conv), and on lavapipe a batch's first command costs more
+// than the same command later on: unless `first_in_batch`, a 16-byte fill opens the build's batch and
 // is not counted (a conv's time, the best of its reps after the first in one batch, leaves it out likewise).
 template <class Prelude, class Build>
 double best_frame_build_us(gpu::Recorder& rec, int reps, bool first_in_batch, Prelude prelude, Build build) {
@@ -130,7 +130,7 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   fill_random(ctx, A, 1);
   fill_random(ctx, B, 2);
   // At least 10 timed runs, once before and once after the layers: the ratios divide by the better of the
-  // two, so a VM that slows down during the run cannot flatter them (shared VMs drift by ±30 %).
+  // two, so a VM that slows down during the run cannot flatter them (shared VMs drift).
   auto measure_dense = [&] { return dense_gemm_gflops(rec, A, B, Cg, std::max(o.reps, 10)); };
   const double dense_before = measure_dense();
 

@@ -23,7 +23,11 @@ int run_bench(const BenchOptions& o) {
     if (!o.weights_path.empty()) what.push_back("model");  // the model needs a weights file
     what.push_back("sam");  // the installed SAM weights; --quick: the tiny test model
   }
-  gpu::ContextOptions co = gpu::ContextOptions::from_env();
+  // Benchmarks pin a CPU driver's workers (small dispatches' times depend on their placement);
+  // ESAM_PIN_CPU_THREADS=0 turns it off.
+  gpu::ContextOptions pinned;
+  pinned.pin_cpu_driver_threads = true;
+  gpu::ContextOptions co = gpu::ContextOptions::from_env(pinned);
   gpu::Context ctx(co);
   const auto& c = ctx.caps();
   nlohmann::json out = {{"device", c.name},

@@ -1,6 +1,6 @@
 #pragma once
 // Transfer of ESAM's final instance masks from the concatenated frame points to the reconstructed mesh
-// vertices, and segment smoothing — the evaluation-only steps of spec/esam_inference.md §7.6 that are
+// vertices, and segment smoothing — the evaluation-only steps of docs/inference.md §7.6 that are
 // part of the reported numbers (ESAM: pointops.knn_query 1-NN, then segment_smooth).
 #include <cstdint>
 #include <span>
@@ -33,7 +33,7 @@ struct MappingOptions {
   bool segment_smoothing = true;  // needs segments; ESAM applies it whenever the dataset has them
 };
 
-// The whole §7.6 path: 1-NN transfer then smoothing, each as switched on.
+// The whole docs/inference.md §7.6 path: 1-NN transfer then smoothing, each as switched on.
 // points_xyz / vertices_xyz: flat xyz; segments: one id per vertex (may be empty when smoothing is off).
 std::vector<Prediction> map_to_mesh(const std::vector<Prediction>& over_points, std::span<const float> points_xyz,
                                     std::span<const float> vertices_xyz, std::span<const uint32_t> segments,

@@ -1,8 +1,8 @@
 #pragma once
 // Which raw semantic ids of the ESAM processed ScanNet data are instance ("thing") classes, which are
-// stuff and which are unlabeled — the evaluation protocol of spec §9 expressed in raw ids.
+// stuff and which are unlabeled — the evaluation protocol of docs/inference.md §9 expressed in raw ids.
 //
-// ScanNet200 (`semantic_mask` holds raw ScanNet category ids, spec §2.2): the 200 benchmark ids are
+// ScanNet200 (`semantic_mask` holds raw ScanNet category ids, docs/inference.md §2.2): the 200 benchmark ids are
 // labelled; of them wall (1) and floor (3) are stuff (ESAM's stuff_class_inds [0, 1] are wall and floor
 // after oneformer3d's chair/floor swap; the data's SCANNET200_OBJ_CLASS_IDS list is the 200 ids minus
 // 1 and 3). Every other raw id (0 included) is unlabeled. Both stuff and unlabeled are void.

@@ -1,5 +1,5 @@
 #pragma once
-// ESAM's processed per-frame files (spec §2.2): the points are already back-projected, sampled and in
+// ESAM's processed per-frame files (docs/inference.md §2.2): the points are already back-projected, sampled and in
 // the world frame, and carry their superpoint ids — what the official evaluation feeds the network.
 #include <cstdint>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// Posed RGB-D frames → world-frame point clouds (spec §2.1 step 4–5): the back-projection and seeded
+// Posed RGB-D frames → world-frame point clouds (docs/inference.md §2.1): the back-projection and seeded
 // sampling shared by the benchmark and the online pipeline.
 #include <array>
 #include <cstdint>

@@ -1,13 +1,13 @@
 #pragma once
 // Posed RGB-D recordings on disk: layout detection, frame lists, poses and intrinsics, with clear errors
-// that name the offending file. Layouts (spec §11 and the pipeline issue):
+// that name the offending file. Layouts (docs/inference.md §11):
 //   esam    color/<i>.jpg|png, depth/<i>.png (uint16), pose/<i>.txt (4×4 camera-to-world), intrinsic.txt
 //           (3×3 or 4×4; the top-left 3×3 is used); frames sorted by integer name
 //   redwood color/, depth/, trajectory.log (Open3D/Redwood); intrinsics from a camera JSON
 //           (camera*.json, Open3D's column-major intrinsic_matrix), the flags, or the PrimeSense defaults
 //   tum     rgb.txt, depth.txt, groundtruth.txt (timestamps associated within 20 ms, quaternion poses,
 //           depth ÷ 5000)
-//   processed  ESAM's preprocessed frames (spec §2.2): points/<i>.bin (float32 N×6 xyz rgb, world
+//   processed  ESAM's preprocessed frames (docs/inference.md §2.2): points/<i>.bin (float32 N×6 xyz rgb, world
 //           frame, already sampled), super_points/<i>.bin (int64 N), optional instance_mask/<i>.bin and
 //           semantic_mask/<i>.bin (int64 N); no images, poses or intrinsics (see io/processed.h)
 // Splits (many scenes in one folder ROOT), opened one scene at a time with SequenceOptions::scene:

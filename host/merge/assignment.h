@@ -1,6 +1,6 @@
 #pragma once
 // Exact rectangular linear assignment (the role of SciPy's linear_sum_assignment in ESAM's online
-// merging, spec §7.4): shortest augmenting paths with dual potentials (Hungarian / Jonker–Volgenant
+// merging, docs/inference.md §7.4): shortest augmenting paths with dual potentials (Hungarian / Jonker–Volgenant
 // family), O(min(r,c)² · max(r,c)).
 #include <cstdint>
 #include <vector>

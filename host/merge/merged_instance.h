@@ -1,5 +1,5 @@
 #pragma once
-// One instance of the online merger's state (spec §7.2): attributes kept as running means over its
+// One instance of the online merger's state (docs/inference.md §7.2): attributes kept as running means over its
 // merged observations, and its mask as the set of global map voxels it covers.
 #include <array>
 #include <cstdint>
@@ -18,7 +18,7 @@ struct MergedInstance {
   std::array<float, 6> box{};      // corners x1, y1, z1, x2, y2, z2 (running mean of corners)
   std::vector<float> feature;      // merge feature F (running mean of unit vectors, not re-normalised)
   std::vector<float> query;        // object query (running mean)
-  uint32_t count = 0;              // merges so far (n_m of spec §7.4 step 8)
+  uint32_t count = 0;              // merges so far (n_m of docs/inference.md §7.4)
   uint32_t first_frame = 0, last_frame = 0;  // frame indices (as pushed) of its first and last observation
 };
 

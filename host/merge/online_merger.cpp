@@ -141,7 +141,7 @@ MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vecto
   stats.frame_instances = obs.size();
   const size_t M = state_.size(), K = obs.size();
   const bool vote = options_.mask_vote > 0;
-  if (frames_++ == 0 || M == 0 || K == 0) {  // first frame (§7.3), or nothing to match against
+  if (frames_++ == 0 || M == 0 || K == 0) {  // first frame (docs/inference.md §7.3), or nothing to match against
     for (auto& o : obs) state_.push_back(registered(std::move(o), frame, vote));
     stats.added = K;
     stats.total = state_.size();
@@ -154,7 +154,7 @@ MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vecto
   const std::vector<float> C = options_.rule == MergeRule::learned
                                    ? learned_similarity(*ctx_, state_, obs, options_.class_aware, options_.use_box, options_.use_feature)
                                    : geometric_similarity(state_, obs, options_.min_overlap, options_.box_margin);
-  // Spec §7.4 step 5: zero rows up to K_cur when K_prev < K_cur, so every column gets a row.
+  // docs/inference.md §7.4: zero rows up to K_cur when K_prev < K_cur, so every column gets a row.
   const size_t rows = std::max(M, K);
   std::vector<double> W(rows * K, 0.0);
   // C ≥ 0 already, so clearing entries ≤ 0 is ESAM's rule exactly; a threshold clears more.

@@ -1,5 +1,5 @@
 #pragma once
-// ESAM's online merger (spec §7.2–7.5, merge_type "count") with masks on the global voxel map:
+// ESAM's online merger (docs/inference.md §7.2–7.5, merge_type "count") with masks on the global voxel map:
 // per frame, the similarity of every stored instance with every new one (learned or geometric rule,
 // similarity_rules.h), an exact maximum-weight assignment, pairs kept when C > 0, running means for
 // matched pairs (count incremented first), unmatched new instances registered, nothing ever deleted.
@@ -30,16 +30,16 @@ struct MergerOptions {
   double box_margin = 0.05;     // geometric rule: metres added to every side of both boxes before the IoU
   // ESAM-VK extension, off (0) by default: the reported score of an instance is its running-mean score
   // times n / (n + score_support), n = the observations merged into it, so that an instance seen once
-  // ranks below one confirmed over many frames. ESAM itself reports the running mean (spec §7.4).
+  // ranks below one confirmed over many frames. ESAM itself reports the running mean (docs/inference.md §7.4).
   double score_support = 0;
   // ESAM-VK extension, off (0) by default: a stored and a new instance merge only when C > merge_threshold.
-  // ESAM keeps every assigned pair with C > 0 (spec §7.4 step 6), so any box overlap with a positive
+  // ESAM keeps every assigned pair with C > 0 (docs/inference.md §7.4), so any box overlap with a positive
   // feature dot product merges; entries at or below T are cleared before the assignment, so it pairs
   // the rest as if those were absent.
   double merge_threshold = 0;
   // ESAM-VK extension, off (0) by default: an instance's reported mask keeps a voxel only if at least this
   // fraction of the instance's observations that sampled the voxel had it in their mask. ESAM reports the
-  // union of every merged mask (spec §7.4 step 7), so one frame whose mask bled onto a neighbour adds it
+  // union of every merged mask (docs/inference.md §7.4), so one frame whose mask bled onto a neighbour adds it
   // for good. Merging itself is unchanged; only the reported masks (OnlineMerger::mask) are voted.
   double mask_vote = 0;
 };
@@ -63,7 +63,7 @@ class OnlineMerger {
 
   // All stored instances, in registration order.
   const std::vector<MergedInstance>& instances() const { return state_; }
-  // The returned view (spec §7.4 step 10): storage order when ≤ view_cap instances, otherwise the
+  // The returned view (docs/inference.md §7.4): storage order when ≤ view_cap instances, otherwise the
   // view_cap best by reported_score, descending (ties: earlier registration first).
   std::vector<uint32_t> view() const;
   // The score an instance is reported (and ranked) with: its running-mean score, times
@@ -88,7 +88,7 @@ class OnlineMerger {
   size_t frames_ = 0;
 };
 
-// The exact running mean of spec §7.4 step 8 with the already incremented count n:
+// The exact running mean of docs/inference.md §7.4 with the already incremented count n:
 // X ← (X · n + x) / (n + 1), in float32 as the official tensors are.
 inline float running_mean(float X, float x, uint32_t n) { return (X * float(n) + x) / float(n + 1); }
 

@@ -1,7 +1,7 @@
 #pragma once
 // The two ways the online merger scores (stored instance m, new instance k) pairs; the assignment and
 // the state update are the same for both.
-//   learned   (spec §7.4 steps 2–4): C = max(F_m · f_k × IoU(B_m, b_k), 0) · [label_m == label_k],
+//   learned   (docs/inference.md §7.4): C = max(F_m · f_k × IoU(B_m, b_k), 0) · [label_m == label_k],
 //             computed on the GPU (ops::merge_similarity).
 //   geometric (training-free baseline, SAM3D-style hand-crafted merging): with the masks as sets of
 //             coarse cells (overlap_cell³ map voxels, 8 cm by default: a frame's 20,000 samples hit only a
@@ -25,7 +25,7 @@ class Context;
 
 namespace esam::merge {
 
-// Axis-aligned 3-D IoU of two corner boxes, union clamped below at 1e-6 (spec §7.4 step 3).
+// Axis-aligned 3-D IoU of two corner boxes, union clamped below at 1e-6 (docs/inference.md §7.4).
 double box_iou(const float* a, const float* b);
 
 // |a ∩ b| of two sorted unique lists.

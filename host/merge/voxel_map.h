@@ -2,7 +2,7 @@
 // The global scene map of the online session: a 2 cm voxel grid over the world frame that grows with
 // the explored scene. Each occupied voxel is one map point (the mean of the frame points that fell in
 // it); merged instance masks are sets of voxel indices, so their memory does not grow with the number of
-// frames (issue 5).
+// frames.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -16,8 +16,8 @@ class VoxelMap {
 
   // Adds n points (xyz metres, rgb 0–255; rgb may be null) and returns each point's voxel index.
   // A voxel new to the map gets the next index (first-occurrence order, so deterministic). The voxel
-  // coordinate is floor(float(x) · float(1/voxel_size)) per axis, as in the model's voxelisation (spec
-  // §3.1); it must lie within ±2^20 voxels, and coordinates must be finite (otherwise esam::Error).
+  // coordinate is floor(float(x) · float(1/voxel_size)) per axis, as in the model's voxelisation
+  // (docs/inference.md §3.1); it must lie within ±2^20 voxels, and coordinates must be finite (otherwise esam::Error).
   std::vector<uint32_t> insert(const float* xyz, const float* rgb, size_t n);
 
   size_t size() const { return counts_.size(); }

@@ -1,5 +1,5 @@
 #pragma once
-// One recording frame → the network input (spec §2.1, §2.3, §11): back-projection, seeded sampling to N
+// One recording frame → the network input (docs/inference.md §2.1, §2.3, §11): back-projection, seeded sampling to N
 // points, 2D masks → superpoints, colour normalisation. Frames ESAM could not process (non-finite pose,
 // too few valid pixels) come back marked as skipped with the reason, for the caller to report.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// 2D mask sources behind one interface (issue 5): per-frame mask files, the built-in classical
+// 2D mask sources behind one interface: per-frame mask files, the built-in classical
 // segmenter, the synthetic generator's fake-SAM masks — and later a learned 2D model.
 #include <memory>
 #include <string>
@@ -12,7 +12,7 @@
 namespace esam::pipeline {
 
 // A frame's 2D masks at the colour/depth resolution. Masks may overlap (SAM-style); superpoint
-// painting resolves overlaps (spec §2.1 step 3: largest first, smaller masks win).
+// painting resolves overlaps (docs/inference.md §2.1: largest first, smaller masks win).
 struct MaskSet {
   int width = 0, height = 0;
   std::vector<cv::Mat> masks;  // each CV_8UC1, width × height, non-zero = inside

@@ -1,5 +1,5 @@
 #pragma once
-// Superpoints of one frame (spec §2.1 steps 3, 6, 7): 2D masks painted into a per-pixel group id image
+// Superpoints of one frame (docs/inference.md §2.1): 2D masks painted into a per-pixel group id image
 // (largest mask first, so a pixel takes the id of the smallest mask containing it), each sampled point
 // takes its pixel's group, points in no mask are clustered by k-means on (x, y, z, r, g, b), and the ids
 // are compacted to 0..M−1 in order (mask superpoints first, in descending mask area, k-means ones last).
@@ -37,8 +37,8 @@ int32_t compact_ids(const std::vector<int64_t>& ids, std::vector<int32_t>& out);
 std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vector<float>& rgb, int k,
                                    int attempts, uint64_t seed);
 
-// Steps 6–7 on sampled points: `groups` holds a group id per point (−1 = unmasked); unmasked points get
-// k-means clusters numbered after the largest group id (or one single id under the small-count rule),
+// Superpoints of the sampled points: `groups` holds a group id per point (−1 = unmasked); unmasked points
+// get k-means clusters numbered after the largest group id (or one single id under the small-count rule),
 // then everything is compacted. Returns M and fills `superpoints` (N ids in 0..M−1).
 int32_t superpoints_from_groups(const std::vector<int32_t>& groups, const io::PointCloud& points,
                                 const SuperpointOptions& options, std::vector<int32_t>& superpoints);

@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "sam/model_frame.h"
 #include "sam/sam_preprocess.h"
 

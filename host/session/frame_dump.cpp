@@ -5,8 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "esam/model/frame_npy.h"
-#include "esam/model/npy.h"
+#include "model/frame_npy.h"
+#include "model/npy.h"
 #include "output/atomic_file.h"
 
 namespace esam::session {

@@ -169,6 +169,11 @@ DeviceCaps query_caps(VkPhysicalDevice pd, uint32_t index) {
   c.storage_8bit = f12.storageBuffer8BitAccess;
   c.float_atomic_add = af.shaderBufferFloat32AtomicAdd;
   c.push_descriptors = has(VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+  if (c.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU) {
+    c.max_loop_iterations = DeviceCaps::kCpuDriverLoopLimit;
+    c.loop_budget = DeviceCaps::kCpuDriverLoopBudget;
+    c.one_subgroup_workgroups = true;
+  }
 
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, nullptr);
   std::vector<VkQueueFamilyProperties> qf(n);
@@ -265,12 +270,14 @@ std::string caps_to_json(const DeviceCaps& c, bool selected) {
                   {"min_storage_offset_alignment", c.min_storage_offset_alignment},
                   {"min_texel_offset_alignment", c.min_texel_offset_alignment},
                   {"max_allocation_size", c.max_allocation_size},
-                  {"device_local_heap_bytes", c.device_local_heap_bytes}}},
+                  {"device_local_heap_bytes", c.device_local_heap_bytes},
+                  {"max_loop_iterations", c.max_loop_iterations}, {"loop_budget", c.loop_budget}}},
       {"features", {{"fp16", c.fp16}, {"int8", c.int8}, {"int64", c.int64}, {"fp64", c.fp64},
                     {"storage_16bit", c.storage_16bit}, {"storage_8bit", c.storage_8bit},
                     {"float_atomic_add", c.float_atomic_add}, {"push_descriptors", c.push_descriptors},
                     {"timestamps", c.timestamps}, {"timestamp_period_ns", c.timestamp_period_ns},
-                    {"device_local_host_visible", c.device_local_host_visible}}},
+                    {"device_local_host_visible", c.device_local_host_visible},
+                    {"one_subgroup_workgroups", c.one_subgroup_workgroups}}},
   };
   return j.dump();
 }

@@ -2,7 +2,6 @@
 #include "esam/gpu/context.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <cstring>
 #include <iostream>
 
@@ -11,26 +10,6 @@
 #include "gpu/vk_check.h"
 
 namespace esam::gpu {
-
-static std::string env_str(const char* name) {
-  const char* v = std::getenv(name);
-  return v ? std::string(v) : std::string();
-}
-static bool env_flag(const char* name) {
-  std::string v = env_str(name);
-  return !v.empty() && v != "0" && v != "false" && v != "off";
-}
-
-ContextOptions ContextOptions::from_env() {
-  ContextOptions o;
-  o.device = env_str("ESAM_DEVICE");
-  o.validation = env_flag("ESAM_VALIDATION");
-  o.profile_trace = env_str("ESAM_PROFILE_TRACE");
-  o.profile = env_flag("ESAM_PROFILE") || !o.profile_trace.empty();
-  o.allow_push_descriptors = !env_flag("ESAM_NO_PUSH_DESCRIPTORS");
-  if (const char* v = std::getenv("ESAM_PIN_CPU_THREADS")) o.pin_cpu_driver_threads = std::string(v) != "0";
-  return o;
-}
 
 VkBool32 VKAPI_CALL Context::messenger_cb(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                            VkDebugUtilsMessageTypeFlagsEXT, const VkDebugUtilsMessengerCallbackDataEXT* data,

@@ -66,7 +66,7 @@ DriverThreadPinning pin_cpu_driver_workers(Context& ctx, const std::vector<int>&
     r.note = "fewer than 2 CPUs allowed";
     return r;
   }
-  // 16 workgroups per CPU of ~0.1 ms each per dispatch.
+  // 16 short workgroups per CPU in one dispatch, so that every worker runs some.
   const uint32_t groups = uint32_t(16 * cpus.size()), iterations = 20000;
   Arena arena(ctx, "driver thread calibration", MemoryKind::device, 1 << 16);
   const Tensor out = arena.tensor(DType::f32, {int64_t(groups) * 8});

@@ -30,7 +30,7 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
   SpecConstants spec = spec_in;
   std::sort(spec.begin(), spec.end());
   std::string key = shader;
-  for (auto& [id, v] : spec) key += "|" + std::to_string(id) + "=" + std::to_string(v);
+  for (auto& [name, v] : spec) key += "|" + name + "=" + std::to_string(v);
   auto it = pipelines_.find(key);
   if (it != pipelines_.end()) return *it->second;
 
@@ -38,14 +38,23 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
   auto p = std::make_unique<Pipeline>();
   p->shader = shader;
   p->spec = spec;
-  p->reflection = reflect_spirv(words.words, words.count, shader);
+  p->reflection = reflect_spirv(words.words, words.count, shader, words.spec_names);
+  // Names to constant_ids, in id order for the specialization info.
+  std::vector<std::pair<uint32_t, uint32_t>> by_id;
   for (size_t i = 0; i < spec.size(); ++i) {
     require(i == 0 || spec[i].first != spec[i - 1].first, "pipeline",
-            shader + ": specialization constant " + std::to_string(spec[i].first) + " given twice");
-    const auto& ids = p->reflection.spec_ids;
-    require(std::find(ids.begin(), ids.end(), spec[i].first) != ids.end(), "pipeline",
-            shader + " has no specialization constant with id " + std::to_string(spec[i].first));
+            shader + ": specialization constant " + spec[i].first + " given twice");
+    const auto& known = p->reflection.spec_constants;
+    auto c = known.find(spec[i].first);
+    if (c == known.end()) {
+      std::string names;
+      for (const auto& [name, id] : known) names += (names.empty() ? "" : ", ") + name;
+      fail("pipeline", shader + " has no specialization constant named '" + spec[i].first + "' (known: " +
+                           (names.empty() ? "none" : names) + ")");
+    }
+    by_id.emplace_back(c->second, spec[i].second);
   }
+  std::sort(by_id.begin(), by_id.end());
   require(p->reflection.push_bytes <= caps_.max_push_constants, "pipeline",
           shader + " needs " + std::to_string(p->reflection.push_bytes) + " bytes of push constants");
 
@@ -80,7 +89,7 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
 
   std::vector<VkSpecializationMapEntry> entries;
   std::vector<uint32_t> data;
-  for (auto& [id, v] : spec) {
+  for (auto& [id, v] : by_id) {
     entries.push_back({id, uint32_t(data.size() * 4), 4});
     data.push_back(v);
   }

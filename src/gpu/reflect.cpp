@@ -1,6 +1,8 @@
 // Minimal SPIR-V reflection: the descriptor bindings of set 0, the push-constant block size and the
-// specialization constant ids — enough to build the pipeline layout and to check every dispatch.
+// specialization constants (ids and names) — enough to build the pipeline layout and to check every dispatch.
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <functional>
 #include <map>
 
@@ -13,9 +15,13 @@ namespace {
 enum : uint32_t {
   OpName = 5, OpTypeInt = 21, OpTypeFloat = 22, OpTypeVector = 23, OpTypeMatrix = 24, OpTypeImage = 25,
   OpTypeSampledImage = 27, OpTypeArray = 28, OpTypeRuntimeArray = 29, OpTypeStruct = 30, OpTypePointer = 32,
-  OpConstant = 43, OpVariable = 59, OpDecorate = 71, OpMemberDecorate = 72
+  OpConstant = 43, OpSpecConstantComposite = 51, OpVariable = 59, OpDecorate = 71, OpMemberDecorate = 72
 };
-enum : uint32_t { DecSpecId = 1, DecBlock = 2, DecBufferBlock = 3, DecNonWritable = 24, DecBinding = 33, DecSet = 34, DecOffset = 35 };
+enum : uint32_t {
+  DecSpecId = 1, DecBlock = 2, DecBufferBlock = 3, DecBuiltIn = 11, DecNonWritable = 24, DecBinding = 33, DecSet = 34,
+  DecOffset = 35
+};
+constexpr uint32_t kBuiltInWorkgroupSize = 25;
 enum : uint32_t { ScUniformConstant = 0, ScUniform = 2, ScPushConstant = 9, ScStorageBuffer = 12 };
 constexpr uint32_t kDimBuffer = 5;
 
@@ -25,7 +31,7 @@ struct TypeInfo {
 };
 }  // namespace
 
-ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::string& shader) {
+ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::string& shader, const char* spec_names) {
   const std::string where = "SPIR-V of shader '" + shader + "'";
   require(count >= 5 && words[0] == 0x07230203u, where.c_str(), "not a SPIR-V module");
   std::map<uint32_t, TypeInfo> types;
@@ -33,6 +39,8 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
   std::map<uint32_t, std::string> names;
   std::map<uint32_t, bool> block, buffer_block, nonwritable;
   std::map<uint32_t, std::map<uint32_t, uint32_t>> member_offset;
+  std::map<uint32_t, std::vector<uint32_t>> composites;  // spec constant composites: id -> constituents
+  uint32_t workgroup_size = 0;                           // the id decorated BuiltIn WorkgroupSize
   struct Var { uint32_t type, id, sc; };
   std::vector<Var> vars;
 
@@ -47,6 +55,7 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
         types[a[0]] = TypeInfo{op, std::vector<uint32_t>(a + 1, a + n - 1)};
         break;
       case OpConstant: if (n >= 4) constants[a[1]] = a[2]; break;
+      case OpSpecConstantComposite: composites[a[1]] = std::vector<uint32_t>(a + 2, a + n - 1); break;
       case OpVariable: vars.push_back({a[0], a[1], a[2]}); break;
       case OpDecorate:
         if (a[1] == DecBinding) binding[a[0]] = a[2];
@@ -55,6 +64,7 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
         else if (a[1] == DecBlock) block[a[0]] = true;
         else if (a[1] == DecBufferBlock) buffer_block[a[0]] = true;
         else if (a[1] == DecNonWritable) nonwritable[a[0]] = true;
+        else if (a[1] == DecBuiltIn && a[2] == kBuiltInWorkgroupSize) workgroup_size = a[0];
         break;
       case OpMemberDecorate:
         if (a[2] == DecOffset) member_offset[a[0]][a[1]] = a[3];
@@ -120,6 +130,23 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
     require(r.resources[i].binding == i, where.c_str(), "bindings must be 0..n-1 without gaps");
   for (auto& [id, sid] : spec_id) r.spec_ids.push_back(sid);
   std::sort(r.spec_ids.begin(), r.spec_ids.end());
+
+  // Names: the workgroup size's components (local_size_x_id = N in GLSL), OpName, then the given table.
+  if (composites.count(workgroup_size)) {
+    const std::vector<uint32_t>& parts = composites[workgroup_size];
+    for (size_t i = 0; i < parts.size() && i < 3; ++i)
+      if (spec_id.count(parts[i])) r.spec_constants[std::string("local_size_") + char('x' + i)] = spec_id[parts[i]];
+  }
+  for (auto& [id, sid] : spec_id)
+    if (names.count(id) && !names[id].empty()) r.spec_constants.emplace(names[id], sid);
+  for (const char* p = spec_names; p && *p;) {
+    const char* eq = std::strchr(p, '=');
+    const char* end = std::strchr(p, ';');
+    require(eq && end && eq < end, where.c_str(), "malformed specialization constant table");
+    const uint32_t sid = uint32_t(std::strtoul(eq + 1, nullptr, 10));
+    if (std::binary_search(r.spec_ids.begin(), r.spec_ids.end(), sid)) r.spec_constants.emplace(std::string(p, eq), sid);
+    p = end + 1;
+  }
   return r;
 }
 

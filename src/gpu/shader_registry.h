@@ -10,6 +10,7 @@ struct ShaderModuleWords {
   const char* name;
   const uint32_t* words;
   size_t count;
+  const char* spec_names;  // "NAME=constant_id;..." from the unoptimised module (the embedded one has no names)
 };
 
 std::span<const ShaderModuleWords> shader_registry();

@@ -1,4 +1,4 @@
-// Memory adapters (spec §3.4). Per level with C channels, given a context tensor X ⊇ current voxels:
+// Memory adapters (docs/inference.md §3.4). Per level with C channels, given a context tensor X ⊇ current voxels:
 //   h = BN(convert([d1(X), d3(X), mean(X)])),  out[c] = ReLU(F_cur[c] + h[c]) at the current voxels.
 #include "esam/model/adapters.h"
 

@@ -2,7 +2,6 @@
 #include "model/decoder_kernels.h"
 
 #include <cmath>
-#include <cstdlib>
 #include <string>
 
 #include "esam/error.h"
@@ -25,12 +24,12 @@ void expect(const Tensor& t, DType dt, const Shape& shape, const char* where, co
           std::string(name) + " must be " + gpu::dtype_name(dt) + gpu::shape_str(shape) + ", got " + t.describe());
 }
 
-// llvmpipe silently ends an invocation's loops after 65535 iterations in total (see src/ops/sparse_conv.cpp).
+// The device's loop limit per invocation (DeviceCaps::loop_budget).
 void require_loop_budget(gpu::Recorder& rec, uint64_t iterations, const char* where, const std::string& what) {
   const auto& caps = rec.context().caps();
-  require(caps.vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || iterations < 60000, where,
+  require(caps.loops_below_budget(iterations), where,
           what + " needs " + std::to_string(iterations) + " loop iterations in one invocation, more than " + caps.name +
-              " runs (llvmpipe ends loops after 65535 iterations)");
+              " runs (" + caps.loop_limit_note() + ")");
 }
 
 template <class P>
@@ -38,21 +37,17 @@ void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants sp
                    const P& push, uint64_t invocations, const char* where) {
   if (invocations == 0) return;
   ops::detail::require_u32_elements(invocations, where, "the invocation count");
-  spec.insert(spec.begin(), {0, kWorkgroup});
+  spec.insert(spec.begin(), {"local_size_x", kWorkgroup});
   auto& p = rec.context().pipeline(shader, spec);
   const auto g = ops::detail::flat_grid(ops::detail::ceil_div(invocations, kWorkgroup), where);
   rec.dispatch(p, args, push, g.x, g.y, 1, where);
 }
 
 // Query rows per attention invocation: each key/value texel fetched then serves that many queries
-// (ESAM_ATTENTION_QB overrides it for tuning sweeps; 1..4).
-uint32_t attention_query_block() {
-  static const uint32_t qb = [] {
-    const char* v = std::getenv("ESAM_ATTENTION_QB");
-    const unsigned long n = v ? std::strtoul(v, nullptr, 10) : 4;
-    return uint32_t(n >= 1 && n <= 4 ? n : 4);
-  }();
-  return qb;
+// (KernelTuning::attention_query_block, 1..4).
+uint32_t attention_query_block(const gpu::Context& ctx) {
+  const uint32_t n = ctx.options().tuning.attention_query_block;
+  return n >= 1 && n <= 4 ? n : 4;
 }
 
 }  // namespace
@@ -198,7 +193,7 @@ void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, ui
   if (mask) expect(*mask, DType::u32, {int64_t(rows), int64_t(keys)}, where, "mask");
   expect(out, DType::f32, {int64_t(rows), int64_t(D)}, where, "out");
   if (rows == 0) return;
-  const uint32_t qb = query_block ? query_block : attention_query_block();
+  const uint32_t qb = query_block ? query_block : attention_query_block(rec.context());
   require_loop_budget(rec, 2ull * keys * (1 + 2ull * head_dim / 4) + 2ull * head_dim / 4, where,
                       std::to_string(keys) + " keys");
   struct {
@@ -206,7 +201,7 @@ void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, ui
     float scale_div;
   } push{rows,         keys,         heads,        q.offset / 4, q.stride / 4, k.offset / 4,
          k.stride / 4, v.offset / 4, v.stride / 4, D / 4,        float(std::sqrt(double(head_dim)))};
-  flat_dispatch(rec, "masked_attention", {{1, head_dim / 4}, {2, mask ? 1u : 0u}, {3, qb}},
+  flat_dispatch(rec, "masked_attention", {{"HD4", head_dim / 4}, {"HAS_MASK", mask ? 1u : 0u}, {"QB", qb}},
                 {gpu::in(*q.tensor, 4), gpu::in(*k.tensor, 4), gpu::in(*v.tensor, 4), gpu::in(mask ? *mask : *q.tensor),
                  gpu::out(out)},
                 push, ops::detail::ceil_div(rows, qb) * heads, where);
@@ -253,7 +248,7 @@ void soft_intersections(gpu::Recorder& rec, const Tensor& prob, const Tensor& in
   const bool vec4 = N % 4 == 0 && prob.view.offset % 16 == 0;
   require_loop_budget(rec, uint64_t(vec4 ? N / 4 : N), where, "masks of " + std::to_string(N) + " points");
   struct { uint32_t K, N; } push{uint32_t(K), uint32_t(N)};
-  flat_dispatch(rec, "soft_intersections", {{1, vec4 ? 1u : 0u}}, {gpu::in(prob, vec4 ? 4 : 1), gpu::out(inter)}, push,
+  flat_dispatch(rec, "soft_intersections", {{"VEC4", vec4 ? 1u : 0u}}, {gpu::in(prob, vec4 ? 4 : 1), gpu::out(inter)}, push,
                 uint64_t(K) * uint64_t(K), where);
 }
 

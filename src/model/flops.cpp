@@ -1,4 +1,4 @@
-#include "esam/model/flops.h"
+#include "model/flops.h"
 
 namespace esam::model {
 

@@ -1,9 +1,9 @@
-#include "esam/model/frame_npy.h"
+#include "model/frame_npy.h"
 
 #include <algorithm>
 
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 
 namespace esam::model {
 

@@ -1,5 +1,5 @@
-// Expected keys and shapes of an ESAM-family checkpoint (spec §10), derived from the configuration.
-#include "esam/model/layout.h"
+// Expected keys and shapes of an ESAM-family checkpoint (docs/inference.md §10), derived from the configuration.
+#include "model/layout.h"
 
 #include "esam/error.h"
 #include "esam/model/weights.h"

@@ -1,4 +1,4 @@
-// Merge head (spec §7.1): two linears with LayerNorm or folded BatchNorm, ReLU, then L2 normalisation.
+// Merge head (docs/inference.md §7.1): two linears with LayerNorm or folded BatchNorm, ReLU, then L2 normalisation.
 #include "esam/model/merge_head.h"
 
 #include <cmath>

@@ -11,7 +11,7 @@
 #include "esam/gpu/recorder.h"
 #include "esam/model/adapters.h"
 #include "esam/model/backbone.h"
-#include "esam/model/layout.h"
+#include "model/layout.h"
 #include "esam/model/pooling.h"
 #include "esam/model/postprocess.h"
 #include "esam/model/query_decoder.h"

@@ -1,5 +1,5 @@
 // .npy reader/writer: a magic string, a version, a Python-dict header, then raw data.
-#include "esam/model/npy.h"
+#include "model/npy.h"
 
 #include <cstring>
 #include <fstream>

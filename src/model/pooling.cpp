@@ -1,4 +1,4 @@
-// Geometric-aware pooling (spec §4) from the generic ops plus two small kernels (model/decoder_kernels.h).
+// Geometric-aware pooling (docs/inference.md §4) from the generic ops plus two small kernels (model/decoder_kernels.h).
 #include "esam/model/pooling.h"
 
 #include <string>
@@ -61,7 +61,8 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   r.sp_start = arena.tensor(DType::i32, {M + 1});
   r.superpoints = superpoints;
 
-  // Points sorted by superpoint (stable), and where each superpoint starts: for the §5.4 mask pooling.
+  // Points sorted by superpoint (stable), and where each superpoint starts, for the mask pooling
+  // (docs/inference.md §5.4).
   Tensor keys = superpoints;
   keys.dtype = DType::u32;  // ids are non-negative (checked by the caller on the host)
   Tensor sorted = rec.scratch(DType::u32, {N});
@@ -72,7 +73,7 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   ops::argsort_u32(rec, keys, sorted, order_u, bits);
   kernels::segment_starts(rec, sorted, uint32_t(M), r.sp_start);
 
-  // Steps 1–3: centre, scalar diameter, normalised offsets.
+  // Centre, scalar diameter, normalised offsets.
   ops::segment_reduce(rec, xyz, superpoints, r.sp_xyz, ops::SegmentOp::mean);
   if (weights.config().pooling == Pooling::average) {  // the ablation: plain mean, unit weights
     rec.fill(r.weights, 0x3f800000u);                   // 1.0f
@@ -88,7 +89,7 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   Tensor q = rec.scratch(DType::f32, {N, 3});
   kernels::gap_normalize(rec, xyz, superpoints, r.sp_xyz, hi, neg_lo, q);
 
-  // Step 4: z = LN(Lin(ReLU(LN(Lin(q))))).
+  // z = LN(Lin(ReLU(LN(Lin(q))))).
   Tensor h = rec.scratch(DType::f32, {N, C}), z = rec.scratch(DType::f32, {N, C});
   ops::gemm(rec, q, W("pts_proj1.0.weight", {C, 3}), &W("pts_proj1.0.bias", {C}), h);
   ops::layer_norm(rec, h, &W("pts_proj1.1.weight", {C}), &W("pts_proj1.1.bias", {C}), h);
@@ -96,11 +97,11 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   ops::gemm(rec, h, W("pts_proj1.3.weight", {C, C}), &W("pts_proj1.3.bias", {C}), z);
   ops::layer_norm(rec, z, &W("pts_proj1.4.weight", {C}), &W("pts_proj1.4.bias", {C}), z);
 
-  // Step 5: g_s = channel-wise max of z over the superpoint.
+  // g_s = channel-wise max of z over the superpoint.
   Tensor g = rec.scratch(DType::f32, {M, C});
   ops::segment_reduce(rec, z, superpoints, g, ops::SegmentOp::max);
 
-  // Step 6: Lin(2C→C)([z_j, g_s]) split as W[:, :C]·z_j + W[:, C:]·g_s (the g half once per superpoint).
+  // Lin(2C→C)([z_j, g_s]) split as W[:, :C]·z_j + W[:, C:]·g_s (the g half once per superpoint).
   const Tensor& w2 = W("pts_proj2.0.weight", {C, 2 * C});
   ops::GemmArgs zpart;
   zpart.M = uint32_t(N);
@@ -117,7 +118,7 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   ops::layer_norm(rec, h, &W("pts_proj2.1.weight", {C}), &W("pts_proj2.1.bias", {C}), h);
   ops::unary(rec, ops::Unary::relu, h, h);
 
-  // Steps 6–7: w = 2·sigmoid(v · h), F_S = mean(w·F_P) + g.
+  // w = 2·sigmoid(v · h), F_S = mean(w·F_P) + g.
   Tensor weighted = rec.scratch(DType::f32, {N, C});
   kernels::gap_weights(rec, h, W("pts_proj2.3.weight", {1, C}), point_feats, r.weights, weighted);
   ops::segment_reduce(rec, weighted, superpoints, r.sp_feats, ops::SegmentOp::mean);

@@ -1,4 +1,4 @@
-// Per-frame post-processing (spec §6): device statistics, host matrix NMS and thresholds.
+// Per-frame post-processing (docs/inference.md §6): device statistics, host matrix NMS and thresholds.
 #include "esam/model/postprocess.h"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The query decoder (spec §5) as a sequence of GEMMs, LayerNorms and the masked-attention kernel.
+// The query decoder (docs/inference.md §5) as a sequence of GEMMs, LayerNorms and the masked-attention kernel.
 #include "esam/model/query_decoder.h"
 
 #include <string>
@@ -167,7 +167,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
               " superpoints");
   const Ctx c{rec, weights, d};
 
-  // §5.1 projections.
+  // docs/inference.md §5.1 projections.
   Tensor kv = c.scratch(M, d);
   c.linear(sp, "input_proj.0", C, d, kv);
   c.layer_norm(kv, "input_proj.1", kv);
@@ -179,7 +179,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
 
   Tensor qn;
   for (int64_t l = 0; l <= L; ++l) {
-    // §5.2 head at level l; the last level's normalised queries are kept as the object queries.
+    // docs/inference.md §5.2 head at level l; the last level's normalised queries are kept as the object queries.
     qn = l == L ? arena.tensor(DType::f32, {M, d}) : c.scratch(M, d);
     c.layer_norm(q, "out_norm", qn);
     const bool point_level = cfg.mask_pred_mode[size_t(l)] == "P";
@@ -195,9 +195,9 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     r.mask_logits.push_back(logits);
     if (l == L) break;
 
-    // §5.3 layer l: attention mask, then CA → SA → FFN.
+    // docs/inference.md §5.3 layer l: attention mask, then CA → SA → FFN.
     Tensor blocked = rec.scratch(DType::u32, {M, M});
-    if (point_level) {  // §5.4: pool the point-level blocked mask to superpoints
+    if (point_level) {  // docs/inference.md §5.4: pool the point-level blocked mask to superpoints
       Tensor row_max = rec.scratch(DType::f32, {M}), score = c.scratch(M, M);
       ops::reduce_rows(rec, ops::RowReduce::max, logits, row_max);
       kernels::pool_block_score(rec, logits, row_max, pool.weights, pool.point_order, pool.sp_start, score);
@@ -218,7 +218,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
   r.queries = qn;
   if (!cfg.last_level_is("P")) r.point_hidden = {};
 
-  // Heads of the last level (§5.2).
+  // Heads of the last level (docs/inference.md §5.2).
   const int64_t ncls = cfg.num_classes + 1, nsem = cfg.num_sem_classes + 1;
   r.cls = arena.tensor(DType::f32, {M, ncls});
   c.mlp2(qn, "out_cls.0", "out_cls.2", d, d, ncls, &r.cls);

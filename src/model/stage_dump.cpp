@@ -4,7 +4,7 @@
 #include <filesystem>
 
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 
 namespace esam::model {
 

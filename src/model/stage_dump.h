@@ -1,5 +1,5 @@
 #pragma once
-// Stage dumps (issue 4): NumPy files of one frame's intermediate results under DIR/frame_NNNN/, with the
+// Stage dumps: NumPy files of one frame's intermediate results under DIR/frame_NNNN/, with the
 // names the PyTorch reference (tools/reference) writes, so the two can be compared array by array.
 #include <string>
 

@@ -87,12 +87,12 @@ void attention(gpu::Recorder& rec, const AttentionOperand& q, const AttentionOpe
     detail::require_u32_elements(uint64_t(a.bias->numel()), where, "bias " + a.bias->describe());
   }
   const auto& caps = rec.context().caps();
-  // llvmpipe silently ends an invocation's loops after 65535 iterations in total (see sparse_conv.cpp);
-  // the kernel loops over the keys in blocks of 64 (every other loop is unrolled).
+  // The device's loop limit per invocation (DeviceCaps::loop_budget): the kernel loops over the keys in
+  // blocks of 64 (every other loop is unrolled).
   const uint64_t iterations = uint64_t(a.keys) + 2 * (a.keys / 64 + 1) + 1;
-  require(caps.vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || iterations < 60000, where,
-          std::to_string(a.keys) + " keys are more than one invocation may loop over on " + caps.name +
-              " (llvmpipe ends loops after 65535 iterations)");
+  require(caps.loops_below_budget(iterations), where,
+          std::to_string(a.keys) + " keys are more than one invocation may loop over on " + caps.name + " (" +
+              caps.loop_limit_note() + ")");
 
   const bool vec4 = a.head_dim % 4 == 0 && vec4_operand(q) && vec4_operand(k) && vec4_operand(v) && vec4_operand(out);
   const uint32_t hd4 = (a.head_dim + 3) / 4;
@@ -112,7 +112,7 @@ void attention(gpu::Recorder& rec, const AttentionOperand& q, const AttentionOpe
   pack(v, push.v);
   pack(out, push.o);
   auto& p = rec.context().pipeline(
-      "attention_bias", {{0, kWorkgroup}, {1, hd4}, {2, qb}, {3, vec4 ? 1u : 0u}, {4, a.bias ? 1u : 0u}});
+      "attention_bias", {{"local_size_x", kWorkgroup}, {"HD4", hd4}, {"QB", qb}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_BIAS", a.bias ? 1u : 0u}});
   const auto g = detail::flat_grid(detail::ceil_div(total, kWorkgroup), where);
   rec.dispatch(p,
                {gpu::in(*q.tensor, unit), gpu::in(*k.tensor, unit), gpu::in(*v.tensor, unit),

@@ -72,7 +72,7 @@ void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants sp
                    const P& push, uint64_t invocations, const char* where) {
   if (invocations == 0) return;
   detail::require_u32_elements(invocations, where, "the invocation count");
-  spec.insert(spec.begin(), {0, kWorkgroup});
+  spec.insert(spec.begin(), {"local_size_x", kWorkgroup});
   auto& p = rec.context().pipeline(shader, spec);
   const auto g = detail::flat_grid(detail::ceil_div(invocations, kWorkgroup), where);
   rec.dispatch(p, args, push, g.x, g.y, 1, where);
@@ -142,7 +142,7 @@ void conv2d_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& weight, cons
                         args.stride,     args.pad, K,          uint32_t(r0), kp4.magic, kp4.shift, Kp / 4,
                         wo.magic,        wo.shift, ho.magic,   ho.shift,  cin.magic, cin.shift, kwd.magic,
                         kwd.shift};
-    flat_dispatch(rec, "im2col_nhwc", {{1, vec4 ? 1u : 0u}}, {gpu::in(x, vec4 ? 4 : 1), gpu::out(cols)}, ip,
+    flat_dispatch(rec, "im2col_nhwc", {{"VEC4", vec4 ? 1u : 0u}}, {gpu::in(x, vec4 ? 4 : 1), gpu::out(cols)}, ip,
                   uint64_t(rows) * (Kp / 4), "conv2d_nhwc im2col");
     g.M = rows;
     g.c_off = uint32_t(r0 * Cout);
@@ -186,8 +186,8 @@ void depthwise_conv2d_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& we
                   "depthwise_conv2d_nhwc weight pack");
   }
   flat_dispatch(rec, "depthwise_conv_nhwc",
-                {{1, kh}, {2, kw}, {3, args.stride}, {4, kDepthwisePixels}, {5, vec4 ? 1u : 0u}, {6, bias ? 1u : 0u},
-                 {7, uint32_t(args.epilogue)}},
+                {{"KH", kh}, {"KW", kw}, {"STRIDE", args.stride}, {"PX", kDepthwisePixels}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_BIAS", bias ? 1u : 0u},
+                 {"EPILOGUE", uint32_t(args.epilogue)}},
                 {gpu::in(x, vec4 ? 4 : 1), gpu::in(wt, vec4 ? 4 : 1), gpu::in(bias ? *bias : weight), gpu::out(out)}, push, total,
                 where);
 }
@@ -211,7 +211,7 @@ void conv_transpose2x2_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& w
   Tensor bp = rec.scratch(DType::f32, {2 * int64_t(Cout)});
   const uint32_t weights = 4 * Cout * in.C;
   struct { uint32_t weights, Cin, Cout; } pp{weights, in.C, Cout};
-  flat_dispatch(rec, "conv_transpose_pack", {{1, bias ? 1u : 0u}},
+  flat_dispatch(rec, "conv_transpose_pack", {{"HAS_BIAS", bias ? 1u : 0u}},
                 {gpu::in(weight), gpu::in(bias ? *bias : weight), gpu::out(wp), gpu::out(bp)}, pp,
                 uint64_t(weights) + (bias ? 2 * Cout : 0), "conv_transpose2x2_nhwc weight pack");
 

@@ -39,7 +39,7 @@ void record(gpu::Recorder& rec, EwOp op, const Tensor& a, const Tensor& b, const
   detail::require_u32_elements(n, label, out.describe());
   auto& p = rec.context().pipeline(
       "elementwise",
-      {{0, kWorkgroup}, {1, uint32_t(op)}, {2, vec4 ? 1u : 0u}, {3, has_scale ? 1u : 0u}, {4, has_shift ? 1u : 0u}});
+      {{"local_size_x", kWorkgroup}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_SCALE", has_scale ? 1u : 0u}, {"HAS_SHIFT", has_shift ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const auto g = detail::flat_grid(detail::ceil_div(n, kWorkgroup * kPerInvocation), label);
   const auto div = detail::fast_div(C);

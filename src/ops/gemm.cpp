@@ -2,7 +2,6 @@
 #include "esam/ops/gemm.h"
 
 #include <algorithm>
-#include <cstdlib>
 
 #include "esam/error.h"
 #include "esam/gpu/context.h"
@@ -16,16 +15,6 @@ namespace {
 struct GemmPush {
   uint32_t M, N, K, lda, ldb, ldc, a_off, b_off, c_off, bias_off, sa, sb, sc;
 };
-// Register blocking, tuned on lavapipe (see README, Performance): lanes per workgroup, rows of C per
-// invocation, groups of 4 columns per invocation.
-uint32_t tune(const char* name, uint32_t dflt) {
-  const char* v = std::getenv(name);  // developer override for tuning sweeps
-  return v ? uint32_t(std::strtoul(v, nullptr, 10)) : dflt;
-}
-const uint32_t kLanes = tune("ESAM_GEMM_LANES", 0);
-const uint32_t kRows = tune("ESAM_GEMM_ROWS", 0);
-const uint32_t kCol4 = tune("ESAM_GEMM_COL4", 0);
-
 // One subgroup-sized workgroup of 8 lanes, each with rows × 4·col4 columns of C. col4 is picked per N
 // so that the last column block wastes few lanes (N = 64, 96, 160, 320, 480, … fit exactly); wider
 // blocks fetch fewer texels per FMA, so among near-equal fits the widest of 4 or 5 wins. Every choice
@@ -34,14 +23,14 @@ struct ColumnBlock {
   uint32_t lanes, col4, rows;
   bool lanes_on_m;  // N of at most 8 columns: the lanes take rows, one invocation all columns
 };
-ColumnBlock column_block(uint32_t N) {
+ColumnBlock column_block(uint32_t N, const gpu::KernelTuning& t) {
   constexpr uint32_t kBlockLanes = 8;
   ColumnBlock b{kBlockLanes, 1, 32, false};
   if (N <= 8) {
     b.col4 = N <= 4 ? 1 : 2;
     b.lanes_on_m = true;
   } else {
-    // Relative cost per useful column of each width (in 1/16), from tuning sweeps on lavapipe.
+    // Relative cost per useful column of each width (in 1/16, on lavapipe).
     constexpr struct { uint32_t col4, cost; } kWidths[] = {{4, 16}, {5, 17}, {3, 17}, {2, 18}, {1, 21}};
     uint64_t best = ~uint64_t(0);
     for (const auto& w : kWidths) {
@@ -51,9 +40,9 @@ ColumnBlock column_block(uint32_t N) {
     }
     b.rows = b.col4 >= 4 ? 16 : 32;  // keeps the accumulators at 64 to 80 vec4
   }
-  if (kLanes) b.lanes = kLanes;
-  if (kCol4) b.col4 = kCol4;
-  if (kRows) b.rows = kRows;
+  if (t.gemm_lanes) b.lanes = t.gemm_lanes;
+  if (t.gemm_col4) b.col4 = t.gemm_col4;
+  if (t.gemm_rows) b.rows = t.gemm_rows;
   return b;
 }
 
@@ -83,15 +72,15 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   const bool vec4 = g.K % 4 == 0 && g.lda % 4 == 0 && g.ldb % 4 == 0 && g.a_off % 4 == 0 && g.b_off % 4 == 0 &&
                     g.sa % 4 == 0 && g.sb % 4 == 0;
   auto& ctx = rec.context();
-  // llvmpipe silently ends an invocation's loops after 65535 iterations in total (see sparse_conv.cpp);
-  // the K loop is the only loop of this kernel.
+  // The device's loop limit per invocation (DeviceCaps::loop_budget): the K loop is the only loop of this kernel.
   const uint64_t k_iterations = vec4 ? g.K / 4 : g.K;
-  require(ctx.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU || k_iterations < 60000, "gemm",
-          "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name +
-              " (llvmpipe ends loops after 65535 iterations); split K into chunks and add the partial products");
-  const ColumnBlock cb = column_block(g.N);
-  auto& p = ctx.pipeline("gemm", {{0, cb.lanes}, {1, cb.rows}, {2, uint32_t(g.epilogue)}, {3, bias ? 1u : 0u},
-                                  {4, vec4 ? 1u : 0u}, {5, cb.col4}, {6, cb.lanes_on_m ? 1u : 0u}});
+  require(ctx.caps().loops_below_budget(k_iterations), "gemm",
+          "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name + " (" +
+              ctx.caps().loop_limit_note() + "); split K into chunks and add the partial products");
+  const ColumnBlock cb = column_block(g.N, ctx.options().tuning);
+  auto& p = ctx.pipeline("gemm", {{"local_size_x", cb.lanes}, {"TM", cb.rows}, {"EPILOGUE", uint32_t(g.epilogue)},
+                                  {"HAS_BIAS", bias ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}, {"TN4", cb.col4},
+                                  {"LANES_ON_M", cb.lanes_on_m ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const Tensor& bias_t = bias ? *bias : A;
   // K == 0: the product is empty and C = epilogue(bias); the kernel's loops simply do not run.

@@ -39,7 +39,7 @@ void layer_norm(gpu::Recorder& rec, const Tensor& x, const Tensor* gamma, const 
   const auto l = detail::row_layout(rec.context().caps(), rows, vec4 ? uint64_t(C) / 4 : uint64_t(C), where);
   auto& p = rec.context().pipeline(
       "layernorm",
-      {{0, detail::kRowWorkgroup}, {1, l.lanes}, {2, vec4 ? 1u : 0u}, {3, gamma ? 1u : 0u}, {4, beta ? 1u : 0u}});
+      {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_GAMMA", gamma ? 1u : 0u}, {"HAS_BETA", beta ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const LayerNormPush push{uint32_t(rows), uint32_t(C), eps};
   rec.dispatch(p,

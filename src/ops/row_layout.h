@@ -26,19 +26,18 @@ struct RowLayout {
   Grid grid;
 };
 
-// llvmpipe silently ends every loop of an invocation after 65535 loop iterations in total (see
-// src/ops/sparse_conv.cpp); the row kernels make up to three passes over a lane's share of the row.
-constexpr uint64_t kCpuLoopBudget = 60000 / 3;
-
+// The row kernels make up to three passes over a lane's share of the row, each within a third of the
+// device's loop budget per invocation (DeviceCaps::loop_budget).
 inline RowLayout row_layout(const gpu::DeviceCaps& caps, uint64_t rows, uint64_t units, const char* where) {
   const bool cpu = caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU;
   const uint64_t target = cpu ? kCpuParallelism : kGpuParallelism;
+  const uint64_t pass_budget = caps.loop_budget / 3;
   RowLayout l;
   while (l.lanes < kRowWorkgroup && rows * l.lanes < target && units >= 2 * l.lanes * kMinUnitsPerLane) l.lanes *= 2;
-  while (cpu && l.lanes < kRowWorkgroup && ceil_div(units, l.lanes) > kCpuLoopBudget) l.lanes *= 2;
-  if (cpu && ceil_div(units, l.lanes) > kCpuLoopBudget)
+  while (caps.loop_budget && l.lanes < kRowWorkgroup && ceil_div(units, l.lanes) > pass_budget) l.lanes *= 2;
+  if (caps.loop_budget && ceil_div(units, l.lanes) > pass_budget)
     esam::fail(where, "rows of " + std::to_string(units) + " texels exceed what one workgroup can loop over on " +
-                          caps.name + " (llvmpipe ends loops after 65535 iterations); split the rows");
+                          caps.name + " (" + caps.loop_limit_note() + "); split the rows");
   l.grid = flat_grid(ceil_div(rows, kRowWorkgroup / l.lanes), where);
   return l;
 }

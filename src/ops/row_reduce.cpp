@@ -30,7 +30,7 @@ void reduce_rows(gpu::Recorder& rec, RowReduce op, const Tensor& x, const Tensor
   const bool vec4 = C % 4 == 0 && x.view.offset % 16 == 0;
   const auto l = detail::row_layout(rec.context().caps(), rows, vec4 ? C / 4 : C, where);
   auto& p = rec.context().pipeline("row_reduce",
-                                   {{0, detail::kRowWorkgroup}, {1, l.lanes}, {2, uint32_t(op)}, {3, vec4 ? 1u : 0u}});
+                                   {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
   const ReducePush push{uint32_t(rows), uint32_t(C)};
   rec.dispatch(p, {gpu::in(x, vec4 ? 4 : 1), gpu::out(out)}, push, l.grid.x, l.grid.y, 1, "reduce_rows");
 }

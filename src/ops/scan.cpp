@@ -18,9 +18,8 @@ struct ScanPush {
   uint32_t n, blocks;
 };
 
-// Defaults measured on lavapipe (1M elements, several shapes tried): a workgroup barrier costs on the
-// order of a microsecond per workgroup there, so the workgroup is small and each invocation owns a long
-// contiguous run of elements (block = 16 x 64 = 1024 elements).
+// Defaults for lavapipe, where a workgroup barrier is expensive: the workgroup is small and each invocation
+// owns a long contiguous run of elements (block = 16 x 64 = 1024 elements).
 struct Config {
   uint32_t wg = 16, vecs = 16;  // vecs: RGBA32UI fetches (4 elements each) per invocation
   uint64_t block() const { return uint64_t(wg) * vecs * 4; }
@@ -47,7 +46,7 @@ void scan_recursive(gpu::Recorder& rec, const char* where, const Tensor& src, ui
   const Tensor dummy = rec.scratch(DType::u32, {1});  // binds the unused outputs
   const uint32_t pred = predicate ? 1 : 0, comp = compact ? 1 : 0;
   if (blocks == 1) {
-    auto& p = ctx.pipeline("scan_block", {{0, c.wg}, {1, c.vecs}, {2, pred}, {3, 0}, {4, comp}, {5, total ? 1u : 0u}});
+    auto& p = ctx.pipeline("scan_block", {{"local_size_x", c.wg}, {"VECS", c.vecs}, {"PREDICATE", pred}, {"HAS_OFFSETS", 0}, {"COMPACT", comp}, {"WRITE_TOTAL", total ? 1u : 0u}});
     rec.dispatch(p, {gpu::in(src, 4), gpu::in(src), gpu::out(out), gpu::out(total ? *total : dummy)}, push, 1, 1, 1,
                  "scan_block");
     return;
@@ -55,10 +54,10 @@ void scan_recursive(gpu::Recorder& rec, const char* where, const Tensor& src, ui
   const detail::Grid g = detail::flat_grid(blocks, where);
   const Tensor sums = rec.scratch(DType::u32, {int64_t(blocks)});
   const Tensor offsets = rec.scratch(DType::u32, {int64_t(blocks)});
-  auto& up = ctx.pipeline("scan_reduce", {{0, c.wg}, {1, c.vecs}, {2, pred}});
+  auto& up = ctx.pipeline("scan_reduce", {{"local_size_x", c.wg}, {"VECS", c.vecs}, {"PREDICATE", pred}});
   rec.dispatch(up, {gpu::in(src, 4), gpu::out(sums)}, push, g.x, g.y, 1, "scan_reduce");
   scan_recursive(rec, where, sums, uint32_t(blocks), false, false, offsets, total, c);
-  auto& down = ctx.pipeline("scan_block", {{0, c.wg}, {1, c.vecs}, {2, pred}, {3, 1}, {4, comp}, {5, 0}});
+  auto& down = ctx.pipeline("scan_block", {{"local_size_x", c.wg}, {"VECS", c.vecs}, {"PREDICATE", pred}, {"HAS_OFFSETS", 1}, {"COMPACT", comp}, {"WRITE_TOTAL", 0}});
   rec.dispatch(down, {gpu::in(src, 4), gpu::in(offsets), gpu::out(out), gpu::out(dummy)}, push, g.x, g.y, 1,
                "scan_block");
 }

@@ -55,7 +55,7 @@ void segment_reduce(gpu::Recorder& rec, const Tensor& values, const Tensor& segm
   const Tensor keys = rec.scratch(DType::u32, {n});
   const uint32_t key_groups = uint32_t((uint64_t(N) + 4 * kWorkgroup - 1) / (4 * kWorkgroup));
   const detail::Grid kg = detail::flat_grid(key_groups, where);
-  rec.dispatch(ctx.pipeline("segment_keys", {{0, kWorkgroup}}), {gpu::in(segment_ids, 4), gpu::out(keys)},
+  rec.dispatch(ctx.pipeline("segment_keys", {{"local_size_x", kWorkgroup}}), {gpu::in(segment_ids, 4), gpu::out(keys)},
                KeysPush{N, S}, kg.x, kg.y, 1, "segment_keys");
   const Tensor sorted_keys = rec.scratch(DType::u32, {n});
   const Tensor sorted_rows = rec.scratch(DType::u32, {n});
@@ -64,7 +64,7 @@ void segment_reduce(gpu::Recorder& rec, const Tensor& values, const Tensor& segm
   const uint32_t col4s = (C + 3) / 4;
   const bool vec4 = C % 4 == 0;
   const detail::Grid rg = detail::flat_grid((uint64_t(S) * col4s + kWorkgroup - 1) / kWorkgroup, where);
-  auto& p = ctx.pipeline("segment_reduce", {{0, kWorkgroup}, {1, uint32_t(op)}, {2, vec4 ? 1u : 0u}});
+  auto& p = ctx.pipeline("segment_reduce", {{"local_size_x", kWorkgroup}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
   rec.dispatch(p, {gpu::in(sorted_keys), gpu::in(sorted_rows), gpu::in(values, vec4 ? 4 : 1), gpu::out(out)},
                ReducePush{N, S, C, col4s}, rg.x, rg.y, 1, "segment_reduce");
 }

@@ -30,7 +30,7 @@ void merge_similarity(gpu::Recorder& rec, const Tensor& prev_feats, const Tensor
   if (M == 0 || K == 0) return;
   const bool vec4 = D % 4 == 0;
   constexpr uint32_t kWorkgroup = 64;
-  auto& p = rec.context().pipeline("merge_similarity", {{0, kWorkgroup}, {1, vec4 ? 1u : 0u}, {2, prev_labels ? 1u : 0u}});
+  auto& p = rec.context().pipeline("merge_similarity", {{"local_size_x", kWorkgroup}, {"VEC4", vec4 ? 1u : 0u}, {"LABELS", prev_labels ? 1u : 0u}});
   struct { uint32_t M, K, D; } push{uint32_t(M), uint32_t(K), uint32_t(D)};
   const Tensor& pl = prev_labels ? *prev_labels : prev_boxes;  // unused binding when class-agnostic
   const Tensor& cl = cur_labels ? *cur_labels : cur_boxes;

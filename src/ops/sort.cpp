@@ -63,7 +63,7 @@ void sort_impl(gpu::Recorder& rec, const char* where, const Tensor& keys_in, con
     tmp_keys = rec.scratch(DType::u32, {n});
     tmp_values = rec.scratch(DType::u32, {n});
   }
-  auto& count = ctx.pipeline("radix_count", {{0, kWorkgroup}, {1, kChunkVecs}});
+  auto& count = ctx.pipeline("radix_count", {{"local_size_x", kWorkgroup}, {"VECS", kChunkVecs}});
   const Tensor* src_k = &keys_in;
   const Tensor* src_v = values_in ? values_in : &keys_in;  // bound but unread in the identity-payload pass
   for (uint32_t pass = 0; pass < passes; ++pass) {
@@ -79,7 +79,7 @@ void sort_impl(gpu::Recorder& rec, const char* where, const Tensor& keys_in, con
     rec.dispatch(count, {gpu::in(*src_k, 4), gpu::out(cnt)}, push, grid.x, grid.y, 1, "radix_count");
     exclusive_scan_u32(rec, cnt, off, nullptr);
     const bool iota = pass == 0 && !values_in;
-    auto& scatter = ctx.pipeline("radix_scatter", {{0, kWorkgroup}, {1, kChunkVecs}, {2, iota ? 1u : 0u}});
+    auto& scatter = ctx.pipeline("radix_scatter", {{"local_size_x", kWorkgroup}, {"VECS", kChunkVecs}, {"IOTA", iota ? 1u : 0u}});
     rec.dispatch(scatter, {gpu::in(*src_k, 4), gpu::in(*src_v, 4), gpu::in(off), gpu::out(dst_k), gpu::out(dst_v)}, push,
                  grid.x, grid.y, 1, "radix_scatter");
     src_k = &dst_k;

@@ -61,7 +61,7 @@ void record(gpu::Recorder& rec, bool reverse, const Tensor& src, const Tensor* r
   const WindowPush push{uint32_t(total), units, g.H,      g.W,      win, g.nh,     g.nw,     ud.magic, ud.shift, ad.magic,
                         ad.shift,        a,     bd.magic, bd.shift, b,   cd.magic, cd.shift, c,        wd.magic, wd.shift};
   auto& p = rec.context().pipeline(
-      "window_shuffle", {{0, kWorkgroup}, {1, reverse ? 1u : 0u}, {2, vec4 ? 1u : 0u}, {3, residual ? 1u : 0u}});
+      "window_shuffle", {{"local_size_x", kWorkgroup}, {"REVERSE", reverse ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_RESIDUAL", residual ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const auto grid = detail::flat_grid(detail::ceil_div(total, kWorkgroup), where);
   rec.dispatch(p, {gpu::in(src, comps), gpu::in(residual ? *residual : src, comps), gpu::out(out)}, push, grid.x,

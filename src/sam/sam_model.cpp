@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "esam/error.h"
-#include "esam/model/npy.h"
+#include "model/npy.h"
 #include "sam/sam_internal.h"
 
 namespace esam::sam {

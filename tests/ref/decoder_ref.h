@@ -1,5 +1,5 @@
 #pragma once
-// Naive CPU references (double precision, written from spec §4–§7.1) for the pooling, the query decoder,
+// Naive CPU references (double precision, written from docs/inference.md §4–§7.1) for the pooling, the query decoder,
 // the post-processing and the merge head, plus random weights in the official key layout for tests.
 #include <cstdint>
 #include <map>
@@ -22,8 +22,8 @@ struct SplitMix64 {
 // A small config of the ESAM family: point dim C, d_model d (heads h), FFN f, merge hidden/dim.
 model::ModelConfig tiny_decoder_config(int32_t C = 16, int32_t d = 32, int32_t heads = 4, int32_t ffn = 64,
                                        model::MergeNorm norm = model::MergeNorm::layer);
-// Random `pool.`, `decoder.` and `merge_head.` tensors with the official keys and shapes (spec §10) for cfg:
-// linear weights U(±1/√in), biases U(±0.1), norm weights U(0.8, 1.2); BatchNorm statistics non-trivial.
+// Random `pool.`, `decoder.` and `merge_head.` tensors with the official keys and shapes (docs/inference.md §10) for
+// cfg: linear weights U(±1/√in), biases U(±0.1), norm weights U(0.8, 1.2); BatchNorm statistics non-trivial.
 std::map<std::string, model::HostTensor> random_decoder_tensors(const model::ModelConfig& cfg, uint64_t seed);
 
 struct PoolRef {
@@ -32,7 +32,8 @@ struct PoolRef {
 PoolRef geo_pool(const model::Weights& w, const std::vector<float>& feats, const std::vector<float>& xyz,
                  const std::vector<int32_t>& ids, int32_t M);
 
-// Attention masks from logits (1 = blocked) with the row-unblock rule (§5.2), and the §5.4 pooling.
+// Attention masks from logits (1 = blocked) with the row-unblock rule (docs/inference.md §5.2), and the
+// mask pooling (§5.4).
 std::vector<uint8_t> block_mask(const std::vector<double>& logits, size_t rows, size_t cols);
 std::vector<double> pool_block_score(const std::vector<uint8_t>& blocked, size_t Q, size_t N, const std::vector<double>& w,
                                      const std::vector<int32_t>& ids, size_t M);
@@ -67,8 +68,8 @@ struct InstanceRef {
   std::vector<double> box;    // 6 corners
   std::vector<double> merge;  // merge_dim
 };
-// §6 from the decoder's outputs: cls [Q, classes + 1], final logits [Q, N], raw boxes [Q, 6], sp_xyz [Q, 3],
-// queries [Q, d].
+// docs/inference.md §6 from the decoder's outputs: cls [Q, classes + 1], final logits [Q, N], raw boxes [Q, 6], sp_xyz
+// [Q, 3], queries [Q, d].
 std::vector<InstanceRef> postprocess(const model::Weights& w, const model::ModelConfig& cfg,
                                      const std::vector<double>& cls, const std::vector<double>& logits,
                                      const std::vector<double>& boxes, const std::vector<double>& sp_xyz,

@@ -1,5 +1,5 @@
 #pragma once
-// CPU references for the sparse ops, written from the definitions (spec §3.1–3.2) with std::map. The
+// CPU references for the sparse ops, written from the definitions (docs/inference.md §3.1–3.2) with std::map. The
 // orders they produce are the documented ones: first occurrence in the input.
 #include <array>
 #include <cstdint>

@@ -27,6 +27,25 @@ struct DeviceCaps {
     return subgroup_basic && min_subgroup_size == max_subgroup_size && subgroup_size == invocations;
   }
 
+  // Driver policy, set when the device is probed (src/gpu/caps.cpp).
+  // CPU drivers (llvmpipe's gallivm) silently end every loop of an invocation once this many loop iterations
+  // have run in total (all loops together; leaving a loop counts as one), and the results are then wrong.
+  // 0 = unlimited.
+  uint64_t max_loop_iterations = 0;
+  // What the kernels plan for: max_loop_iterations less a margin (0 = unlimited).
+  uint64_t loop_budget = 0;
+  // Kernels that can run as one workgroup of one subgroup take that path: CPU drivers run a workgroup that
+  // is one subgroup without barrier coroutines, and one dispatch instead of several.
+  bool one_subgroup_workgroups = false;
+  bool loops_within_budget(uint64_t iterations) const { return !loop_budget || iterations <= loop_budget; }
+  bool loops_below_budget(uint64_t iterations) const { return !loop_budget || iterations < loop_budget; }
+  // For error messages: "<driver> ends loops after N iterations".
+  std::string loop_limit_note() const {
+    return driver_name + " ends loops after " + std::to_string(max_loop_iterations) + " iterations";
+  }
+  // The limit and budget of llvmpipe, which sparse convs also size their register blocks by on GPUs.
+  static constexpr uint64_t kCpuDriverLoopLimit = 65535, kCpuDriverLoopBudget = 60000;
+
   // Limits.
   uint32_t max_shared_memory = 0;
   uint32_t max_workgroup_invocations = 0;

@@ -11,6 +11,7 @@
 #include "esam/gpu/arena.h"
 #include "esam/gpu/caps.h"
 #include "esam/gpu/cpu_driver_threads.h"
+#include "esam/gpu/kernel_tuning.h"
 #include "esam/gpu/pipeline.h"
 #include "esam/gpu/profiler.h"
 #include "esam/gpu/tensor.h"
@@ -24,12 +25,16 @@ struct ContextOptions {
   std::string profile_trace;        // Chrome-trace JSON path written at destruction
   bool allow_push_descriptors = true;
   bool quiet = false;               // no informational messages on stderr
-  // CPU drivers: pin the driver's compute workers to distinct CPUs (esam/gpu/cpu_driver_threads.h).
-  bool pin_cpu_driver_threads = true;
+  // CPU drivers: pin the driver's compute workers to distinct CPUs (esam/gpu/cpu_driver_threads.h). Off by
+  // default: a library must not move the threads of the program that embeds it; `esam bench` turns it on.
+  bool pin_cpu_driver_threads = false;
+  KernelTuning tuning;              // developer overrides of the kernels (docs/tuning.md)
 
-  // ESAM_DEVICE, ESAM_VALIDATION=1, ESAM_PROFILE=1, ESAM_PROFILE_TRACE=FILE, ESAM_NO_PUSH_DESCRIPTORS=1,
-  // ESAM_PIN_CPU_THREADS=0.
-  static ContextOptions from_env();
+  // `defaults` with every ESAM_* variable that is set applied on top: ESAM_DEVICE, ESAM_VALIDATION,
+  // ESAM_PROFILE, ESAM_PROFILE_TRACE, ESAM_NO_PUSH_DESCRIPTORS, ESAM_PIN_CPU_THREADS and the kernel knobs
+  // (docs/tuning.md). The only place the library reads its environment.
+  static ContextOptions from_env(const ContextOptions& defaults);
+  static ContextOptions from_env();  // from_env(ContextOptions{})
 };
 
 class Context {

@@ -1,5 +1,5 @@
 #pragma once
-// The four memory-based adapters (spec §3.4) with their cross-frame state: per level a sparse memory of
+// The four memory-based adapters (docs/inference.md §3.4) with their cross-frame state: per level a sparse memory of
 // the scene's features at that level's stride, grown by channel-wise max over the frames.
 #include <array>
 #include <memory>

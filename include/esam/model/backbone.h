@@ -1,5 +1,5 @@
 #pragma once
-// The Res16UNet34C sparse U-Net (spec §3.3) with configurable sizes: the encoder down to stride 16 and
+// The Res16UNet34C sparse U-Net (docs/inference.md §3.3) with configurable sizes: the encoder down to stride 16 and
 // the decoder half back to stride 1, around the memory adapters (adapters.h) that replace the four
 // encoder outputs b1p2 … b4p16 between the two halves.
 #include <array>

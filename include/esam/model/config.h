@@ -9,9 +9,9 @@
 
 namespace esam::model {
 
-enum class MergeNorm { layer, batch };  // ESAM-E: LayerNorm merge head; ESAM (SAM): BatchNorm1d (spec risk 13)
-// Superpoint pooling: ESAM's geometric-aware pooling (spec §4), or the plain mean of the point features with
-// unit weights (the paper's "average pooling" ablation; the pooling MLP's weights are then unused).
+enum class MergeNorm { layer, batch };  // ESAM-E: LayerNorm merge head; ESAM (SAM): BatchNorm1d
+// Superpoint pooling: ESAM's geometric-aware pooling (docs/inference.md §4), or the plain mean of the point features
+// with unit weights (the paper's "average pooling" ablation; the pooling MLP's weights are then unused).
 enum class Pooling { geometric, average };
 
 struct ModelConfig {
@@ -30,7 +30,7 @@ struct ModelConfig {
   int32_t merge_hidden = 512, merge_dim = 256;
   MergeNorm merge_norm = MergeNorm::layer;
   std::vector<std::string> mask_pred_mode{"SP", "SP", "P", "P"};  // per head level 0..3
-  // Inference constants (spec §1).
+  // Inference constants (docs/inference.md §1).
   float voxel_size = 0.02f;
   int32_t topk_insts = 20;
   float inst_score_thr = 0.3f, sp_score_thr = 0.4f;

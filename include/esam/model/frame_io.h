@@ -1,5 +1,5 @@
 #pragma once
-// What the per-frame network consumes and produces (spec §2.3, §6): the contract between the online
+// What the per-frame network consumes and produces (docs/inference.md §2.3, §6): the contract between the online
 // session (host/session) and a frame segmenter (the learned model or the geometric baseline).
 #include <array>
 #include <cstddef>
@@ -8,7 +8,7 @@
 
 namespace esam::model {
 
-// ESAM's colour normalisation (spec §2.3): c' = (c − mean) / std per channel, c in 0–255.
+// ESAM's colour normalisation (docs/inference.md §2.3): c' = (c − mean) / std per channel, c in 0–255.
 inline constexpr std::array<double, 3> kColorMean{121.87247106275309, 109.73306679373762, 95.614771986258};
 inline constexpr std::array<double, 3> kColorStd{72.27912483750035, 70.2937017925937, 68.89837699573124};
 
@@ -28,7 +28,7 @@ struct FrameInput {
   size_t num_points() const { return superpoints.size(); }
 };
 
-// The frame's instances kept after post-processing (spec §6 step 8), ready for merging.
+// The frame's instances kept after post-processing (docs/inference.md §6), ready for merging.
 struct FrameInstances {
   int32_t num_points = 0;               // N: width of each mask
   int32_t merge_dim = 0, query_dim = 0;  // 0 when the segmenter has no merge head / queries

@@ -1,6 +1,6 @@
 #pragma once
-// The merge head (spec §7.1, `merge_head.` weights): f = L2-normalise(N2(Lin(ReLU(N1(Lin(Qn)))))) with N1, N2
-// LayerNorm (ESAM-E) or eval-mode BatchNorm1d (ESAM), as config().merge_norm says.
+// The merge head (docs/inference.md §7.1, `merge_head.` weights): f = L2-normalise(N2(Lin(ReLU(N1(Lin(Qn)))))) with N1,
+// N2 LayerNorm (ESAM-E) or eval-mode BatchNorm1d (ESAM), as config().merge_norm says.
 #include "esam/gpu/recorder.h"
 #include "esam/model/weights.h"
 

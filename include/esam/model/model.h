@@ -1,18 +1,31 @@
 #pragma once
-// The per-frame ESAM network (spec §2.3–§7.1): voxelise → sparse U-Net encoder → memory adapters →
+// The per-frame ESAM network (docs/inference.md §2.3–§7.1): voxelise → sparse U-Net encoder → memory adapters →
 // decoder half → slice to points → geometric-aware pooling → query decoder → post-processing → merge
 // head. The adapters' memory persists across forward() calls until reset() (a new scene).
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "esam/gpu/context.h"
-#include "esam/model/flops.h"
 #include "esam/model/frame_io.h"
 #include "esam/model/weights.h"
 
 namespace esam::model {
+
+struct ConvRecord {
+  std::string stage;  // "backbone" or "adapters"
+  uint64_t pairs = 0; // existing (output, input) pairs of the kernel map
+  uint32_t cin = 0, cout = 0;
+};
+
+// Sizes of the last frame (filled by Model::forward; pair counts only when ModelOptions::count_flops).
+struct FrameStats {
+  int64_t points = 0, superpoints = 0, kept_candidates = 0, instances = 0;
+  int64_t voxels[5] = {0, 0, 0, 0, 0};  // strides 1, 2, 4, 8, 16
+  std::vector<ConvRecord> convs;
+};
 
 // Wall-clock milliseconds of one forward(), GPU work included (each stage ends with a wait).
 struct StageTimes {
@@ -23,7 +36,7 @@ inline constexpr std::array<const char*, 7> kStageNames{"upload", "voxelize", "b
                                                         "pooling", "decoder", "postprocess"};
 
 struct ModelOptions {
-  bool reset_memory_every_frame = false;  // the stream demo's behaviour (spec §3.4 caveat)
+  bool reset_memory_every_frame = false;  // the stream demo's behaviour (docs/inference.md §3.4 caveat)
   std::string dump_dir;                   // non-empty: write the stage dumps of every frame there
   bool count_flops = false;               // count the sparse convs' pairs (downloads the kernel maps)
 };

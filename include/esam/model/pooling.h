@@ -1,6 +1,6 @@
 #pragma once
-// Geometric-aware pooling (spec §4, `pool.` weights): per-point features → one feature per superpoint,
-// plus the superpoint centres and the per-point weights reused by the decoder's layer-2 mask (§5.4).
+// Geometric-aware pooling (docs/inference.md §4, `pool.` weights): per-point features → one feature per superpoint,
+// plus the superpoint centres and the per-point weights reused by the decoder's layer-2 mask (docs/inference.md §5.4).
 // A config with pooling = average gives the plain mean of the point features and unit weights instead.
 #include <cstdint>
 #include <string>

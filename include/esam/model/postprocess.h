@@ -1,6 +1,6 @@
 #pragma once
-// Per-frame post-processing (spec §6): top-k candidates, mask-quality rescoring, matrix NMS (linear kernel,
-// soft masks), mask and score thresholds, box corners, and the merge head on the kept object queries.
+// Per-frame post-processing (docs/inference.md §6): top-k candidates, mask-quality rescoring, matrix NMS (linear
+// kernel, soft masks), mask and score thresholds, box corners, and the merge head on the kept object queries.
 // The Q×N work (sigmoid, statistics, soft intersections) runs on the device, the K×K parts on the host.
 #include <cstdint>
 #include <vector>

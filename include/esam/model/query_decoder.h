@@ -1,5 +1,5 @@
 #pragma once
-// The dual-level query decoder and its heads (spec §5, `decoder.` weights): one query per superpoint,
+// The dual-level query decoder and its heads (docs/inference.md §5, `decoder.` weights): one query per superpoint,
 // num_decoder_layers layers of masked cross-attention → self-attention → FFN (post-norm), a prediction
 // head before the first and after every layer.
 #include <vector>
@@ -28,7 +28,7 @@ struct DecoderResult {
 
 // Point-level mask logits of queries f32 [Q, d_model] against dec.point_hidden: logits f32 [Q, N] =
 // q · Lin2(h)ᵀ, computed as (q · W2, q · b2) · [h, 1]ᵀ — the same sum in another order, which saves the
-// N × d × d product of Lin2 (~10 % of an ESAM-E frame's FLOPs). Records only.
+// N × d × d product of Lin2 (a large share of an ESAM-E frame's FLOPs). Records only.
 void point_mask_logits(gpu::Recorder& rec, const Weights& weights, const ModelConfig& config, const DecoderResult& dec,
                        const gpu::Tensor& queries, const gpu::Tensor& logits);
 

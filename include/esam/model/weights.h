@@ -1,5 +1,5 @@
 #pragma once
-// Model weights: tensors by official state_dict key (spec §10), read from a safetensors file, kept on the
+// Model weights: tensors by official state_dict key (docs/inference.md §10), read from a safetensors file, kept on the
 // host as fp32 (or int64 for counters) and uploaded to the device on demand into the context's weights arena.
 #include <cstdint>
 #include <functional>

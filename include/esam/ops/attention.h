@@ -23,7 +23,7 @@ struct AttentionArgs {
 
 // q, k, v, out: f32; out is written at its operand's offsets (head_dim values per (b, i, h)).
 // Every addressed element must lie inside its tensor (checked); out must not overlap q, k, v or bias.
-// keys must be >= 1 when there is work; on CPU drivers (llvmpipe's loop limit) keys < ~58000. Elements of
+// keys must be >= 1 when there is work; on CPU drivers (DeviceCaps::loop_budget) keys < ~58000. Elements of
 // out that no (b, i, h, d) addresses are left untouched. Offsets and strides that are all multiples of 4
 // (with head_dim % 4 == 0 and 16-byte aligned tensors) take the RGBA32F texel path; others work too, slower.
 void attention(gpu::Recorder& rec, const AttentionOperand& q, const AttentionOperand& k, const AttentionOperand& v,

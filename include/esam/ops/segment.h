@@ -16,8 +16,8 @@ enum class SegmentOp : uint32_t { sum = 0, mean = 1, max = 2 };
 // Empty segments give 0 for every op. Rows whose id is outside [0, S) (negative i32 ids included) are
 // skipped: they write nowhere. Sums (and means) are Kahan-compensated fp32 sums in ascending row order;
 // max follows the device's max() for NaN inputs (not specified). N·C must stay below 2^32.
-// Known limit on llvmpipe: one invocation reduces a whole segment, and llvmpipe ends an invocation's
-// loops after 65535 iterations, so a single segment must have fewer than ~65000 rows there (ESAM's
+// Known limit on CPU drivers: one invocation reduces a whole segment, and an invocation's loops end after
+// DeviceCaps::max_loop_iterations, so a single segment must have fewer rows than that there (ESAM's
 // segments — points of a voxel or of a superpoint of one 20,000-point frame — are far below it). Longer
 // segments need a split reduction (not built yet).
 void segment_reduce(gpu::Recorder& rec, const gpu::Tensor& values, const gpu::Tensor& segment_ids,

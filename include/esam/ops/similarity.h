@@ -1,5 +1,5 @@
 #pragma once
-// The similarity matrix of ESAM's online merging (spec §7.4), computed on the device.
+// The similarity matrix of ESAM's online merging (docs/inference.md §7.4), computed on the device.
 #include "esam/gpu/recorder.h"
 
 namespace esam::ops {

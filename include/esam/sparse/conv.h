@@ -1,5 +1,5 @@
 #pragma once
-// Sparse convolution over a kernel map (MinkowskiEngine semantics, shared/spec/esam_inference.md §3.2):
+// Sparse convolution over a kernel map (MinkowskiEngine semantics, docs/inference.md §3.2):
 //   out[o] = epilogue( Σ_k in[map.neighbors[o][k]] · W[k] ),  absent neighbours (-1) contribute nothing,
 // with a fused epilogue applied in the order  affine (scale, shift) → + residual → ReLU.
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// Kernel maps with MinkowskiEngine conventions (shared/spec/esam_inference.md §3.2): kernel index k has
+// Kernel maps with MinkowskiEngine conventions (docs/inference.md §3.2): kernel index k has
 // the x axis fastest (i_x = k % K, i_y = k / K % K, i_z = k / K²); odd K offsets are centred,
 // (i - K/2) · dilation · s; the K = 2 stride-2 offsets are i · s (not centred). Tensor strides are
 // powers of two. Coordinates must be multiples of the tensor stride s.
@@ -36,9 +36,9 @@ constexpr uint32_t kFusedDownMax = 16384;
 constexpr uint32_t kMaxFusedProbeBudget = 6800;
 struct DownsampleTuning {
   uint32_t fused_max = kFusedDownMax;  // 0: always the parallel path
-  // Hash probes one lane of the one-workgroup kernel may spend (llvmpipe's per-invocation loop limit, which
-  // its 8 lanes share); past it the map is redone on the parallel path. Tests lower it to exercise that
-  // fallback; at most kMaxFusedProbeBudget.
+  // Hash probes one lane of the one-workgroup kernel may spend (the CPU drivers' loop limit per invocation,
+  // DeviceCaps::max_loop_iterations, which its 8 lanes share); past it the map is redone on the parallel
+  // path. Tests lower it to exercise that fallback; at most kMaxFusedProbeBudget.
   uint32_t fused_probe_budget = 6800;
 };
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,

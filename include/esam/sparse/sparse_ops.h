@@ -1,5 +1,5 @@
 #pragma once
-// Sparse tensor ops for the memory adapters (shared/spec/esam_inference.md §3.2, §3.4). Results are
+// Sparse tensor ops for the memory adapters (docs/inference.md §3.2, §3.4). Results are
 // allocated in `arena`. Ops whose output size depends on the data (union, box selection) submit the
 // recorder and wait to read the count; the others only record.
 #include <array>

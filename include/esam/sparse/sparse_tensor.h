@@ -1,5 +1,5 @@
 #pragma once
-// Sparse voxel tensors with MinkowskiEngine semantics (shared/spec/esam_inference.md §3.1–3.2).
+// Sparse voxel tensors with MinkowskiEngine semantics (docs/inference.md §3.1–3.2).
 #include <cstdint>
 
 #include "esam/gpu/recorder.h"
@@ -18,7 +18,7 @@ struct SparseTensor {
   uint32_t channels() const { return feats.shape.size() == 2 ? uint32_t(feats.shape[1]) : 0u; }
 };
 
-// Output-stationary kernel map: for output voxel o and kernel index k (x fastest, §3.2),
+// Output-stationary kernel map: for output voxel o and kernel index k (x fastest, docs/inference.md §3.2),
 // neighbors[o * volume + k] is the input voxel row that contributes through W[k], or -1.
 // volume = 1 with `identity` set means out[o] = in[o] (1×1 convs, no table is stored).
 struct KernelMap {

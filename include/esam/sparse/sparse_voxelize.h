@@ -1,5 +1,5 @@
 #pragma once
-// Voxelisation with MinkowskiEngine semantics (shared/spec/esam_inference.md §3.1): voxel coordinate
+// Voxelisation with MinkowskiEngine semantics (docs/inference.md §3.1): voxel coordinate
 // c = floor(float32(x) * float32(1 / voxel_size)) per axis (a true floor), one voxel per distinct
 // coordinate, voxel features = unweighted mean of its points' features.
 //

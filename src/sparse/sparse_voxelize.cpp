@@ -8,7 +8,7 @@
 #include "esam/error.h"
 #include "esam/ops/segment.h"
 #include "ops/kernel_util.h"
-#include "ops/sparse_detail.h"
+#include "sparse/sparse_detail.h"
 
 namespace esam::sparse {
 

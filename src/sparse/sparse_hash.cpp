@@ -1,5 +1,5 @@
 // Coordinate hash table (shaders/sparse_hash_insert.comp, sparse_hash_lookup.comp) and the helpers
-// of src/ops/sparse_detail.h built on it: coordinate lookups and unique().
+// of src/sparse/sparse_detail.h built on it: coordinate lookups and unique().
 #include "esam/sparse/sparse_hash.h"
 
 #include <bit>
@@ -7,7 +7,7 @@
 #include "esam/error.h"
 #include "esam/ops/scan.h"
 #include "ops/kernel_util.h"
-#include "ops/sparse_detail.h"
+#include "sparse/sparse_detail.h"
 
 namespace esam::sparse {
 
@@ -60,7 +60,7 @@ void lookup_rows(gpu::Recorder& rec, const CoordHash& h, const Tensor& queries, 
   const Tensor dummy = flags ? *flags : rec.scratch(DType::u32, {1});
   dispatch_1d(rec, "sparse_hash_lookup",
               {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(queries, 4), gpu::out(out), gpu::out(dummy)},
-              LookupPush{nq, h.capacity - 1}, nq, where, {{1, flags ? 1u : 0u}, {2, miss_flags ? 1u : 0u}});
+              LookupPush{nq, h.capacity - 1}, nq, where, {{"WRITE_FLAGS", flags ? 1u : 0u}, {"MISS_FLAGS", miss_flags ? 1u : 0u}});
 }
 
 void unique_coords(gpu::Recorder& rec, const Tensor& coords, const Tensor& unique_out, const Tensor& inverse,

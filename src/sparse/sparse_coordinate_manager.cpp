@@ -1,7 +1,7 @@
 #include "esam/sparse/coordinate_manager.h"
 
 #include "esam/error.h"
-#include "ops/sparse_detail.h"
+#include "sparse/sparse_detail.h"
 
 namespace esam::sparse {
 

@@ -9,7 +9,7 @@
 #include "esam/error.h"
 #include "esam/sparse/sparse_hash.h"
 #include "esam/sparse/sparse_tile_plan.h"
-#include "ops/sparse_detail.h"
+#include "sparse/sparse_detail.h"
 
 namespace esam::sparse {
 
@@ -59,10 +59,9 @@ void general_down_map(gpu::Recorder& rec, const Tensor& coords, uint32_t n, int3
                       DownPush{n, keep, log2s}, n, where);
 }
 
-// Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes measured faster than 64 or 256
-// there). With at most kFusedDownMax rows (2,048 per lane) and the probe budget (at most
-// kMaxFusedProbeBudget per lane, 8 lanes per invocation) and the clears an invocation stays under ~65,000 loop
-// iterations, inside llvmpipe's 65,535.
+// Lanes of the one-workgroup path: one SIMD vector of llvmpipe (fewer lanes run faster there than 64 or 256).
+// With at most kFusedDownMax rows (2,048 per lane), the probe budget (at most kMaxFusedProbeBudget per lane,
+// 8 lanes per invocation) and the clears, an invocation stays within the CPU drivers' loop limit (below).
 constexpr uint32_t kFusedDownLanes = 8;
 // Inputs up to this many rows have the one-workgroup kernel clear its table and neighbours itself.
 constexpr uint32_t kFusedClearMax = 4096;
@@ -80,8 +79,8 @@ CoordHash table_over(gpu::Recorder& rec, const CoordHash* given, const Tensor& c
 // The one-workgroup down-sampling packs a table slot (< capacity = bit_ceil(2n)) into 16 bits.
 static_assert(kFusedDownMax <= (1u << 15), "sparse_down_map_fused.comp packs hash slots in 16 bits");
 static_assert(kFusedDownMax / kFusedDownLanes <= 2048 &&
-                  kFusedDownLanes * (kMaxFusedProbeBudget + 1) + 8200 + 2304 < 65535,
-              "sparse_down_map_fused.comp's loops would pass llvmpipe's 65,535 iterations per invocation");
+                  kFusedDownLanes * (kMaxFusedProbeBudget + 1) + 8200 + 2304 < gpu::DeviceCaps::kCpuDriverLoopLimit,
+              "sparse_down_map_fused.comp's loops would pass the CPU drivers' loop limit per invocation");
 
 }  // namespace
 
@@ -105,15 +104,15 @@ KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& c
   // Symmetric lookups (shaders/sparse_submanifold_query.comp): the coordinates of a sparse tensor are unique.
   rec.fill(m.neighbors, 0xFFFFFFFFu);
   detail::dispatch_1d(rec, "sparse_submanifold_query", {gpu::in(coords, 4), gpu::in(h.table), gpu::inout(m.neighbors)},
-                      SubmanifoldPush{n, int32_t(dilation * stride), h.capacity - 1}, n, where, {{3, K}});
+                      SubmanifoldPush{n, int32_t(dilation * stride), h.capacity - 1}, n, where, {{"K", K}});
   return m;
 }
 
 // The one-workgroup kernel synchronises its lanes with subgroup barriers (workgroup barriers make llvmpipe run
-// a kernel as a coroutine, ~10 % slower here), so its workgroup must be one subgroup of exactly
-// kFusedDownLanes lanes (its loop bounds assume that many).
+// a kernel as a coroutine), so its workgroup must be one subgroup of exactly kFusedDownLanes lanes (its loop
+// bounds assume that many).
 bool one_workgroup_downsampling(const gpu::DeviceCaps& caps) {
-  return caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && caps.workgroup_is_one_subgroup(kFusedDownLanes);
+  return caps.one_subgroup_workgroups && caps.workgroup_is_one_subgroup(kFusedDownLanes);
 }
 
 Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& coords, uint32_t stride,
@@ -138,7 +137,7 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
   bool parallel = !(one_workgroup_downsampling(rec.context().caps()) && n <= std::min(tuning.fused_max, kFusedDownMax));
   if (!parallel) {
     // One workgroup does it all, the same result as the parallel path (the tests check both). On CPU
-    // drivers it saves ~10 dispatches of ~25 us each; GPUs keep the parallel path (not measured there).
+    // drivers it saves about ten dispatches; GPUs keep the parallel path.
     const uint32_t capacity = hash_capacity(n);
     const Tensor table = arena.tensor(DType::u32, {capacity});  // kept: it ends as a hash of the output
     const Tensor rep = rec.scratch(DType::i32, {int64_t(n)});
@@ -164,7 +163,7 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
     }
     const uint32_t budget = std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget);
     rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
-                                        {{0, kFusedDownLanes}, {1, budget}, {2, clears ? 1u : 0u}}),
+                                        {{"local_size_x", kFusedDownLanes}, {"PROBE_BUDGET", budget}, {"CLEARS", clears ? 1u : 0u}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
                   gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget), gpu::out(table), gpu::out(neighbors)},
                  FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");

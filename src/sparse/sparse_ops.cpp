@@ -9,7 +9,7 @@
 #include "esam/ops/segment.h"
 #include "esam/sparse/sparse_hash.h"
 #include "ops/fast_div.h"
-#include "ops/sparse_detail.h"
+#include "sparse/sparse_detail.h"
 
 namespace esam::sparse {
 
@@ -84,7 +84,7 @@ SparseTensor union_op(gpu::Recorder& rec, gpu::Arena& arena, const SparseTensor&
   detail::dispatch_1d(rec, "sparse_union",
                       {gpu::in(a.coords, 4), gpu::in(b.coords, 4), gpu::in(a.feats), gpu::in(b.feats), gpu::in(in_b),
                        gpu::in(new_b), gpu::in(count), gpu::out(coords), gpu::out(feats)},
-                      UnionPush{uint32_t(total), C, div.magic, div.shift, na}, total, where, {{1, add ? 1u : 0u}});
+                      UnionPush{uint32_t(total), C, div.magic, div.shift, na}, total, where, {{"ADD", add ? 1u : 0u}});
   rec.run();
   const uint32_t extra = detail::download_u32(rec.context(), count);
   out.coords = detail::first_rows(coords, na + extra);

@@ -7,7 +7,7 @@
 
 #include "esam/error.h"
 #include "esam/ops/sort.h"
-#include "ops/sparse_detail.h"
+#include "sparse/sparse_detail.h"
 
 namespace esam::sparse {
 
@@ -16,10 +16,9 @@ struct KeysPush {
   uint32_t n_out, volume, part_volume, parts;
 };
 // The one-workgroup path keeps the bins in shared memory (16 KiB of the 32 KiB lavapipe has), and its lanes
-// loop over all entries: llvmpipe silently ends an invocation after 65,535 loop iterations in all, so the
-// path is taken only where a lane's count (below) stays under kSmallLoopBudget.
+// loop over all entries: it is taken only where a lane's count (below) stays within the device's loop budget
+// per invocation (DeviceCaps::loop_budget).
 constexpr uint32_t kSmallBins = 4096;
-constexpr uint64_t kSmallLoopBudget = 60000;
 
 // Loop iterations of one lane of sparse_tile_plan_small.comp with W lanes: the key loop (and its offset loop),
 // the bin clear, the scan's two segment loops and its prefix, the placement loop (and its rank loop).
@@ -49,9 +48,9 @@ void plan_tiles(gpu::Recorder& rec, gpu::Arena& arena, KernelMap& map, uint32_t 
   // The one-workgroup kernel needs its workgroup to be exactly one subgroup of a fixed size.
   const bool one_subgroup = caps.subgroup_shuffle && caps.subgroup_size >= 4 && caps.subgroup_size <= 64 &&
                             caps.min_subgroup_size == caps.max_subgroup_size;
-  if (caps.vk_type == VK_PHYSICAL_DEVICE_TYPE_CPU && one_subgroup && n <= small_max && bins <= kSmallBins &&
-      small_plan_iterations(n, bins, pv, caps.subgroup_size) <= kSmallLoopBudget) {
-    rec.dispatch(rec.context().pipeline("sparse_tile_plan_small", {{0, caps.subgroup_size}, {1, uint32_t(bins)}}),
+  if (caps.one_subgroup_workgroups && one_subgroup && n <= small_max && bins <= kSmallBins &&
+      caps.loops_within_budget(small_plan_iterations(n, bins, pv, caps.subgroup_size))) {
+    rec.dispatch(rec.context().pipeline("sparse_tile_plan_small", {{"local_size_x", caps.subgroup_size}, {"BINS", uint32_t(bins)}}),
                  {gpu::in(map.neighbors), gpu::inout(keys), gpu::out(map.order)}, push, 1, 1, 1, "sparse_tile_plan_small");
   } else {
     detail::dispatch_1d(rec, "sparse_tile_keys", {gpu::in(map.neighbors), gpu::out(keys)}, push, n, "plan_tiles");

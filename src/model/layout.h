@@ -1,5 +1,5 @@
 #pragma once
-// The official state_dict layout (spec §10) of a model of the given configuration: every key and its
+// The official state_dict layout (docs/inference.md §10) of a model of the given configuration: every key and its
 // shape. Used to validate weights files before anything runs.
 #include <cstdint>
 #include <map>

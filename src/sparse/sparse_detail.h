@@ -1,5 +1,5 @@
 #pragma once
-// Internal helpers shared by the sparse ops (src/ops/sparse_*.cpp): argument checks, 1-D dispatch,
+// Internal helpers shared by the sparse ops (src/sparse/sparse_*.cpp): argument checks, 1-D dispatch,
 // kernel-offset queries against a CoordHash and unique() over coordinate rows.
 #include <cstdint>
 #include <string>
@@ -25,7 +25,7 @@ void dispatch_1d(gpu::Recorder& rec, const std::string& shader, std::initializer
                  uint64_t n, const char* where, const gpu::SpecConstants& extra = {}) {
   if (n == 0) return;
   ops::detail::require_u32_elements(n, where, shader + " invocations");
-  gpu::SpecConstants spec{{0, kWorkgroup}};
+  gpu::SpecConstants spec{{"local_size_x", kWorkgroup}};
   spec.insert(spec.end(), extra.begin(), extra.end());
   const auto g = ops::detail::flat_grid(ops::detail::ceil_div(n, kWorkgroup), where);
   rec.dispatch(rec.context().pipeline(shader, spec), args, push, g.x, g.y, 1, shader);
