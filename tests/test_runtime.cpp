@@ -91,6 +91,31 @@ TEST(RuntimeArena, SubAllocatesFromOneBlockAndAligns) {
   EXPECT_EQ(arena.block_count(), 2u);
 }
 
+// Device memory is counted at every block allocation and release, and a block beyond the limit is a clear
+// error before anything is allocated (a frame too large for the device, not a driver failure or an OOM kill).
+TEST(RuntimeArena, DeviceMemoryIsCountedAndLimited) {
+  gpu::ContextOptions o = gpu::ContextOptions::from_env();
+  o.device_memory_limit = 48ull << 20;
+  o.quiet = true;
+  gpu::Context c(o);
+  EXPECT_EQ(c.device_memory_limit(), 48ull << 20);
+  const uint64_t before = c.device_bytes_allocated();
+  {
+    gpu::Arena arena(c, "limited", gpu::MemoryKind::device, 8ull << 20);
+    arena.tensor(DType::f32, {1 << 20});  // 4 MiB: one 8 MiB block
+    EXPECT_GE(c.device_bytes_allocated(), before + (8ull << 20));
+    const std::string msg = error_of([&] { arena.tensor(DType::f32, {int64_t(16) << 20}); });  // 64 MiB more
+    EXPECT_NE(msg.find("over the 48 MiB"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("limited"), std::string::npos) << msg;
+  }
+  EXPECT_EQ(c.device_bytes_allocated(), before);  // released with the arena
+  gpu::ContextOptions d = gpu::ContextOptions::from_env();
+  d.quiet = true;
+  gpu::Context dc(d);
+  EXPECT_GT(dc.device_memory_limit(), 0u);
+  EXPECT_LE(dc.device_memory_limit(), dc.caps().device_local_heap_bytes);
+}
+
 TEST(RuntimeArena, NegativeShapeIsAnError) {
   EXPECT_NE(error_of([] { test::arena().tensor(DType::f32, {3, -1}); }).find("negative"), std::string::npos);
 }
