@@ -10,6 +10,7 @@
 #include "model/layout.h"
 #include "model/npy.h"
 #include "esam/model/weights.h"
+#include "harness.h"
 #include "kernel_expect.h"
 
 namespace fs = std::filesystem;
@@ -115,6 +116,21 @@ TEST(ModelWeights, SaveLoadRoundTripIsExact) {
     EXPECT_EQ(r.host(k).data, t.data) << k;
   }
   validate_layout(r);
+}
+
+// Uploaded weights live in an arena owned by the weights: loading a model again on the same device gives the
+// memory of the previous one back instead of accumulating it.
+TEST(ModelWeights, DeviceCopiesAreReleasedWithTheWeights) {
+  auto& ctx = esam::test::ctx();
+  const uint64_t before = ctx.device_bytes_allocated();
+  for (int round = 0; round < 3; ++round) {
+    Weights w = Weights::from_tensors(tiny_config(), random_tensors(tiny_config(), 3));
+    const auto& t = w.device(ctx, "decoder.out_norm.weight");
+    EXPECT_GT(t.numel(), 0);
+    EXPECT_GT(w.device_bytes_reserved(), 0u);
+    EXPECT_GT(ctx.device_bytes_allocated(), before);
+  }
+  EXPECT_EQ(ctx.device_bytes_allocated(), before);
 }
 
 TEST(ModelWeights, ValidationListsEveryBadKey) {

@@ -113,7 +113,7 @@ TEST(RuntimeArena, DeviceMemoryIsCountedAndLimited) {
   d.quiet = true;
   gpu::Context dc(d);
   EXPECT_GT(dc.device_memory_limit(), 0u);
-  EXPECT_LE(dc.device_memory_limit(), dc.caps().device_local_heap_bytes);
+  if (dc.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU) EXPECT_LE(dc.device_memory_limit(), dc.caps().device_local_heap_bytes);
 }
 
 TEST(RuntimeArena, NegativeShapeIsAnError) {

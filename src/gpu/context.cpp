@@ -119,7 +119,6 @@ Context::Context(const ContextOptions& options) : options_(options) {
     profiler_.trace_path = options_.profile_trace;
     if (profiler_.enabled && !caps_.timestamps && !options_.quiet)
       std::cerr << "esam: ESAM_PROFILE requested but " << caps_.name << " has no compute timestamps\n";
-    weights_ = std::make_unique<Arena>(*this, "weights", MemoryKind::device, 64ull << 20);
     if (!caps_.device_local_host_visible) staging_ = std::make_unique<Arena>(*this, "staging", MemoryKind::staging, 64ull << 20);
     if (pin_workers) driver_threads_ = pin_cpu_driver_workers(*this, driver_created);
   } catch (...) {
@@ -143,7 +142,6 @@ void Context::release() {
     }
     profiler_.clear();
   }
-  weights_.reset();
   staging_.reset();
   for (auto& [key, p] : pipelines_) {
     if (p->pipeline) vkDestroyPipeline(device_, p->pipeline, nullptr);

@@ -50,11 +50,11 @@ void Model::reset() {
 }
 
 uint64_t Model::device_bytes_reserved() const {
-  return ctx_.weights().bytes_reserved() + impl_->frame.bytes_reserved() + impl_->cm.arena().bytes_reserved() +
+  return weights_.device_bytes_reserved() + impl_->frame.bytes_reserved() + impl_->cm.arena().bytes_reserved() +
          impl_->rec.scratch_arena().bytes_reserved();
 }
 uint64_t Model::device_bytes_peak() const {
-  return ctx_.weights().bytes_reserved() + impl_->frame.peak_bytes() + impl_->cm.arena().peak_bytes() +
+  return weights_.device_bytes_reserved() + impl_->frame.peak_bytes() + impl_->cm.arena().peak_bytes() +
          impl_->rec.scratch_arena().peak_bytes();
 }
 

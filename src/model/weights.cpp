@@ -185,13 +185,16 @@ const HostTensor& Weights::host(const std::string& key, const std::vector<int64_
   return it->second;
 }
 
+uint64_t Weights::device_bytes_reserved() const { return arena_ ? arena_->bytes_reserved() : 0; }
+
 const gpu::Tensor& Weights::device(gpu::Context& ctx, const std::string& key, const std::vector<int64_t>& shape) const {
   const HostTensor& h = host(key, shape);
   auto it = device_.find(key);
   if (it != device_.end()) return it->second;
   gpu::Shape s(h.shape.begin(), h.shape.end());
   if (s.empty()) s = {1};
-  gpu::Tensor t = ctx.weights().tensor(gpu::DType::f32, s);
+  if (!arena_) arena_ = std::make_shared<gpu::Arena>(ctx, "weights", gpu::MemoryKind::device, 64ull << 20);
+  gpu::Tensor t = arena_->tensor(gpu::DType::f32, s);
   ctx.upload(t, h.data.data(), h.data.size() * sizeof(float));
   return device_[key] = t;
 }
@@ -207,7 +210,8 @@ const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string&
   if (it != device_.end()) return it->second;
   const std::vector<float> data = make();
   gpu::Shape s(shape.begin(), shape.end());
-  gpu::Tensor t = ctx.weights().tensor(gpu::DType::f32, s);
+  if (!arena_) arena_ = std::make_shared<gpu::Arena>(ctx, "weights", gpu::MemoryKind::device, 64ull << 20);
+  gpu::Tensor t = arena_->tensor(gpu::DType::f32, s);
   require(int64_t(data.size()) == t.numel(), "Weights::device_derived", name + ": data/shape mismatch");
   ctx.upload(t, data.data(), data.size() * sizeof(float));
   return device_[name] = t;

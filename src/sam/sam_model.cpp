@@ -47,7 +47,7 @@ const Tensor& SamModel::image_pe() const {
 }
 
 uint64_t SamModel::device_bytes_peak() const {
-  return ctx_.weights().bytes_reserved() + impl_->act.peak_bytes() + impl_->kept.peak_bytes() +
+  return weights_.device_bytes_reserved() + impl_->act.peak_bytes() + impl_->kept.peak_bytes() +
          impl_->rec.scratch_arena().peak_bytes();
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 // The Vulkan context: instance, the selected device and its compute queue, caps, the pipeline cache,
-// the persistent (weights) arena, validation and the profiler.
+// the staging arena, validation and the profiler. Weights live in arenas of their own (esam/model/weights.h).
 #include <vulkan/vulkan.h>
 
 #include <atomic>
@@ -26,7 +26,8 @@ struct ContextOptions {
   bool allow_push_descriptors = true;
   bool quiet = false;               // no informational messages on stderr
   // Most device memory the arenas may hold; 0 = from the device: 90 % of its largest device-local heap, or
-  // half of it for CPU drivers, whose "device" memory is the host memory the rest of the process uses too.
+  // for CPU drivers, whose "device" memory is the host memory the rest of the process uses too, half of
+  // the machine's memory.
   uint64_t device_memory_limit = 0;
   // CPU drivers: pin the driver's compute workers to distinct CPUs (esam/gpu/cpu_driver_threads.h). Off by
   // default: a library must not move the threads of the program that embeds it; `esam bench` turns it on.
@@ -61,8 +62,6 @@ class Context {
   // Pipeline for an embedded shader (by file name without .comp), created on first use.
   Pipeline& pipeline(const std::string& shader, const SpecConstants& spec = {});
   size_t pipeline_count() const { return pipelines_.size(); }
-
-  Arena& weights() { return *weights_; }
 
   // Host <-> tensor copies. The caller makes sure no GPU work on the tensor is pending.
   void upload(const Tensor& dst, const void* src, size_t bytes);
@@ -112,7 +111,6 @@ class Context {
   bool debug_utils_ = false;
   VkPhysicalDeviceMemoryProperties memory_props_{};
   std::map<std::string, std::unique_ptr<Pipeline>> pipelines_;
-  std::unique_ptr<Arena> weights_;
   std::unique_ptr<Arena> staging_;
   Profiler profiler_;
   DriverThreadPinning driver_threads_;

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -48,12 +49,18 @@ class Weights {
                                     const std::function<std::vector<float>()>& make) const;
   const std::map<std::string, HostTensor>& tensors() const { return tensors_; }
   const std::string& source() const { return source_; }
+  // Device bytes of the uploaded tensors (their own arena, freed with the weights).
+  uint64_t device_bytes_reserved() const;
 
  private:
   ModelConfig config_;
   std::map<std::string, std::string> metadata_;
   std::map<std::string, HostTensor> tensors_;
   std::string source_ = "<memory>";
+  // The uploaded tensors live in an arena of their own, created at the first upload and released with the
+  // weights, so that loading a model again (or another one) on the same device does not accumulate memory.
+  // Copies share it.
+  mutable std::shared_ptr<gpu::Arena> arena_;
   mutable std::map<std::string, gpu::Tensor> device_;
 };
 
