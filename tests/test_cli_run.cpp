@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -387,6 +388,28 @@ TEST(CliRun, OverlapReportsABadFrameAtItsTurn) {
   EXPECT_EQ(error_line(ahead.output), error_line(inline_run.output));
   // Frames 0 and 1 were pushed (their progress lines are there) before frame 2 failed.
   EXPECT_NE(ahead.output.find("1: "), std::string::npos) << ahead.output;
+}
+
+// After the warm-up, frames whose sizes vary (points per voxel, superpoints, queries, instances) build no
+// new pipelines: size-dependent kernel choices are either runtime parameters or fixed per layer shape. The
+// first frame may still build a few, the second the merge's similarity kernel (the first with stored instances).
+TEST(CliRun, FramesOfVaryingSizeBuildNoPipelinesAfterTheSecond) {
+  const fs::path dir = fs::temp_directory_path() / ("esam_cli_run_pipelines_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  ASSERT_EQ(run_esam("synth --out " + (dir / "scene").string() + " --seed 5 --preset small").code, 0);
+  const std::string weights = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
+  const auto r = run_esam("run " + (dir / "scene").string() + " --masks " + (dir / "scene" / "masks" / "sam-like").string() +
+                          " --weights " + weights + " --points 3000 --out " + (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream f(dir / "out" / "summary.json");
+  const auto summary = nlohmann::json::parse(f);
+  std::set<size_t> superpoints;
+  for (const auto& fr : summary["per_frame"]) {
+    superpoints.insert(fr["superpoints"].get<size_t>());
+    if (fr["index"].get<size_t>() >= 2) EXPECT_EQ(fr["new_pipelines"].get<size_t>(), 0u) << fr.dump();
+  }
+  EXPECT_GE(superpoints.size(), 4u) << "the frames should differ in size";
+  fs::remove_all(dir);
 }
 
 TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {

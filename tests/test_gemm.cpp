@@ -1,4 +1,5 @@
 // GEMM kernel vs the naive reference: odd sizes, both texel paths, every epilogue, batched/strided.
+#include <cstring>
 #include "esam/error.h"
 #include "esam/ops/gemm.h"
 #include "harness.h"
@@ -90,4 +91,32 @@ TEST(KernelGemm, OverlongKIsRefusedOnCpuDrivers) {
   auto C = test::arena().tensor(DType::f32, {1, 1});
   gpu::Recorder rec(test::ctx());
   test::expect_error([&] { ops::gemm(rec, A, A, nullptr, C); }, std::to_string(caps.max_loop_iterations));
+}
+
+// varying_n takes one fixed column block for every N (no pipeline per N) and gives the same bits as the
+// block chosen for each N, and the reference's values.
+TEST(KernelGemm, VaryingNUsesOnePipelineAndTheSameBits) {
+  auto& ctx = test::ctx();
+  for (uint32_t N : {1u, 5u, 9u, 37u, 64u, 100u, 161u}) {
+    const uint32_t M = 23, K = 44;
+    auto a = test::random_floats(size_t(M) * K, 11 + N), b = test::random_floats(size_t(N) * K, 12 + N);
+    auto A = test::upload(DType::f32, {M, K}, a);
+    auto B = test::upload(DType::f32, {N, K}, b);
+    auto fixed = test::arena().tensor(DType::f32, {M, N}), chosen = test::arena().tensor(DType::f32, {M, N});
+    gpu::Recorder rec(ctx);
+    ops::gemm(rec, A, B, nullptr, fixed, ops::Epilogue::none, /*varying_n=*/true);
+    ops::gemm(rec, A, B, nullptr, chosen);
+    rec.run();
+    const auto f = test::download<float>(fixed), c = test::download<float>(chosen);
+    ASSERT_EQ(f.size(), c.size());
+    EXPECT_EQ(std::memcmp(f.data(), c.data(), f.size() * sizeof(float)), 0) << "N=" << N;
+    test::expect_close(f, ref::gemm(a, b, nullptr, M, N, K, 0), 1e-6, "varying N=" + std::to_string(N));
+  }
+  // Of the gemm pipelines for this product's flags, one has the varying-N block (the per-N choices add theirs).
+  size_t varying = 0;
+  for (const auto& key : ctx.pipeline_keys())
+    varying += key.rfind("gemm|", 0) == 0 && key.find("TM=16") != std::string::npos && key.find("TN4=4") != std::string::npos &&
+               key.find("LANES_ON_M=0") != std::string::npos && key.find("HAS_BIAS=0") != std::string::npos &&
+               key.find("EPILOGUE=0") != std::string::npos && key.find("VEC4=1") != std::string::npos;
+  EXPECT_EQ(varying, 1u);
 }

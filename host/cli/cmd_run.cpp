@@ -47,6 +47,7 @@ const Command run_command(20, [](CLI::App& app) -> Command::Run {
   sub->add_option("--points", a->o.points, "Points sampled per frame (ESAM: 20000)");
   sub->add_flag("--no-warm-up", a->no_warm_up, "Do not run the network once on a synthetic frame before the first real one (the first frame then pays for building the pipelines)");
   sub->add_option("--max-state-gib", a->o.max_state_gib, "Stop (writing a partial result) when the scene's map and instances exceed this many GiB (default: half of this machine's memory)");
+  sub->add_flag("--pin-driver-threads", a->o.pin_driver_threads, "CPU Vulkan drivers (lavapipe): pin the driver's compute threads to distinct CPUs, for steadier frame times (off by default: it moves threads of the process)");
   sub->add_flag("--no-overlap", a->no_overlap, "Prepare each frame only when its turn comes (default: frame t+1's images, 2D masks and superpoints are prepared on a second thread while frame t is on the device; the results are the same)");
   sub->add_option("--dump", a->o.dump_dir, "Write each frame's inputs, instances and (with --weights) every network stage as .npy under DIR/frame_NNNN/");
   return [a, ds, md, scenes] {

@@ -83,6 +83,8 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
     if (!ctx_) return;
     r.device_bytes = ctx_->device_bytes_allocated();
     r.new_pipelines = ctx_->pipeline_count() - std::min(pipelines_seen_, ctx_->pipeline_count());
+    const auto& keys = ctx_->pipeline_keys();
+    r.new_pipeline_keys.assign(keys.end() - std::ptrdiff_t(std::min(r.new_pipelines, keys.size())), keys.end());
     pipelines_seen_ = ctx_->pipeline_count();
   };
   const std::optional<output::Camera> camera = std::move(pending_camera_);

@@ -53,6 +53,7 @@ struct FrameResult {
   size_t points = 0, superpoints = 0, masks = 0;
   merge::MergeStats merge;           // frame instances, matched, added, total stored
   size_t new_pipelines = 0;          // compute pipelines the device created since the previous push (or the session's start)
+  std::vector<std::string> new_pipeline_keys;  // which ones (Context::pipeline_keys)
   size_t map_points = 0;             // occupied voxels after this frame
   // Memory after this frame: the process's resident bytes, the device memory the context holds (0 without
   // a device), and the map's and the merger's own bytes (what grows with the scene).

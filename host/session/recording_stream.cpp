@@ -84,7 +84,9 @@ RecordingStream::RecordingStream(const RunOptions& o, gpu::Context* device)
   if (device) {
     device_ = device->caps().name;
   } else if (rule == merge::MergeRule::learned || !o.weights.empty() || use_sam) {
-    gpu::ContextOptions co = gpu::ContextOptions::from_env();
+    gpu::ContextOptions defaults;
+    defaults.pin_cpu_driver_threads = o.pin_driver_threads;
+    gpu::ContextOptions co = gpu::ContextOptions::from_env(defaults);  // ESAM_PIN_CPU_THREADS still wins
     if (!o.device.empty()) co.device = o.device;
     ctx_ = std::make_unique<gpu::Context>(co);
     ctx = ctx_.get();

@@ -34,7 +34,8 @@ struct RunOptions {
   // The scene's state (map + merger) may grow to this many GiB; beyond, the run stops and writes what it
   // has as a partial result (0 = half of the machine's memory).
   double max_state_gib = 0;
-  bool overlap = true;            // prepare frame t+1 on the host while frame t is on the device (sequence_frames.h)
+  bool overlap = true;
+  bool pin_driver_threads = false;  // CPU drivers: pin the driver's compute workers (steadier frame times)            // prepare frame t+1 on the host while frame t is on the device (sequence_frames.h)
 };
 
 // Runs the whole recording; returns the exit code (0) and, when frames_run is given, the frames it ran. Bad input throws esam::Error naming the file

@@ -89,6 +89,7 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
               {"total_ms", f.total_ms},
               {"stage_ms", ms}});
     if (!f.ahead.empty()) j["ahead_ms"] = ahead_ms;
+    if (!f.new_pipeline_keys.empty()) j["new_pipeline_keys"] = f.new_pipeline_keys;
     per_frame.push_back(std::move(j));
   }
   auto totals_json = [&](bool ahead) {

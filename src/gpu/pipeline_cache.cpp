@@ -106,6 +106,7 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
   ESAM_VK_CHECK_CTX(r, "creating the compute pipeline " + key);
   Pipeline& ref = *p;
   pipelines_.emplace(key, std::move(p));
+  pipeline_keys_.push_back(key);
   return ref;
 }
 

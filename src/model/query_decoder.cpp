@@ -191,7 +191,7 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     if (point_level)
       point_mask_logits(rec, weights, cfg, r, qn, logits);
     else
-      ops::gemm(rec, qn, mf_sp, nullptr, logits);
+      ops::gemm(rec, qn, mf_sp, nullptr, logits, ops::Epilogue::none, /*varying_n=*/true);  // N: the frame's superpoints
     r.mask_logits.push_back(logits);
     if (l == L) break;
 

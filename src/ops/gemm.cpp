@@ -23,10 +23,12 @@ struct ColumnBlock {
   uint32_t lanes, col4, rows;
   bool lanes_on_m;  // N of at most 8 columns: the lanes take rows, one invocation all columns
 };
-ColumnBlock column_block(uint32_t N, const gpu::KernelTuning& t) {
+ColumnBlock column_block(uint32_t N, bool varying_n, const gpu::KernelTuning& t) {
   constexpr uint32_t kBlockLanes = 8;
   ColumnBlock b{kBlockLanes, 1, 32, false};
-  if (N <= 8) {
+  if (varying_n) {
+    b.col4 = 4, b.rows = 16;  // the widest block, for any N
+  } else if (N <= 8) {
     b.col4 = N <= 4 ? 1 : 2;
     b.lanes_on_m = true;
   } else {
@@ -77,7 +79,7 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   require(ctx.caps().loops_below_budget(k_iterations), "gemm",
           "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name + " (" +
               ctx.caps().loop_limit_note() + "); split K into chunks and add the partial products");
-  const ColumnBlock cb = column_block(g.N, ctx.options().tuning);
+  const ColumnBlock cb = column_block(g.N, g.varying_n, ctx.options().tuning);
   auto& p = ctx.pipeline("gemm", {{"local_size_x", cb.lanes}, {"TM", cb.rows}, {"EPILOGUE", uint32_t(g.epilogue)},
                                   {"HAS_BIAS", bias ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}, {"TN4", cb.col4},
                                   {"LANES_ON_M", cb.lanes_on_m ? 1u : 0u}});
@@ -100,7 +102,8 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   }
 }
 
-void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C, Epilogue epilogue) {
+void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bias, const Tensor& C, Epilogue epilogue,
+          bool varying_n) {
   require(A.shape.size() == 2 && B.shape.size() == 2 && C.shape.size() == 2, "gemm",
           "expects 2-D A, B, C, got " + A.describe() + ", " + B.describe() + ", " + C.describe());
   require(A.shape[1] == B.shape[1] && C.shape[0] == A.shape[0] && C.shape[1] == B.shape[0], "gemm",
@@ -111,6 +114,7 @@ void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bi
   g.N = uint32_t(B.shape[0]);
   g.K = uint32_t(A.shape[1]);
   g.epilogue = epilogue;
+  g.varying_n = varying_n;
   gemm_strided(rec, A, B, bias, C, g);
 }
 

@@ -28,7 +28,10 @@ void reduce_rows(gpu::Recorder& rec, RowReduce op, const Tensor& x, const Tensor
   require(C > 0 || op == RowReduce::sum, where, "max/argmax of empty rows is undefined: x is " + x.describe());
   detail::require_u32_elements(rows * C, where, "x " + x.describe());
   const bool vec4 = C % 4 == 0 && x.view.offset % 16 == 0;
-  const auto l = detail::row_layout(rec.context().caps(), rows, vec4 ? C / 4 : C, where);
+  // max and argmax do not depend on how a row is split over lanes, so their lanes follow the row length only:
+  // a frame with more or fewer rows (queries) than any before does not build a new pipeline mid-stream.
+  auto l = detail::row_layout(rec.context().caps(), op == RowReduce::sum ? rows : 1, vec4 ? C / 4 : C, where);
+  l.grid = detail::flat_grid(detail::ceil_div(rows, detail::kRowWorkgroup / l.lanes), where);
   auto& p = rec.context().pipeline("row_reduce",
                                    {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
   const ReducePush push{uint32_t(rows), uint32_t(C)};

@@ -106,10 +106,10 @@ Block choose_block(const gpu::DeviceCaps& caps, const gpu::KernelTuning& t, uint
   while (!t.spconv_pool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > budget) b.pool /= 2;
   while (b.unroll < 8 && loop_iterations(volume, cin, b) > budget) b.unroll *= 2;
-  // Small layers end up with small pools, whose few pairs per k fill only part of a 12-pair block:
-  // fewer slots then waste fewer FMAs (the large stride-1/2 layers keep 12).
-  if (!t.spconv_slots) b.slots = std::min(b.slots, std::max(4u, b.pool / 2));
-  b.rest = std::min(b.slots, std::max(1u, t.spconv_rest));
+  // The slot count is a specialisation constant, so it depends on the layer's shape only, never on its row
+  // count: a frame whose layers are smaller than any before must not build (and on CPU drivers JIT) a new
+  // pipeline mid-stream. Short lists are covered by the groups of R after the whole groups of S, and the
+  // sums are the same for any S (each pair's products are added to its output row in list order).
   // Equal pools. CPU drivers hand workgroups to their threads one at a time, so a dispatch of a few workgroups
   // ends with its slowest thread: 392 rows in pools of 128 are 3 full workgroups and one of 8, i.e. two rounds
   // on 2 threads for 1.5 rounds of work. Few workgroups are therefore rounded up to a multiple of 4 (1, 2 and 4

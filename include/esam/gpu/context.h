@@ -62,6 +62,8 @@ class Context {
   // Pipeline for an embedded shader (by file name without .comp), created on first use.
   Pipeline& pipeline(const std::string& shader, const SpecConstants& spec = {});
   size_t pipeline_count() const { return pipelines_.size(); }
+  // Each pipeline's key ("shader|NAME=value|…", constants sorted by name), in the order they were created.
+  const std::vector<std::string>& pipeline_keys() const { return pipeline_keys_; }
 
   // Host <-> tensor copies. The caller makes sure no GPU work on the tensor is pending.
   void upload(const Tensor& dst, const void* src, size_t bytes);
@@ -111,6 +113,7 @@ class Context {
   bool debug_utils_ = false;
   VkPhysicalDeviceMemoryProperties memory_props_{};
   std::map<std::string, std::unique_ptr<Pipeline>> pipelines_;
+  std::vector<std::string> pipeline_keys_;
   std::unique_ptr<Arena> staging_;
   Profiler profiler_;
   DriverThreadPinning driver_threads_;

@@ -14,11 +14,14 @@ struct GemmArgs {
   uint32_t batch = 1;
   uint32_t sa = 0, sb = 0, sc = 0;
   Epilogue epilogue = Epilogue::none;
+  // N changes from call to call (e.g. a frame's superpoints): the column block is then one fixed choice, so
+  // that a new N never builds a new pipeline mid-stream (the sums do not depend on the block).
+  bool varying_n = false;
 };
 
 // A: [M, K], B: [N, K] (nn.Linear weight), bias: [N] or null, C: [M, N]; f32.
 void gemm(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor* bias,
-          const gpu::Tensor& C, Epilogue epilogue = Epilogue::none);
+          const gpu::Tensor& C, Epilogue epilogue = Epilogue::none, bool varying_n = false);
 
 void gemm_strided(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor* bias,
                   const gpu::Tensor& C, GemmArgs args);
