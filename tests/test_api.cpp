@@ -135,7 +135,8 @@ TEST(Api, RecordingPushAndMemoryFramesAgreeWithTheRecordedFrames) {
   // The run folder as `esam run` writes it.
   const fs::path out = disk.dir / "out";
   from_files.write(out.string());
-  for (const char* file : {"instances.json", "points.bin", "instance_points.bin", "instances.ply", "render.png", "summary.json"})
+  for (const char* file :
+       {"instances.json", "points.bin", "instance_points.bin", "instances.ply", "render.png", "summary.json"})
     EXPECT_TRUE(fs::exists(out / file)) << file;
 }
 
@@ -166,7 +167,8 @@ TEST(Api, NonFinitePoseAndEmptyDepthAreSkippedNotErrors) {
   EXPECT_TRUE(d.skipped);
   EXPECT_NE(d.skip_reason.find("valid"), std::string::npos) << d.skip_reason;
   EXPECT_EQ(s.frames_merged(), 0u);
-  esam::test::expect_error([&] { s.write((fs::temp_directory_path() / "esam_api_never").string()); }, "no frame has been merged");
+  esam::test::expect_error([&] { s.write((fs::temp_directory_path() / "esam_api_never").string()); },
+                           "no frame has been merged");
 }
 
 TEST(Api, BadFramesAreCleanErrorsAndChangeNothing) {
@@ -181,11 +183,15 @@ TEST(Api, BadFramesAreCleanErrorsAndChangeNothing) {
   };
   expect_refused([](MemoryFrame& f) { f.frame.depth = nullptr; }, "no depth image");
   expect_refused([](MemoryFrame& f) { f.frame.width = 0; }, "depth size 0x60 is not positive");
-  expect_refused([](MemoryFrame& f) { f.frame.width = 1 << 14, f.frame.height = 1 << 14; }, "larger than 64 megapixels");
+  expect_refused([](MemoryFrame& f) { f.frame.width = 1 << 14, f.frame.height = 1 << 14; },
+                 "larger than 64 megapixels");
   expect_refused([](MemoryFrame& f) { f.frame.K.fx = 0; }, "focal lengths");
   expect_refused([](MemoryFrame& f) { f.frame.depth_scale = -1; }, "depth_scale");
-  expect_refused([](MemoryFrame& f) { f.frame.masks = f.masks.data(), f.frame.num_masks = 2, f.frame.mask_labels = f.labels.data(); },
-                 "not both");
+  expect_refused(
+      [](MemoryFrame& f) {
+        f.frame.masks = f.masks.data(), f.frame.num_masks = 2, f.frame.mask_labels = f.labels.data();
+      },
+      "not both");
   expect_refused([](MemoryFrame& f) { f.frame.num_masks = 2; }, "num_masks is 2 but masks is null");
   expect_refused([](MemoryFrame& f) { f.labels[5] = -1, f.frame.mask_labels = f.labels.data(); }, "negative label");
   EXPECT_EQ(s.frames_pushed(), 1u);
@@ -201,7 +207,8 @@ TEST(Api, BadConfigurationsAndFilesNameTheProblem) {
   c = {};
   c.merge = "learned";
   esam::test::expect_error([&] { esam::Session s(c); }, "SessionConfig::merge");
-  const fs::path corrupt = fs::temp_directory_path() / ("esam_api_corrupt_" + std::to_string(::getpid()) + ".safetensors");
+  const fs::path corrupt =
+      fs::temp_directory_path() / ("esam_api_corrupt_" + std::to_string(::getpid()) + ".safetensors");
   std::ofstream(corrupt) << "this is not a safetensors file at all";
   esam::Session s;
   esam::test::expect_error([&] { s.load_weights(corrupt.string()); }, corrupt.string());

@@ -69,7 +69,7 @@ TEST(MergeAssignment, MatchesBruteForceOnRandomMatrices) {
 
 TEST(MergeAssignment, MaximisesWeightAsEsamMerging) {
   // Two stored instances, three new: the similarity picks (0,2) and (1,0); column 1 stays unmatched.
-  const std::vector<double> sim = {0.1, 0.0, 0.9,   //
+  const std::vector<double> sim = {0.1, 0.0, 0.9,  //
                                    0.8, 0.2, 0.7};
   auto a = max_weight_assignment(sim, 2, 3);
   EXPECT_EQ(a, (std::vector<int32_t>{2, 0}));

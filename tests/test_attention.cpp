@@ -71,8 +71,21 @@ void run_case(Case c, uint32_t seed, const std::string& what) {
 // [q | k | v] per head, out [windows, N, heads·hd], a bias table [heads, N, N].
 Case packed_qkv(uint32_t windows, uint32_t N, uint32_t heads, uint32_t hd, bool bias) {
   const uint32_t row = heads * 3 * hd;
-  Case c{windows, heads, N, N, hd, {0, N * row, row, 3 * hd}, {hd, N * row, row, 3 * hd}, {2 * hd, N * row, row, 3 * hd},
-         {0, N * heads * hd, heads * hd, hd}, 0, 0, 0, 0, true, bias};
+  Case c{windows,
+         heads,
+         N,
+         N,
+         hd,
+         {0, N * row, row, 3 * hd},
+         {hd, N * row, row, 3 * hd},
+         {2 * hd, N * row, row, 3 * hd},
+         {0, N * heads * hd, heads * hd, hd},
+         0,
+         0,
+         0,
+         0,
+         true,
+         bias};
   return c;
 }
 
@@ -80,8 +93,21 @@ Case packed_qkv(uint32_t windows, uint32_t N, uint32_t heads, uint32_t hd, bool 
 // prompts (batch stride 0) in separate tensors [keys, heads·hd].
 Case shared_keys(uint32_t batch, uint32_t queries, uint32_t keys, uint32_t heads, uint32_t hd) {
   const uint32_t D = heads * hd;
-  Case c{batch, heads, queries, keys, hd, {0, queries * D, D, hd}, {0, 0, D, hd}, {0, 0, D, hd},
-         {0, queries * D, D, hd}, 0, 0, 0, 0, false, false};
+  Case c{batch,
+         heads,
+         queries,
+         keys,
+         hd,
+         {0, queries * D, D, hd},
+         {0, 0, D, hd},
+         {0, 0, D, hd},
+         {0, queries * D, D, hd},
+         0,
+         0,
+         0,
+         0,
+         false,
+         false};
   return c;
 }
 
@@ -111,7 +137,8 @@ TEST(KernelAttention, LongKeyAndQueryLists) {
 
 TEST(KernelAttention, ScalarPathOddHeadDimsAndOffsets) {
   // Head dims not multiples of 4, and an odd offset with hd 8: R32F fetches and scalar stores.
-  for (uint32_t hd : {1u, 3u, 5u, 13u, 63u}) run_case(packed_qkv(2, 11, 2, hd, true), 30 + hd, "hd " + std::to_string(hd));
+  for (uint32_t hd : {1u, 3u, 5u, 13u, 63u})
+    run_case(packed_qkv(2, 11, 2, hd, true), 30 + hd, "hd " + std::to_string(hd));
   Case c = shared_keys(2, 6, 19, 2, 8);
   c.q.off = 1, c.k.off = 3, c.v.off = 2, c.o.off = 5;
   run_case(c, 40, "odd offsets");
@@ -153,7 +180,8 @@ TEST(KernelAttention, ArgumentErrorsAreClear) {
   test::expect_error([&] { ops::attention(rec, q, q, {}, o, a); }, "v has no tensor");
   bad = a;
   bad.bias = &Bias;
-  test::expect_error([&] { ops::attention(rec, q, q, q, o, bad); }, "bias must be f32 [heads, queries, keys] = [2, 7, 7]");
+  test::expect_error([&] { ops::attention(rec, q, q, q, o, bad); },
+                     "bias must be f32 [heads, queries, keys] = [2, 7, 7]");
   bad = a;
   bad.keys = 0;
   test::expect_error([&] { ops::attention(rec, q, q, q, o, bad); }, "keys must be >= 1");

@@ -119,7 +119,9 @@ TEST(CliInterrupt, SigkillLeavesThePreviousResultOrNone) {
   const auto previous = run_folder(out);
   ASSERT_EQ(previous.size(), kRunFiles.size());
   const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_EQ(esam::test::run_esam("run " + rec.path() + " --out " + scratch.string() + " --points 800 --seed 1 " + args).code, 0);
+  ASSERT_EQ(
+      esam::test::run_esam("run " + rec.path() + " --out " + scratch.string() + " --points 800 --seed 1 " + args).code,
+      0);
   const double full_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const auto next = run_folder(scratch);
   ASSERT_NE(next.at("instances.json"), previous.at("instances.json"));
@@ -153,7 +155,8 @@ TEST(CliInterrupt, SigkillLeavesThePreviousResultOrNone) {
     ASSERT_EQ(now.size(), kRunFiles.size());
     const bool is_previous = now.at("instances.json") == previous.at("instances.json");
     for (const auto& [name, bytes] : now)
-      if (name != "summary.json") EXPECT_EQ(bytes, (is_previous ? previous : next).at(name)) << name << " is from the other run";
+      if (name != "summary.json")
+        EXPECT_EQ(bytes, (is_previous ? previous : next).at(name)) << name << " is from the other run";
     EXPECT_EQ(nlohmann::json::parse(now.at("summary.json"))["seed"].get<int>(), is_previous ? 0 : 1);
     (is_previous ? previous_kept : finished)++;
   }
@@ -162,5 +165,6 @@ TEST(CliInterrupt, SigkillLeavesThePreviousResultOrNone) {
   EXPECT_GT(previous_kept, 0);  // the early kills, at least, hit the run before its outputs
   // The temporaries the killed runs left are removed by the next run into the folder.
   ASSERT_EQ(esam::test::run_esam(rec.run_args(args)).code, 0);
-  for (const auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
 }

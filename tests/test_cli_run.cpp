@@ -45,10 +45,13 @@ TEST(CliRun, GoodRecordingWritesEveryOutput) {
   TinyRecording rec("good");
   const auto r = run_esam(rec.run_args());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("no weights given: running the training-free geometric baseline"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("frame 3/3"), std::string::npos) << "plain progress lines when not on a terminal:\n" << r.output;
+  EXPECT_NE(r.output.find("no weights given: running the training-free geometric baseline"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("frame 3/3"), std::string::npos) << "plain progress lines when not on a terminal:\n"
+                                                           << r.output;
   EXPECT_NE(r.output.find("stage "), std::string::npos) << "stage table:\n" << r.output;
-  for (const char* f : {"points.bin", "instance_points.bin", "instances.json", "instances.ply", "summary.json", "render.png"})
+  for (const char* f :
+       {"points.bin", "instance_points.bin", "instances.json", "instances.ply", "summary.json", "render.png"})
     EXPECT_TRUE(fs::is_regular_file(fs::path(rec.out()) / f)) << f;
   const auto scene = esam::output::read_run_directory(rec.out());
   EXPECT_GT(scene.num_points(), 100u);
@@ -154,8 +157,8 @@ TEST(CliRun, SplitOfRecordingsGivesOneRunPerScene) {
   const auto r = run_esam("run " + in + " --scenes all --out " + out + " --points 800");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("scene 2 of 2: office"), std::string::npos) << r.output;
-  const auto alone = run_esam("run " + (root / "in" / "office").string() + " --out " + (root / "alone").string() +
-                              " --points 800");
+  const auto alone =
+      run_esam("run " + (root / "in" / "office").string() + " --out " + (root / "alone").string() + " --points 800");
   ASSERT_EQ(alone.code, 0) << alone.output;
   auto read = [](const fs::path& p) {
     std::ifstream f(p);
@@ -221,7 +224,8 @@ TEST(CliRun, NanPoseIsSkippedWithAWarning) {
 
 TEST(CliRun, AllPosesNanIsAnError) {
   TinyRecording rec("allnan");
-  for (int t = 0; t < 3; ++t) write_text(rec.dir / "pose" / (std::to_string(t) + ".txt"), "nan nan nan nan 0 1 0 0 0 0 1 0 0 0 0 1");
+  for (int t = 0; t < 3; ++t)
+    write_text(rec.dir / "pose" / (std::to_string(t) + ".txt"), "nan nan nan nan 0 1 0 0 0 0 1 0 0 0 0 1");
   expect_failure(run_esam(rec.run_args()), rec.path(), "all 3 frames were skipped");
 }
 
@@ -269,7 +273,8 @@ TEST(CliRun, BadWeightsAndRules) {
   expect_failure(run_esam(rec.run_args("--merge learned")), "--merge learned", "--weights");
   expect_failure(run_esam(rec.run_args("--merge magic")), "--merge", "unknown rule 'magic'");
   const std::string tiny = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
-  expect_failure(run_esam(rec.run_args("--weights " + tiny + " --merge-terms box,colour")), "--merge-terms", "unknown term 'colour'");
+  expect_failure(run_esam(rec.run_args("--weights " + tiny + " --merge-terms box,colour")), "--merge-terms",
+                 "unknown term 'colour'");
   expect_failure(run_esam(rec.run_args("--merge-terms box")), "--merge-terms", "learned rule only");
   expect_failure(run_esam(rec.run_args("--score-support -1")), "--score-support", "finite number >= 0");
   expect_failure(run_esam(rec.run_args("--score-support nan")), "--score-support", "finite number >= 0");
@@ -287,7 +292,8 @@ TEST(CliRun, LearnedPathWithTinyWeights) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("learned (tiny"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("model backbone"), std::string::npos) << r.output;
-  for (const char* f : {"points.bin", "instance_points.bin", "instances.json", "instances.ply", "summary.json", "render.png"})
+  for (const char* f :
+       {"points.bin", "instance_points.bin", "instances.json", "instances.ply", "summary.json", "render.png"})
     EXPECT_TRUE(fs::exists(rec.out() + "/" + f)) << f;
   for (const char* f : {"point_feats.npy", "mask_logits_3.npy", "inst_merge_feats.npy", "input_points.npy"})
     EXPECT_TRUE(fs::exists(dump + "/frame_0000/" + f)) << f;
@@ -346,12 +352,13 @@ TEST(CliRun, OverlapLeavesTheResultsUnchanged) {
     std::ifstream f(p);
     return std::string(std::istreambuf_iterator<char>(f), {});
   };
-  for (const std::string& masks : {std::string("--masks segmenter"), "--masks sam --sam-weights " + sam + " --sam-policy sam"}) {
+  for (const std::string& masks :
+       {std::string("--masks segmenter"), "--masks sam --sam-weights " + sam + " --sam-policy sam"}) {
     SCOPED_TRACE(masks);
     const auto ahead = run_esam(rec.run_args("--weights " + weights + " " + masks));
     ASSERT_EQ(ahead.code, 0) << ahead.output;
-    const std::string instances = read(rec.out() + "/instances.json"), points = read(rec.out() + "/instance_points.bin"),
-                      map = read(rec.out() + "/points.bin");
+    const std::string instances = read(rec.out() + "/instances.json"),
+                      points = read(rec.out() + "/instance_points.bin"), map = read(rec.out() + "/points.bin");
     const auto with = nlohmann::json::parse(read(rec.out() + "/summary.json"));
     EXPECT_TRUE(with["overlap"].get<bool>());
     // Frame 0 is prepared when its turn comes; every later one ran ahead and the push waited for it.
@@ -398,8 +405,9 @@ TEST(CliRun, FramesOfVaryingSizeBuildNoPipelinesAfterTheSecond) {
   fs::remove_all(dir);
   ASSERT_EQ(run_esam("synth --out " + (dir / "scene").string() + " --seed 5 --preset small").code, 0);
   const std::string weights = std::string(ESAM_TEST_SOURCE_DIR) + "/fixtures/model_tiny/weights.safetensors";
-  const auto r = run_esam("run " + (dir / "scene").string() + " --masks " + (dir / "scene" / "masks" / "sam-like").string() +
-                          " --weights " + weights + " --points 3000 --out " + (dir / "out").string());
+  const auto r =
+      run_esam("run " + (dir / "scene").string() + " --masks " + (dir / "scene" / "masks" / "sam-like").string() +
+               " --weights " + weights + " --points 3000 --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream f(dir / "out" / "summary.json");
   const auto summary = nlohmann::json::parse(f);
@@ -422,7 +430,8 @@ TEST(CliRun, OutputsWrittenBeforeAnErrorStayValid) {
   const auto after = esam::output::read_run_directory(rec.out());
   EXPECT_EQ(after.points, before.points);
   EXPECT_EQ(after.instances.size(), before.instances.size());
-  for (auto& e : fs::directory_iterator(rec.out())) EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+  for (auto& e : fs::directory_iterator(rec.out()))
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
 }
 
 // The shared real recording (../shared/data, passed by ctest as ESAM_SHARED_DATA): two frames with the
@@ -432,7 +441,8 @@ TEST(CliRun, LivingroomMicroTwoFrames) {
   const fs::path rec = data ? fs::path(data) / "livingroom1-micro" : fs::path();
   if (!data || !fs::is_directory(rec)) GTEST_SKIP() << "ESAM_SHARED_DATA/livingroom1-micro not available";
   const fs::path out = fs::temp_directory_path() / ("esam_cli_run_livingroom_" + std::to_string(::getpid()));
-  const auto r = run_esam("run " + rec.string() + " --out " + out.string() + " --max-frames 2 --masks segmenter --merge geometric");
+  const auto r = run_esam("run " + rec.string() + " --out " + out.string() +
+                          " --max-frames 2 --masks segmenter --merge geometric");
   ASSERT_EQ(r.code, 0) << r.output;
   const auto scene = esam::output::read_run_directory(out.string());
   EXPECT_GT(scene.num_points(), 5000u);

@@ -52,7 +52,8 @@ TEST(CliSam, ImageGivesMasksOverlayAndDumps) {
   const auto j = nlohmann::json::parse(js);
   EXPECT_EQ(j["prompts"].size(), 16u);
   EXPECT_EQ(j["stats"]["candidates"].get<int>(), 48);
-  EXPECT_EQ(j["masks"].size(), size_t(std::distance(fs::directory_iterator(t / "masks/room"), fs::directory_iterator{})));
+  EXPECT_EQ(j["masks"].size(),
+            size_t(std::distance(fs::directory_iterator(t / "masks/room"), fs::directory_iterator{})));
   EXPECT_EQ(npy_shape(t / "dump/input.npy"), (std::vector<int64_t>{3, 128, 128}));
   EXPECT_EQ(npy_shape(t / "dump/image_embedding.npy"), (std::vector<int64_t>{32, 8, 8}));
   EXPECT_EQ(npy_shape(t / "dump/prompts.npy"), (std::vector<int64_t>{16, 2}));
@@ -101,7 +102,8 @@ TEST(CliSam, BadInputsGiveClearErrors) {
   r = run_esam("sam " + (t / "ok.png") + " --out " + (t / "o") + " --sam-weights " + (t / "missing.safetensors"));
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("missing.safetensors"), std::string::npos) << r.output;
-  const std::string esam_weights = (fs::path(ESAM_TEST_SOURCE_DIR) / "fixtures" / "model_tiny" / "weights.safetensors").string();
+  const std::string esam_weights =
+      (fs::path(ESAM_TEST_SOURCE_DIR) / "fixtures" / "model_tiny" / "weights.safetensors").string();
   r = run_esam("sam " + (t / "ok.png") + " --out " + (t / "o") + " --sam-weights " + esam_weights);
   EXPECT_NE(r.output.find("esam-vk-sam"), std::string::npos) << r.output;
   r = run_esam("sam " + (t / "ok.png") + " --out " + (t / "o") + " --sam-weights " + kTiny + " --sam-policy best");
@@ -113,7 +115,8 @@ TEST(CliSam, BadInputsGiveClearErrors) {
   // --masks sam without installed weights names what to do.
   r = run_esam("synth --out " + (t / "scene") + " --seed 4 --preset small --frames 1");
   ASSERT_EQ(r.code, 0) << r.output;
-  r = run_esam("run " + (t / "scene") + " --masks sam --sam-weights " + (t / "nope.safetensors") + " --out " + (t / "r"));
+  r = run_esam("run " + (t / "scene") + " --masks sam --sam-weights " + (t / "nope.safetensors") + " --out " +
+               (t / "r"));
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("nope.safetensors"), std::string::npos) << r.output;
 }

@@ -34,9 +34,11 @@ TEST(CliSplit, ShardsPooledEqualASingleRunInBothLayouts) {
   for (int seed : {11, 12, 13}) {
     const fs::path scene = scenes / ("room" + std::to_string(seed));
     expect_ok(run_esam("synth --out " + scene.string() + " --seed " + std::to_string(seed) +
-                       " --preset small --frames 3 --force"), "synth");
-    expect_ok(run_esam("convert " + scene.string() + " --to processed --out " + processed.string() +
-                       " --masks " + (scene / "masks" / "sam-like").string() + " --points 800"), "convert");
+                       " --preset small --frames 3 --force"),
+              "synth");
+    expect_ok(run_esam("convert " + scene.string() + " --to processed --out " + processed.string() + " --masks " +
+                       (scene / "masks" / "sam-like").string() + " --points 800"),
+              "convert");
   }
   struct Layout {
     fs::path input;
@@ -55,7 +57,8 @@ TEST(CliSplit, ShardsPooledEqualASingleRunInBothLayouts) {
     auto pooled = [&](const fs::path& runs) {
       const fs::path json = runs.string() + ".json";
       expect_ok(run_esam("eval --pred " + runs.string() + " --gt " + layout.input.string() + " --scenes all --json " +
-                         json.string()), "eval " + runs.string());
+                         json.string()),
+                "eval " + runs.string());
       return read_json(json);
     };
     const nlohmann::json a = pooled(single), b = pooled(sharded);

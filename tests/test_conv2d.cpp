@@ -27,11 +27,12 @@ void run_conv(uint32_t B, uint32_t H, uint32_t W, uint32_t Cin, uint32_t Cout, u
   gpu::Recorder rec(test::ctx());
   ops::conv2d_nhwc(rec, X, Wt, with_bias ? &Bias : nullptr, Y, {stride, pad, epi});
   rec.run();
-  auto want = ref::conv2d_nhwc(x, B, H, W, Cin, w, Cout, kh, kw, with_bias ? &bias : nullptr, stride, pad, uint32_t(epi));
+  auto want =
+      ref::conv2d_nhwc(x, B, H, W, Cin, w, Cout, kh, kw, with_bias ? &bias : nullptr, stride, pad, uint32_t(epi));
   test::expect_close(test::download<float>(Y), want, 1e-6,
-                     "B=" + std::to_string(B) + " " + std::to_string(H) + "x" + std::to_string(W) + " Cin=" +
-                         std::to_string(Cin) + " Cout=" + std::to_string(Cout) + " k=" + std::to_string(kh) + "x" +
-                         std::to_string(kw) + " s=" + std::to_string(stride) + " p=" + std::to_string(pad));
+                     "B=" + std::to_string(B) + " " + std::to_string(H) + "x" + std::to_string(W) +
+                         " Cin=" + std::to_string(Cin) + " Cout=" + std::to_string(Cout) + " k=" + std::to_string(kh) +
+                         "x" + std::to_string(kw) + " s=" + std::to_string(stride) + " p=" + std::to_string(pad));
 }
 
 void run_depthwise(uint32_t B, uint32_t H, uint32_t W, uint32_t C, uint32_t k, uint32_t stride, uint32_t pad,
@@ -47,11 +48,12 @@ void run_depthwise(uint32_t B, uint32_t H, uint32_t W, uint32_t C, uint32_t k, u
   gpu::Recorder rec(test::ctx());
   ops::depthwise_conv2d_nhwc(rec, X, Wt, with_bias ? &Bias : nullptr, Y, {stride, pad, epi});
   rec.run();
-  auto want = ref::depthwise_conv2d_nhwc(x, B, H, W, C, w, k, k, with_bias ? &bias : nullptr, stride, pad, uint32_t(epi));
+  auto want =
+      ref::depthwise_conv2d_nhwc(x, B, H, W, C, w, k, k, with_bias ? &bias : nullptr, stride, pad, uint32_t(epi));
   test::expect_close(test::download<float>(Y), want, 1e-6,
-                     "B=" + std::to_string(B) + " " + std::to_string(H) + "x" + std::to_string(W) + " C=" +
-                         std::to_string(C) + " k=" + std::to_string(k) + " s=" + std::to_string(stride) + " p=" +
-                         std::to_string(pad));
+                     "B=" + std::to_string(B) + " " + std::to_string(H) + "x" + std::to_string(W) +
+                         " C=" + std::to_string(C) + " k=" + std::to_string(k) + " s=" + std::to_string(stride) +
+                         " p=" + std::to_string(pad));
 }
 
 void run_transpose(uint32_t B, uint32_t H, uint32_t W, uint32_t Cin, uint32_t Cout, Epilogue epi, bool with_bias,
@@ -68,8 +70,8 @@ void run_transpose(uint32_t B, uint32_t H, uint32_t W, uint32_t Cin, uint32_t Co
   rec.run();
   auto want = ref::conv_transpose2x2_nhwc(x, B, H, W, Cin, w, Cout, with_bias ? &bias : nullptr, uint32_t(epi));
   test::expect_close(test::download<float>(Y), want, 1e-6,
-                     "B=" + std::to_string(B) + " " + std::to_string(H) + "x" + std::to_string(W) + " Cin=" +
-                         std::to_string(Cin) + " Cout=" + std::to_string(Cout));
+                     "B=" + std::to_string(B) + " " + std::to_string(H) + "x" + std::to_string(W) +
+                         " Cin=" + std::to_string(Cin) + " Cout=" + std::to_string(Cout));
 }
 
 }  // namespace
@@ -83,13 +85,13 @@ TEST(KernelConv2d, PatchEmbeddingShapes) {
 
 TEST(KernelConv2d, OddShapesStridesPadding) {
   uint32_t seed = 10;
-  run_conv(2, 7, 9, 5, 7, 3, 3, 1, 1, Epilogue::none, true, seed += 3);   // Cin % 4 != 0: scalar im2col
+  run_conv(2, 7, 9, 5, 7, 3, 3, 1, 1, Epilogue::none, true, seed += 3);  // Cin % 4 != 0: scalar im2col
   run_conv(2, 9, 7, 12, 13, 3, 3, 1, 1, Epilogue::relu, false, seed += 3);
   run_conv(1, 11, 10, 4, 6, 5, 3, 2, 2, Epilogue::gelu, true, seed += 3);  // non-square kernel
   run_conv(1, 8, 8, 8, 4, 3, 3, 3, 0, Epilogue::none, true, seed += 3);    // stride 3, no padding
   run_conv(1, 5, 6, 3, 3, 2, 2, 2, 0, Epilogue::none, false, seed += 3);
-  run_conv(1, 4, 4, 4, 4, 1, 1, 2, 1, Epilogue::none, true, seed += 3);    // 1×1 with stride and padding
-  run_conv(1, 3, 3, 4, 5, 3, 3, 1, 2, Epilogue::none, true, seed += 3);    // padding larger than needed
+  run_conv(1, 4, 4, 4, 4, 1, 1, 2, 1, Epilogue::none, true, seed += 3);  // 1×1 with stride and padding
+  run_conv(1, 3, 3, 4, 5, 3, 3, 1, 2, Epilogue::none, true, seed += 3);  // padding larger than needed
 }
 
 TEST(KernelConv2d, PointwiseIsAGemm) {
@@ -119,7 +121,11 @@ TEST(KernelConv2d, ArgumentErrorsAreClear) {
   auto Bias = test::arena().tensor(DType::f32, {5});
   auto X3 = test::arena().tensor(DType::f32, {8, 8, 4});
   gpu::Recorder rec(test::ctx());
-  test::expect_error([&] { ops::conv2d_nhwc(rec, X, Wbad, nullptr, Y, {1, 1}); }, "weight must be [Cout, Cin = 4, kh, kw]");
+  test::expect_error(
+      [&] {
+        ops::conv2d_nhwc(rec, X, Wbad, nullptr, Y, {1, 1});
+      },
+      "weight must be [Cout, Cin = 4, kh, kw]");
   test::expect_error([&] { ops::conv2d_nhwc(rec, X, Wt, nullptr, Ybad, {1, 1}); }, "out must be f32[1, 8, 8, 6]");
   test::expect_error([&] { ops::conv2d_nhwc(rec, X, Wt, &Bias, Y, {1, 1}); }, "bias must be f32 [6]");
   test::expect_error([&] { ops::conv2d_nhwc(rec, X3, Wt, nullptr, Y, {1, 1}); }, "x must be [B, H, W, C]");
@@ -141,7 +147,7 @@ TEST(KernelDepthwise, OddSizesEpiloguesKernels) {
   run_depthwise(1, 9, 23, 12, 3, 1, 1, Epilogue::relu, false, seed += 3);  // Wo not a multiple of 8
   run_depthwise(1, 17, 17, 4, 5, 2, 2, Epilogue::none, true, seed += 3);
   run_depthwise(1, 8, 9, 5, 1, 1, 0, Epilogue::gelu, false, seed += 3);
-  run_depthwise(3, 6, 5, 8, 3, 1, 0, Epilogue::none, true, seed += 3);     // no padding
+  run_depthwise(3, 6, 5, 8, 3, 1, 0, Epilogue::none, true, seed += 3);  // no padding
   run_depthwise(1, 15, 14, 8, 7, 3, 3, Epilogue::gelu, true, seed += 3);
   run_depthwise(1, 64, 64, 32, 3, 1, 1, Epilogue::gelu, true, seed += 3);  // TinyViT's local conv, 32 channels
 }
@@ -158,14 +164,26 @@ TEST(KernelDepthwise, ArgumentErrorsAreClear) {
   auto Wbig = test::arena().tensor(DType::f32, {4, 1, 9, 9});
   auto Y = test::arena().tensor(DType::f32, {1, 8, 8, 4});
   gpu::Recorder rec(test::ctx());
-  test::expect_error([&] { ops::depthwise_conv2d_nhwc(rec, X, Wbad, nullptr, Y, {1, 1}); }, "weight must be [C = 4, 1, kh, kw]");
-  test::expect_error([&] { ops::depthwise_conv2d_nhwc(rec, X, Wbig, nullptr, Y, {1, 4}); }, "kernel sizes must be in [1, 7]");
-  test::expect_error([&] { ops::depthwise_conv2d_nhwc(rec, X, Wt, nullptr, Y, {2, 1}); }, "out must be f32[1, 4, 4, 4]");
+  test::expect_error(
+      [&] {
+        ops::depthwise_conv2d_nhwc(rec, X, Wbad, nullptr, Y, {1, 1});
+      },
+      "weight must be [C = 4, 1, kh, kw]");
+  test::expect_error(
+      [&] {
+        ops::depthwise_conv2d_nhwc(rec, X, Wbig, nullptr, Y, {1, 4});
+      },
+      "kernel sizes must be in [1, 7]");
+  test::expect_error(
+      [&] {
+        ops::depthwise_conv2d_nhwc(rec, X, Wt, nullptr, Y, {2, 1});
+      },
+      "out must be f32[1, 4, 4, 4]");
   test::expect_error([&] { ops::depthwise_conv2d_nhwc(rec, X, Wt, nullptr, X, {1, 1}); }, "out must not overlap x");
 }
 
 TEST(KernelConvTranspose, DecoderUpscalingShapes) {
-  run_transpose(3, 8, 8, 32, 8, Epilogue::gelu, true, 400);   // (a small 256→64 at 64²)
+  run_transpose(3, 8, 8, 32, 8, Epilogue::gelu, true, 400);  // (a small 256→64 at 64²)
   run_transpose(2, 16, 16, 8, 4, Epilogue::gelu, true, 401);
   run_transpose(1, 5, 7, 12, 3, Epilogue::none, false, 402);  // odd sizes, Cout % 4 != 0
   run_transpose(2, 3, 4, 5, 6, Epilogue::relu, true, 403);    // Cin % 4 != 0: the GEMM's scalar path
@@ -180,6 +198,7 @@ TEST(KernelConvTranspose, EmptyAndErrors) {
   auto Y = test::arena().tensor(DType::f32, {1, 8, 8, 3});
   auto Ybad = test::arena().tensor(DType::f32, {1, 8, 7, 3});
   gpu::Recorder rec(test::ctx());
-  test::expect_error([&] { ops::conv_transpose2x2_nhwc(rec, X, Wbad, nullptr, Y); }, "weight must be [Cin = 8, Cout, 2, 2]");
+  test::expect_error([&] { ops::conv_transpose2x2_nhwc(rec, X, Wbad, nullptr, Y); },
+                     "weight must be [Cin = 8, Cout, 2, 2]");
   test::expect_error([&] { ops::conv_transpose2x2_nhwc(rec, X, Wt, nullptr, Ybad); }, "out must be f32[1, 8, 8, 3]");
 }

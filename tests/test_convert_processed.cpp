@@ -143,7 +143,8 @@ TEST(ConvertProcessed, RunOfTheCopyMatchesRunOfTheRecording) {
   const std::string common = " --points " + std::to_string(kPoints) + " --seed " + std::to_string(kSeed);
   auto r = run_esam(convert_args(synth_scene(), root, "--masks " + oracle_masks()));
   ASSERT_EQ(r.code, 0) << r.output;
-  r = run_esam("run " + synth_scene().string() + " --out " + (runs / "direct").string() + " --masks " + oracle_masks() + common);
+  r = run_esam("run " + synth_scene().string() + " --out " + (runs / "direct").string() + " --masks " + oracle_masks() +
+               common);
   ASSERT_EQ(r.code, 0) << r.output;
   r = run_esam("run " + root.string() + " --scenes all --out " + (runs / "split").string() + common);
   ASSERT_EQ(r.code, 0) << r.output;
@@ -165,11 +166,14 @@ TEST(ConvertProcessed, RunOfTheCopyMatchesRunOfTheRecording) {
   }
   // Both evaluate, against the same ground-truth instances (the synthetic scene, the converted split).
   const fs::path direct_json = runs / "direct.json", split_json = runs / "split.json";
-  r = run_esam("eval --pred " + (runs / "direct").string() + " --gt " + synth_scene().string() + " --json " + direct_json.string());
+  r = run_esam("eval --pred " + (runs / "direct").string() + " --gt " + synth_scene().string() + " --json " +
+               direct_json.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  r = run_esam("eval --pred " + (runs / "split").string() + " --gt " + root.string() + " --scenes all --json " + split_json.string());
+  r = run_esam("eval --pred " + (runs / "split").string() + " --gt " + root.string() + " --scenes all --json " +
+               split_json.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  const nlohmann::json ja = nlohmann::json::parse(std::ifstream(direct_json)), jb = nlohmann::json::parse(std::ifstream(split_json));
+  const nlohmann::json ja = nlohmann::json::parse(std::ifstream(direct_json)),
+                       jb = nlohmann::json::parse(std::ifstream(split_json));
   EXPECT_EQ(ja["gt_instances"], jb["gt_instances"]);
   ASSERT_EQ(jb["scenes"].size(), 1u);
   EXPECT_EQ(ja["num_vertices"], jb["scenes"][0]["num_vertices"]);
@@ -347,21 +351,23 @@ TEST(ConvertProcessed, BadArgumentsAndInputs) {
 // The stand-in ids of the synthetic classes: wall 1, floor 3, ceiling void, things onto ScanNet200's
 // thing ids in order.
 TEST(ConvertProcessed, StandInClassIds) {
-  const std::vector<io::StandInClass> classes =
-      io::stand_in_classes((synth_scene() / "gt" / "classes.json").string(), {2, 4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16});
+  const std::vector<io::StandInClass> classes = io::stand_in_classes((synth_scene() / "gt" / "classes.json").string(),
+                                                                     {2, 4, 5, 6, 7, 8, 9, 10, 11, 13, 14, 15, 16});
   std::map<std::string, int64_t> by_name;
   for (const auto& c : classes) by_name[c.name] = c.scannet_id;
   EXPECT_EQ(by_name["wall"], 1);
   EXPECT_EQ(by_name["floor"], 3);
   EXPECT_EQ(by_name["ceiling"], 0);
-  EXPECT_EQ(by_name["chair"], 2);  // the first thing class (4) → the first thing id
+  EXPECT_EQ(by_name["chair"], 2);            // the first thing class (4) → the first thing id
   EXPECT_EQ(classes.back().scannet_id, 15);  // twelve thing classes
   std::set<int64_t> things;
   for (const auto& c : classes)
     if (c.thing) things.insert(c.scannet_id);
   EXPECT_EQ(things.size(), 12u);
   // More thing classes than ids to stand in for them.
-  const std::string err = test::error_of([&] { io::stand_in_classes((synth_scene() / "gt" / "classes.json").string(), {2, 4}); });
+  const std::string err = test::error_of([&] {
+    io::stand_in_classes((synth_scene() / "gt" / "classes.json").string(), {2, 4});
+  });
   EXPECT_NE(err.find("only 2 ScanNet200 thing ids"), std::string::npos) << err;
 }
 
@@ -372,7 +378,8 @@ TEST(ConvertProcessed, SharedObjectNumberIsRefused) {
   test::write_binary(gt / "points.bin", std::vector<float>{0, 0, 0, 1, 2, 3, 1, 0, 0, 1, 2, 3});
   test::write_binary(gt / "instance_mask.bin", std::vector<int64_t>{4003, 5003});
   test::write_binary(gt / "semantic_mask.bin", std::vector<int64_t>{4, 5});
-  test::write_text_file(gt / "classes.json", R"({"names": {"1": "wall", "4": "chair", "5": "table"}, "stuff": [1], "thing": [4, 5]})");
+  test::write_text_file(gt / "classes.json",
+                        R"({"names": {"1": "wall", "4": "chair", "5": "table"}, "stuff": [1], "thing": [4, 5]})");
   test::write_text_file(gt / "segments.json", R"({"segIndices": [0, 1]})");
   const std::string err = test::error_of([&] { io::convert_synthetic_gt(gt.string(), {2, 4, 5}); });
   EXPECT_NE(err.find("instance_mask.bin"), std::string::npos) << err;

@@ -395,8 +395,8 @@ TEST(EvalAp, PooledOverScenesNotAveraged) {
   //   r = [.5, 0, 0] → widths [.25, .25, 0] → AP = .5·.25 = 0.125.
   std::vector<uint32_t> g1(300, 0), g2(1000, 3001);
   paint(g1, 0, 200, 3001);
-  ApResult r = evaluate_instances({Scene{g1, {pred(range(0, 200), 0.9)}}, Scene{g2, {pred(range(0, 150), 0.95)}}},
-                                  agnostic());
+  ApResult r =
+      evaluate_instances({Scene{g1, {pred(range(0, 200), 0.9)}}, Scene{g2, {pred(range(0, 150), 0.95)}}}, agnostic());
   expect_all_thresholds(r, 0.125, "pooled");
 }
 
@@ -418,16 +418,16 @@ TEST(EvalAp, GtWithoutPredictionsIsZeroAndMergeErrors) {
 
 TEST(EvalAp, RejectsMalformedInput) {
   std::vector<uint32_t> gt(200, 3001);
-  EXPECT_THROW(evaluate_instances({Scene{gt, {pred({0, 200}, 0.5)}}}, agnostic()), Error);     // out of range
-  EXPECT_THROW(evaluate_instances({Scene{gt, {pred({1, 1}, 0.5)}}}, agnostic()), Error);       // repeated
-  EXPECT_THROW(evaluate_instances({Scene{gt, {pred({1}, NAN)}}}, agnostic()), Error);          // score
+  EXPECT_THROW(evaluate_instances({Scene{gt, {pred({0, 200}, 0.5)}}}, agnostic()), Error);  // out of range
+  EXPECT_THROW(evaluate_instances({Scene{gt, {pred({1, 1}, 0.5)}}}, agnostic()), Error);    // repeated
+  EXPECT_THROW(evaluate_instances({Scene{gt, {pred({1}, NAN)}}}, agnostic()), Error);       // score
   Prediction both = pred({1}, 0.5);
   both.bitset.assign(200, true);
   EXPECT_THROW(evaluate_instances({Scene{gt, {both}}}, agnostic()), Error);
   Prediction short_bits;
   short_bits.bitset.assign(199, true);
   EXPECT_THROW(evaluate_instances({Scene{gt, {short_bits}}}, agnostic()), Error);
-  EXPECT_THROW(evaluate_instances({Scene{gt, {}}}, agnostic({0})), Error);                    // label 0
+  EXPECT_THROW(evaluate_instances({Scene{gt, {}}}, agnostic({0})), Error);  // label 0
   EXPECT_THROW(evaluate_instances({Scene{gt, {}}}, agnostic({})), Error);
 }
 
@@ -496,7 +496,8 @@ TEST(EvalMapping, ManyExactTiesMatchBruteForceLowestIndex) {
     uint32_t bi = 0;
     for (uint32_t p = 0; p < np; ++p) {
       double d = 0;
-      for (int k = 0; k < 3; ++k) d += (double(qs[3 * q + k]) - pts[3 * p + k]) * (double(qs[3 * q + k]) - pts[3 * p + k]);
+      for (int k = 0; k < 3; ++k)
+        d += (double(qs[3 * q + k]) - pts[3 * p + k]) * (double(qs[3 * q + k]) - pts[3 * p + k]);
       if (d < best) best = d, bi = p;
     }
     ASSERT_EQ(nn[q], bi) << "query " << q;
@@ -518,8 +519,7 @@ TEST(EvalMapping, TransferAndSegmentSmoothing) {
   // Segments {0,1} id 7, {2,3} id 9, {4,5} id 2: 1/2 (not > .5) → cleared, 1/2 → cleared, 2/2 → set.
   std::vector<uint32_t> seg_a = {7, 7, 7, 2, 2, 2}, seg_b = {7, 7, 9, 9, 2, 2};
   EXPECT_EQ(map_to_mesh({p}, pts, verts, seg_a)[0].bitset, std::vector<bool>(6, true));
-  EXPECT_EQ(map_to_mesh({p}, pts, verts, seg_b)[0].bitset,
-            (std::vector<bool>{false, false, false, false, true, true}));
+  EXPECT_EQ(map_to_mesh({p}, pts, verts, seg_b)[0].bitset, (std::vector<bool>{false, false, false, false, true, true}));
   // Both switches off: identity; smoothing alone works on masks already over the vertices.
   EXPECT_EQ(mask_indices(map_to_mesh({p}, pts, pts, {}, {false, false})[0], 6), (std::vector<uint32_t>{0, 2, 5}));
   // Smoothing alone, mask {0, 1, 5} over the vertices with seg_b: 2/2 → set, 0/2, 1/2 → cleared.

@@ -23,7 +23,8 @@ template <class F>
 void expect_error_with(F&& f, std::initializer_list<std::string> texts) {
   const std::string msg = esam::test::error_of(f);
   ASSERT_FALSE(msg.empty()) << "no error; expected one mentioning " << *texts.begin();
-  for (const std::string& t : texts) EXPECT_NE(msg.find(t), std::string::npos) << "message: " << msg << "\nmissing: " << t;
+  for (const std::string& t : texts)
+    EXPECT_NE(msg.find(t), std::string::npos) << "message: " << msg << "\nmissing: " << t;
 }
 
 namespace fs = std::filesystem;
@@ -112,13 +113,22 @@ inline nlohmann::json run_json(size_t num_points, const std::vector<RunInstance>
   nlohmann::json list = nlohmann::json::array();
   uint64_t offset = 0;
   for (size_t j = 0; j < insts.size(); ++j) {
-    list.push_back({{"id", j + 1}, {"score", insts[j].score}, {"label", insts[j].label},
-                    {"num_points", insts[j].points.size()}, {"offset", offset},
-                    {"aabb", {0, 0, 0, 1, 1, 1}}, {"first_frame", 0}, {"last_frame", 3}});
+    list.push_back({{"id", j + 1},
+                    {"score", insts[j].score},
+                    {"label", insts[j].label},
+                    {"num_points", insts[j].points.size()},
+                    {"offset", offset},
+                    {"aabb", {0, 0, 0, 1, 1, 1}},
+                    {"first_frame", 0},
+                    {"last_frame", 3}});
     offset += insts[j].points.size();
   }
-  return {{"format", "esam-vk-instances"}, {"version", 1}, {"num_points", num_points},
-          {"points_file", "points.bin"}, {"instance_points_file", "instance_points.bin"}, {"instances", list}};
+  return {{"format", "esam-vk-instances"},
+          {"version", 1},
+          {"num_points", num_points},
+          {"points_file", "points.bin"},
+          {"instance_points_file", "instance_points.bin"},
+          {"instances", list}};
 }
 
 inline void write_run(const fs::path& dir, const std::vector<Xyz>& points, const std::vector<RunInstance>& insts) {

@@ -20,7 +20,6 @@ namespace {
 using namespace esam::test::eval_fixture;
 using esam::test::error_of;
 
-
 SyntheticGt small_gt() {
   SyntheticGt g;
   g.vertices = line_vertices(300);
@@ -36,7 +35,8 @@ TEST(EvalLoadRun, RandomRoundTrip) {
   SplitMix64 rng{77};
   const size_t np = 257;
   std::vector<Xyz> points;
-  for (size_t p = 0; p < np; ++p) points.push_back({float(rng.unit()), float(rng.unit()) - 0.5f, float(rng.unit()) * 3.f});
+  for (size_t p = 0; p < np; ++p)
+    points.push_back({float(rng.unit()), float(rng.unit()) - 0.5f, float(rng.unit()) * 3.f});
   std::vector<RunInstance> insts;
   for (int j = 0; j < 7; ++j) {
     RunInstance r{1.0 - 0.1 * j, int32_t(rng.below(9)), {}};
@@ -103,7 +103,8 @@ TEST(EvalLoadRun, BadInputsNameTheFile) {
   expect_error_with(load, {json_file, "instance 1", "outside", "instance_points.bin"});
   edit_json([](nlohmann::json& j) { j["instances"][0]["aabb"] = {1, 2, 3}; });
   expect_error_with(load, {json_file, "instance 0", "aabb"});
-  edit_json([](nlohmann::json& j) { j["instances"][0]["aabb"][2] = nullptr; });  // a non-finite float, as writers emit it
+  edit_json(
+      [](nlohmann::json& j) { j["instances"][0]["aabb"][2] = nullptr; });  // a non-finite float, as writers emit it
   EXPECT_NO_THROW(load());
   edit_json([](nlohmann::json& j) { j["instances"][0]["aabb"][2] = "x"; });
   expect_error_with(load, {json_file, "instance 0", "aabb"});
@@ -239,8 +240,11 @@ TEST(EvalLoadGt, SyntheticBadInputsNameTheFile) {
   write_text(gt / "segments.json", R"({"segments": []})");
   expect_error_with(load, {(gt / "segments.json").string(), "segIndices"});
   expect_error_with([&] { load_ground_truth(fresh_dir("gt_empty").string()); }, {"gt_empty", "no ground truth found"});
-  expect_error_with([&] { load_ground_truth(d.string(), GtOptions{"", "scannet200", std::vector<int64_t>{4, 5}}); },
-                    {"--stuff-ids", "no thing class"});
+  expect_error_with(
+      [&] {
+        load_ground_truth(d.string(), GtOptions{"", "scannet200", std::vector<int64_t>{4, 5}});
+      },
+      {"--stuff-ids", "no thing class"});
 }
 
 // An ESAM processed ScanNet root with one scene of 400 vertices; raw ids (ScanNet200):
@@ -274,7 +278,8 @@ void write_scannet(const fs::path& root, const std::string& scene, const ScanNet
   if (segments) {
     std::vector<int64_t> seg;
     for (size_t v = 0; v < s.sem.size(); ++v) seg.push_back(int64_t(v / 25) * 1000);
-    write_text(root / "scans" / scene / (scene + "_vh_clean_2.0.010000.segs.json"), nlohmann::json{{"segIndices", seg}}.dump());
+    write_text(root / "scans" / scene / (scene + "_vh_clean_2.0.010000.segs.json"),
+               nlohmann::json{{"segIndices", seg}}.dump());
   }
 }
 
@@ -295,7 +300,8 @@ TEST(EvalLoadGt, ScanNetLayout) {
   EXPECT_FALSE(std::count(gt.thing_labels.begin(), gt.thing_labels.end(), 12));
 
   // --stuff-ids 1: the floor becomes a thing instance.
-  const GroundTruth floor_thing = load_ground_truth(root.string(), GtOptions{scene, "scannet200", std::vector<int64_t>{1}});
+  const GroundTruth floor_thing =
+      load_ground_truth(root.string(), GtOptions{scene, "scannet200", std::vector<int64_t>{1}});
   EXPECT_EQ(floor_thing.gt_ids[200], 3002u);
   EXPECT_EQ(floor_thing.gt_ids[380], 0u);
   // NYU40 ids (ScanNet 20 classes): 2 is the floor there (stuff) and 3 (cabinet) a thing; 5 is a thing, 12 is.

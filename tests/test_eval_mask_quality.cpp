@@ -37,11 +37,11 @@ cv::Mat rect_mask(cv::Rect r) {
 
 TEST(EvalMaskQuality, ClassesAndFoundFraction) {
   esam::pipeline::MaskSet set{30, 20, {}};
-  set.masks.push_back(rect_mask({1, 1, 10, 9}));    // whole: IoU 0.9 with object 1
-  set.masks.push_back(rect_mask({15, 2, 8, 3}));    // part: inside object 2, IoU 24/120
-  set.masks.push_back(rect_mask({0, 12, 20, 8}));   // stuff: 150 of 160 pixels on instance 0
-  set.masks.push_back(rect_mask({6, 1, 10, 10}));   // mixed: half on object 1, a column on object 2, the rest 0
-  set.masks.push_back(rect_mask({15, 10, 4, 5}));   // part: exactly 16 of its 20 pixels (0.8) inside object 2
+  set.masks.push_back(rect_mask({1, 1, 10, 9}));   // whole: IoU 0.9 with object 1
+  set.masks.push_back(rect_mask({15, 2, 8, 3}));   // part: inside object 2, IoU 24/120
+  set.masks.push_back(rect_mask({0, 12, 20, 8}));  // stuff: 150 of 160 pixels on instance 0
+  set.masks.push_back(rect_mask({6, 1, 10, 10}));  // mixed: half on object 1, a column on object 2, the rest 0
+  set.masks.push_back(rect_mask({15, 10, 4, 5}));  // part: exactly 16 of its 20 pixels (0.8) inside object 2
   const auto f = esam::eval::frame_mask_quality(set, ground_truth());
   ASSERT_EQ(f.mask_classes.size(), 5u);
   EXPECT_EQ(f.mask_classes[0], MaskClass::whole);

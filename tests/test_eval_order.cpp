@@ -203,7 +203,8 @@ TEST(EvalGtOrder, OrdersNeverMoveApOrAp50) {
     uint32_t object = 1 + rng.below(5);
     for (uint32_t v = 0; v < nv;) {
       const uint32_t len = 80 + rng.below(250);
-      const uint32_t id = rng.below(5) == 0 ? 0u : (rng.below(2) ? 3000u : 5000u) + (object += 1 + rng.below(3)) % 997 + 1;
+      const uint32_t id =
+          rng.below(5) == 0 ? 0u : (rng.below(2) ? 3000u : 5000u) + (object += 1 + rng.below(3)) % 997 + 1;
       for (uint32_t u = v; u < std::min(nv, v + len); ++u) s.gt_ids[u] = id;
       v += len;
     }
@@ -216,7 +217,8 @@ TEST(EvalGtOrder, OrdersNeverMoveApOrAp50) {
       Scene v = s;
       v.gt_order = order;
       variants.push_back(v);
-      for (size_t i = v.predictions.size() - 1; i > 0; --i) std::swap(v.predictions[i], v.predictions[rng.below(uint32_t(i + 1))]);
+      for (size_t i = v.predictions.size() - 1; i > 0; --i)
+        std::swap(v.predictions[i], v.predictions[rng.below(uint32_t(i + 1))]);
       variants.push_back(v);
     }
     const ApResult base = evaluate_instances({variants[0]}, agnostic({3, 5}));

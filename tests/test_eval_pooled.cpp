@@ -22,7 +22,6 @@ namespace {
 using namespace esam::test::eval_fixture;
 using esam::test::error_of;
 
-
 void set_model_order(const fs::path& run, const std::vector<uint32_t>& order) {
   std::ifstream in(run / "instances.json");
   nlohmann::json j = nlohmann::json::parse(in);
@@ -182,9 +181,10 @@ TEST(EvalPooled, ClassAwarePoolsPerClass) {
   EXPECT_NEAR(r.ap.classes[0].ap[kThresholdAp25], 5.0 / 18.0, 1e-12);
   EXPECT_TRUE(std::isnan(r.ap.classes[1].ap[kThresholdAp25]));
   EXPECT_NEAR(r.ap.ap25, 5.0 / 18.0, 1e-12);
-  EXPECT_EQ(std::count_if(r.notes.begin(), r.notes.end(),
-                          [](const std::string& n) { return n.find("every predicted label is 0") != std::string::npos; }),
-            1);
+  EXPECT_EQ(
+      std::count_if(r.notes.begin(), r.notes.end(),
+                    [](const std::string& n) { return n.find("every predicted label is 0") != std::string::npos; }),
+      1);
   EXPECT_NE(format_split_table(r).find("4 chair"), std::string::npos);
 }
 
@@ -235,8 +235,10 @@ TEST(EvalPooled, BadInputsNameTheSceneAndFolder) {
   EXPECT_EQ(error_of(split("all")), "");
 
   // Roots that are not splits.
-  expect_error_with([&] { evaluate_split(runs, (root / "gt" / "a").string()); }, {"one synthetic scene", "without --scenes"});
-  expect_error_with([&] { evaluate_split((root / "runs" / "a").string(), gt); }, {"one run directory", "RUNS/<scene>/"});
+  expect_error_with([&] { evaluate_split(runs, (root / "gt" / "a").string()); },
+                    {"one synthetic scene", "without --scenes"});
+  expect_error_with([&] { evaluate_split((root / "runs" / "a").string(), gt); },
+                    {"one run directory", "RUNS/<scene>/"});
   const fs::path mv = fresh_dir("pooled_bad_mv");
   write_bin(mv / "points" / "scene0000_00" / "0.bin", std::vector<float>(6, 0.f));
   write_bin(mv / "instance_mask" / "scene0000_00" / "0.bin", std::vector<int64_t>(1, 0));
@@ -263,7 +265,8 @@ TEST(EvalPooled, CommandLine) {
   EXPECT_EQ(j["scenes"][0]["gt_instances"], 2);
   EXPECT_EQ(j["scenes"][1]["predictions"], 1);
 
-  r = esam::test::run_esam("eval --pred " + runs + " --gt " + gt + " --scenes scene0001_00,scene0002_00 --gt-order encoded-id --json " + json);
+  r = esam::test::run_esam("eval --pred " + runs + " --gt " + gt +
+                           " --scenes scene0001_00,scene0002_00 --gt-order encoded-id --json " + json);
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream f2(json);
   EXPECT_NEAR(nlohmann::json::parse(f2)["ap25"].get<double>(), 19.0 / 36.0, 1e-12);

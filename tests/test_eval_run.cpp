@@ -74,7 +74,8 @@ TEST(EvalRun, GroundTruthAsPredictionIsOneEverywhere) {
   EvalOptions o;
   o.nearest_neighbour = false;
   o.segment_smoothing = false;
-  const EvalReport r = evaluate_run(load_run((root / "run").string()), load_ground_truth((root / "scene" / "gt").string()), o);
+  const EvalReport r =
+      evaluate_run(load_run((root / "run").string()), load_ground_truth((root / "scene" / "gt").string()), o);
   expect_every_threshold(r, 1.0);
 }
 
@@ -102,7 +103,8 @@ TEST(EvalRun, HandComputedAp) {
             {{0.9, 0, iota(0, 180)}, {0.8, 0, iota(500, 700)}, {0.7, 0, iota(200, 350)}, {0.6, 0, iota(100, 200)}});
   const EvalReport r = evaluate_dirs(root / "run", root / "scene");
   const std::vector<double> per = ap_per_threshold(r.ap);
-  for (size_t t = 0; t < 10; ++t) EXPECT_NEAR(per[t], t == 8 ? 1.0 / 12.0 : 2.0 / 3.0, 1e-12) << "IoU " << r.ap.thresholds[t];
+  for (size_t t = 0; t < 10; ++t)
+    EXPECT_NEAR(per[t], t == 8 ? 1.0 / 12.0 : 2.0 / 3.0, 1e-12) << "IoU " << r.ap.thresholds[t];
   EXPECT_NEAR(r.ap.ap, 65.0 / 108.0, 1e-12);
   EXPECT_NEAR(r.ap.ap50, 2.0 / 3.0, 1e-12);
   EXPECT_NEAR(r.ap.ap25, 2.0 / 3.0, 1e-12);
@@ -245,8 +247,8 @@ TEST(EvalRun, RandomRunOverPermutedVerticesEqualsDirectEvaluation) {
     const size_t nv = 1500 + rng.below(800);
     SyntheticGt g;
     for (size_t v = 0; v < nv; ++v)  // distinct random positions (a jittered grid)
-      g.vertices.push_back({float(v % 40) + float(rng.unit() * 0.4), float(v / 40) + float(rng.unit() * 0.4),
-                            float(rng.unit())});
+      g.vertices.push_back(
+          {float(v % 40) + float(rng.unit() * 0.4), float(v / 40) + float(rng.unit() * 0.4), float(rng.unit())});
     g.instance.assign(nv, 0);
     g.semantic.assign(nv, 1);
     // Random runs of vertices become instances of class 4 or 5.

@@ -30,11 +30,11 @@ void run_gemm(uint32_t M, uint32_t N, uint32_t K, ops::Epilogue epi, bool with_b
 }  // namespace
 
 TEST(KernelGemm, OddSizesBothPaths) {
-  const uint32_t sizes[][3] = {{1, 1, 1},   {1, 1, 4},    {3, 5, 7},   {17, 13, 8},  {31, 67, 99},
-                               {64, 64, 64}, {61, 131, 36}, {257, 5, 12}, {2, 300, 13}, {33, 1, 0},
-                               {70, 96, 40}, {45, 192, 9},   // N = 96, 192: 12-column blocks
-                               {50, 160, 20}, {33, 320, 8}, {21, 480, 12}, {9, 960, 4}, {40, 64, 24}, {3, 32, 5},
-                               {300, 4, 32}, {517, 8, 9}, {260, 6, 16}};  // N <= 8: lanes along M
+  const uint32_t sizes[][3] = {{1, 1, 1},     {1, 1, 4},     {3, 5, 7},     {17, 13, 8},  {31, 67, 99},
+                               {64, 64, 64},  {61, 131, 36}, {257, 5, 12},  {2, 300, 13}, {33, 1, 0},
+                               {70, 96, 40},  {45, 192, 9},  // N = 96, 192: 12-column blocks
+                               {50, 160, 20}, {33, 320, 8},  {21, 480, 12}, {9, 960, 4},  {40, 64, 24},
+                               {3, 32, 5},    {300, 4, 32},  {517, 8, 9},   {260, 6, 16}};  // N <= 8: lanes along M
   uint32_t seed = 1;
   for (auto& s : sizes) run_gemm(s[0], s[1], s[2], ops::Epilogue::none, true, seed += 3);
 }
@@ -115,8 +115,9 @@ TEST(KernelGemm, VaryingNUsesOnePipelineAndTheSameBits) {
   // Of the gemm pipelines for this product's flags, one has the varying-N block (the per-N choices add theirs).
   size_t varying = 0;
   for (const auto& key : ctx.pipeline_keys())
-    varying += key.rfind("gemm|", 0) == 0 && key.find("TM=16") != std::string::npos && key.find("TN4=4") != std::string::npos &&
-               key.find("LANES_ON_M=0") != std::string::npos && key.find("HAS_BIAS=0") != std::string::npos &&
-               key.find("EPILOGUE=0") != std::string::npos && key.find("VEC4=1") != std::string::npos;
+    varying += key.rfind("gemm|", 0) == 0 && key.find("TM=16") != std::string::npos &&
+               key.find("TN4=4") != std::string::npos && key.find("LANES_ON_M=0") != std::string::npos &&
+               key.find("HAS_BIAS=0") != std::string::npos && key.find("EPILOGUE=0") != std::string::npos &&
+               key.find("VEC4=1") != std::string::npos;
   EXPECT_EQ(varying, 1u);
 }

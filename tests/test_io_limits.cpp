@@ -35,13 +35,15 @@ std::string be16(uint32_t v) { return {char(v >> 8), char(v)}; }
 
 // The start of a PNG claiming w×h: the signature and the IHDR chunk (the pixels never come).
 std::string png_header(uint32_t w, uint32_t h) {
-  return std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + "IHDR" + be32(w) + be32(h) + std::string("\x10\x00\x00\x00\x00", 5);
+  return std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + "IHDR" + be32(w) + be32(h) +
+         std::string("\x10\x00\x00\x00\x00", 5);
 }
 
 // The start of a JPEG claiming w×h: SOI, an APP0 segment, then a baseline start-of-frame.
 std::string jpeg_header(uint32_t w, uint32_t h) {
   return std::string("\xFF\xD8\xFF\xE0", 4) + be16(16) + std::string("JFIF\0\x01\x01\0\0\x01\0\x01\0\0", 14) +
-         std::string("\xFF\xC0", 2) + be16(11) + std::string("\x08", 1) + be16(h) + be16(w) + std::string("\x01\x01\x11\x00", 4);
+         std::string("\xFF\xC0", 2) + be16(11) + std::string("\x08", 1) + be16(h) + be16(w) +
+         std::string("\x01\x01\x11\x00", 4);
 }
 
 }  // namespace

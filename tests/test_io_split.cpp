@@ -110,7 +110,8 @@ TEST(IoSplit, ProcessedSplitErrorsNameTheSceneAndFolder) {
   // Without a scene the processed reader explains the split.
   std::string e = error_of([&] { io::open_sequence(root.string()); });
   EXPECT_NE(e.find((root / "points").string()), std::string::npos) << e;
-  EXPECT_NE(e.find("a split of 3 scenes: choose one or more with --scenes (first: scene0000_00)"), std::string::npos) << e;
+  EXPECT_NE(e.find("a split of 3 scenes: choose one or more with --scenes (first: scene0000_00)"), std::string::npos)
+      << e;
 
   e = scene_error(root, "scene0009_00");
   EXPECT_NE(e.find(root.string()), std::string::npos) << e;

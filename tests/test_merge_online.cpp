@@ -122,7 +122,8 @@ TEST(MergeOnline, AblationsDropOneFactor) {
     m1.merge(a.fi, identity_voxels(10), 0);
     m2.merge(a.fi, identity_voxels(10), 0);
     EXPECT_EQ(m1.merge(far.fi, identity_voxels(10, 100), 1).matched, far_merges ? 1u : 0u) << use_box << use_feature;
-    EXPECT_EQ(m2.merge(opposite.fi, identity_voxels(10), 1).matched, opposite_merges ? 1u : 0u) << use_box << use_feature;
+    EXPECT_EQ(m2.merge(opposite.fi, identity_voxels(10), 1).matched, opposite_merges ? 1u : 0u)
+        << use_box << use_feature;
   }
 }
 
@@ -267,7 +268,7 @@ TEST(MergeOnline, MergeThresholdClearsWeakPairsBeforeTheAssignment) {
       EXPECT_EQ(stats.matched, 1u);
       EXPECT_EQ(s[0].voxels, (std::vector<uint32_t>{0, 1, 4, 5}));  // A + x
       EXPECT_EQ(s[1].voxels, (std::vector<uint32_t>{2, 3}));
-      EXPECT_EQ(s[2].voxels, (std::vector<uint32_t>{6, 7}));        // y on its own
+      EXPECT_EQ(s[2].voxels, (std::vector<uint32_t>{6, 7}));  // y on its own
     }
   }
 }
@@ -478,7 +479,7 @@ TEST(MergeOnline, MaskVoteDropsAVoxelThatOneObservationOfManyHad) {
     EXPECT_EQ(inst.voxels, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5, 6}));  // the union is kept either way
     if (vote == 0) EXPECT_EQ(m.mask(inst), inst.voxels);
     if (vote == 0.5) EXPECT_EQ(m.mask(inst), (std::vector<uint32_t>{0, 1, 2, 3, 6}));  // 3: 2 of 2
-    if (vote == 0.3) EXPECT_EQ(m.mask(inst), inst.voxels);                            // 4, 5: 1/3 ≥ 0.3
+    if (vote == 0.3) EXPECT_EQ(m.mask(inst), inst.voxels);                             // 4, 5: 1/3 ≥ 0.3
   }
   merge::MergerOptions bad;
   bad.rule = MergeRule::geometric;
@@ -534,8 +535,8 @@ TEST(MergeGeometric, SmallOverlapOrDisjointVoxelsDoNotMerge) {
 TEST(MergeGeometric, FragmentPrefersTheStoredInstanceOfItsSize) {
   auto m = geometric_merger();
   FrameBuilder a(40, 0), b(40, 0);
-  a.add(0.5f, {0, 0, 0, 4, 4, 4}, {}, iota(0, 30));     // large instance, voxels 0..29
-  a.add(0.5f, {1, 1, 1, 2, 2, 2}, {}, iota(30, 40));    // small one, voxels 30..39
+  a.add(0.5f, {0, 0, 0, 4, 4, 4}, {}, iota(0, 30));                              // large instance, voxels 0..29
+  a.add(0.5f, {1, 1, 1, 2, 2, 2}, {}, iota(30, 40));                             // small one, voxels 30..39
   b.add(0.5f, {1, 1, 1, 2.1f, 2, 2}, {}, {0, 1, 2, 3, 30, 31, 32, 33, 34, 35});  // mostly the small one
   merge_cells(m, a.fi, identity_voxels(40), 0);
   merge_cells(m, b.fi, identity_voxels(40), 1);
@@ -560,8 +561,12 @@ TEST(MergeGeometric, SortedIntersectionMatchesSetReference) {
     while (b.size() < nb) b.insert(uint32_t(rng.next() % 100));
     size_t want = 0;
     for (auto x : a) want += b.count(x);
-    EXPECT_EQ(merge::sorted_intersection_size(std::vector<uint32_t>(a.begin(), a.end()), std::vector<uint32_t>(b.begin(), b.end())), want);
-    EXPECT_EQ(merge::sorted_intersection_size(std::vector<uint64_t>(a.begin(), a.end()), std::vector<uint64_t>(b.begin(), b.end())), want);
+    EXPECT_EQ(merge::sorted_intersection_size(std::vector<uint32_t>(a.begin(), a.end()),
+                                              std::vector<uint32_t>(b.begin(), b.end())),
+              want);
+    EXPECT_EQ(merge::sorted_intersection_size(std::vector<uint64_t>(a.begin(), a.end()),
+                                              std::vector<uint64_t>(b.begin(), b.end())),
+              want);
   }
 }
 

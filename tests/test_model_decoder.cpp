@@ -114,8 +114,11 @@ TEST(ModelDecoder, AveragePoolingIsThePlainMean) {
 TEST(ModelDecoder, QueryDecoderMatchesReference) {
   // C = 18: point features that are not whole RGBA texels take the concat path of the point-mask input.
   // all_sp: superpoint-level masks at every level (the "small-sp" preset), so no point-level head at all.
-  for (auto [N, M, heads, C, all_sp] : {std::tuple{150u, 1, 4, 16, false}, {400u, 37, 4, 16, false}, {300u, 70, 8, 16, false},
-                                        {200u, 11, 4, 18, false}, {300u, 41, 4, 16, true}}) {
+  for (auto [N, M, heads, C, all_sp] : {std::tuple{150u, 1, 4, 16, false},
+                                        {400u, 37, 4, 16, false},
+                                        {300u, 70, 8, 16, false},
+                                        {200u, 11, 4, 18, false},
+                                        {300u, 41, 4, 16, true}}) {
     auto cfg = ref::tiny_decoder_config(C, 32, heads);
     if (all_sp) cfg.mask_pred_mode = {"SP", "SP", "SP", "SP"};
     const auto w = make_weights(cfg, 7 + uint64_t(M));
@@ -130,8 +133,8 @@ TEST(ModelDecoder, QueryDecoderMatchesReference) {
     const auto sp = to_double(test::download<float>(pool.sp_feats));
     const auto gw = to_double(test::download<float>(pool.weights));
     const auto want = ref::query_decoder(w, cfg, sp, gw, f.feats, f.xyz, f.ids, f.M);
-    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " C=" + std::to_string(C) +
-                             (all_sp ? " all SP" : "");
+    const std::string what =
+        "N=" + std::to_string(N) + " M=" + std::to_string(M) + " C=" + std::to_string(C) + (all_sp ? " all SP" : "");
     if (all_sp) {
       EXPECT_FALSE(dec.point_hidden.view.valid()) << what << ": no point-level head, no point mask features";
       ASSERT_EQ(dec.mask_logits.back().shape, (gpu::Shape{M, M})) << what;
@@ -201,8 +204,11 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
   // Low thresholds so that several instances survive with random weights.
   // The last case is class-aware (3 classes): top-k over (query, class) pairs, NMS within a label.
   // all_sp: a superpoint-level last level, whose logits the reference gets broadcast to the points.
-  for (auto [N, M, seed, classes, all_sp] : {std::tuple{600u, 30, 11u, 1, false}, {500u, 1, 12u, 1, false},
-                                             {700u, 45, 13u, 1, false}, {400u, 17, 14u, 3, false}, {600u, 33, 21u, 1, true}}) {
+  for (auto [N, M, seed, classes, all_sp] : {std::tuple{600u, 30, 11u, 1, false},
+                                             {500u, 1, 12u, 1, false},
+                                             {700u, 45, 13u, 1, false},
+                                             {400u, 17, 14u, 3, false},
+                                             {600u, 33, 21u, 1, true}}) {
     auto cfg = ref::tiny_decoder_config();
     if (all_sp) cfg.mask_pred_mode = {"SP", "SP", "SP", "SP"};
     cfg.num_classes = classes;
@@ -223,12 +229,11 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
         for (size_t j = 0; j < N; ++j) points[q * N + j] = last[q * size_t(M) + size_t(f.ids[j])];
       last = std::move(points);
     }
-    const auto want = ref::postprocess(w, cfg, to_double(test::download<float>(dec.cls)), last,
-                                       to_double(test::download<float>(dec.boxes)),
-                                       to_double(test::download<float>(pool.sp_xyz)),
-                                       to_double(test::download<float>(dec.queries)), size_t(M), N);
-    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) + " classes=" + std::to_string(classes) +
-                             (all_sp ? " all SP" : "");
+    const auto want = ref::postprocess(
+        w, cfg, to_double(test::download<float>(dec.cls)), last, to_double(test::download<float>(dec.boxes)),
+        to_double(test::download<float>(pool.sp_xyz)), to_double(test::download<float>(dec.queries)), size_t(M), N);
+    const std::string what = "N=" + std::to_string(N) + " M=" + std::to_string(M) +
+                             " classes=" + std::to_string(classes) + (all_sp ? " all SP" : "");
     ASSERT_EQ(got.size(), want.size()) << what;
     EXPECT_EQ(got.num_points, int32_t(N));
     std::vector<double> ws, wb, wm;
@@ -252,7 +257,8 @@ TEST(ModelDecoder, PostprocessMatchesReference) {
     if (all_sp) {  // every kept mask is a union of whole superpoints
       for (size_t i = 0; i < got.size(); ++i)
         for (size_t j = 0; j < N; ++j)
-          ASSERT_EQ(got.masks[i * N + j], got.masks[i * N + size_t(std::find(f.ids.begin(), f.ids.end(), f.ids[j]) - f.ids.begin())])
+          ASSERT_EQ(got.masks[i * N + j],
+                    got.masks[i * N + size_t(std::find(f.ids.begin(), f.ids.end(), f.ids[j]) - f.ids.begin())])
               << what << ": instance " << i << " splits a superpoint at point " << j;
       continue;  // the lean path below is the point-level head's
     }

@@ -64,15 +64,16 @@ TEST(ModelDecoderKernels, SuperpointColumnsBroadcastToPoints) {
     std::vector<float> want(size_t(Q) * N);
     for (uint32_t q = 0; q < Q; ++q)
       for (uint32_t j = 0; j < N; ++j) want[size_t(q) * N + j] = x[size_t(q) * M + size_t(ids[j])];
-    test::expect_equal(test::download<float>(O), want, "Q=" + std::to_string(Q) + " M=" + std::to_string(M) +
-                                                          " N=" + std::to_string(N));
+    test::expect_equal(test::download<float>(O), want,
+                       "Q=" + std::to_string(Q) + " M=" + std::to_string(M) + " N=" + std::to_string(N));
   }
   gpu::Recorder rec(test::ctx());
   auto X = test::arena().tensor(DType::f32, {2, 3});
   auto S = test::arena().tensor(DType::i32, {5});
   EXPECT_THROW(k::superpoint_columns(rec, X, S, test::arena().tensor(DType::f32, {2, 4})), Error);
-  EXPECT_THROW(k::superpoint_columns(rec, X, test::arena().tensor(DType::f32, {5}), test::arena().tensor(DType::f32, {2, 5})),
-               Error);
+  EXPECT_THROW(
+      k::superpoint_columns(rec, X, test::arena().tensor(DType::f32, {5}), test::arena().tensor(DType::f32, {2, 5})),
+      Error);
 }
 
 TEST(ModelDecoderKernels, PoolBlockMask) {
@@ -85,7 +86,8 @@ TEST(ModelDecoderKernels, PoolBlockMask) {
     // Row 1 blocked exactly on superpoint 0: its score is the w-mean there, 0 elsewhere.
     for (uint32_t j = 0; j < N && Q > 1; ++j) logits[N + j] = ids[j] == 0 ? -1.f : 1.f;
     std::vector<float> row_max(Q);
-    for (uint32_t q = 0; q < Q; ++q) row_max[q] = *std::max_element(logits.begin() + q * N, logits.begin() + (q + 1) * N);
+    for (uint32_t q = 0; q < Q; ++q)
+      row_max[q] = *std::max_element(logits.begin() + q * N, logits.begin() + (q + 1) * N);
     std::vector<int32_t> order(N), start(M + 1);
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return ids[size_t(a)] < ids[size_t(b)]; });
@@ -105,7 +107,8 @@ TEST(ModelDecoderKernels, PoolBlockMask) {
     k::pool_block_mask(rec, score, blocked);
     rec.run();
     const std::string what = "Q=" + std::to_string(Q) + " N=" + std::to_string(N) + " M=" + std::to_string(M);
-    const auto want_score = ref::pool_block_score(ref::block_mask(to_double(logits), Q, N), Q, N, to_double(wv), ids, M);
+    const auto want_score =
+        ref::pool_block_score(ref::block_mask(to_double(logits), Q, N), Q, N, to_double(wv), ids, M);
     test::expect_close(test::download<float>(score), want_score, 1e-6, what);
     // The mask from the kernel's own scores (thresholds on fp32 sums), and checked against the double one.
     const auto got = to_u8(test::download<uint32_t>(blocked));
@@ -133,74 +136,84 @@ TEST(ModelDecoderKernels, SegmentStarts) {
 }
 
 TEST(ModelDecoderKernels, MaskedAttention) {
- for (uint32_t qb : {1u, 2u, 3u, 4u}) {
-  struct Case {
-    uint32_t rows, keys, heads, hd;
-    bool mask, packed;
-  };
-  for (const Case c : {Case{1, 1, 1, 4, true, false}, Case{7, 5, 4, 8, true, false}, Case{67, 130, 8, 32, true, false},
-                       Case{33, 33, 4, 8, false, true}, Case{65, 1, 2, 16, false, false}, Case{17, 17, 1, 64, true, true}}) {
-    if (qb != 4 && c.hd != 8) continue;  // the other blockings on the hd = 8 cases only (fewer pipelines to JIT)
-    const uint32_t D = c.heads * c.hd, R = c.rows, K = c.keys;
-    const std::string what = "rows=" + std::to_string(R) + " keys=" + std::to_string(K) + " heads=" +
-                             std::to_string(c.heads) + " hd=" + std::to_string(c.hd) + " qb=" + std::to_string(qb);
-    auto q = test::random_floats(size_t(R) * D, R * 7 + D, -1.5f, 1.5f);
-    auto kk = test::random_floats(size_t(K) * D, K * 5 + D, -1.5f, 1.5f);
-    auto v = test::random_floats(size_t(K) * D, K * 3 + D, -1.f, 1.f);
-    std::vector<uint32_t> mask;
-    if (c.mask) {
-      mask = test::random_uints(size_t(R) * K, R + K, 0, 1);
-      std::fill(mask.begin(), mask.begin() + K, 1u);  // row 0 fully blocked → zeros
+  for (uint32_t qb : {1u, 2u, 3u, 4u}) {
+    struct Case {
+      uint32_t rows, keys, heads, hd;
+      bool mask, packed;
+    };
+    for (const Case c :
+         {Case{1, 1, 1, 4, true, false}, Case{7, 5, 4, 8, true, false}, Case{67, 130, 8, 32, true, false},
+          Case{33, 33, 4, 8, false, true}, Case{65, 1, 2, 16, false, false}, Case{17, 17, 1, 64, true, true}}) {
+      if (qb != 4 && c.hd != 8) continue;  // the other blockings on the hd = 8 cases only (fewer pipelines to JIT)
+      const uint32_t D = c.heads * c.hd, R = c.rows, K = c.keys;
+      const std::string what = "rows=" + std::to_string(R) + " keys=" + std::to_string(K) +
+                               " heads=" + std::to_string(c.heads) + " hd=" + std::to_string(c.hd) +
+                               " qb=" + std::to_string(qb);
+      auto q = test::random_floats(size_t(R) * D, R * 7 + D, -1.5f, 1.5f);
+      auto kk = test::random_floats(size_t(K) * D, K * 5 + D, -1.5f, 1.5f);
+      auto v = test::random_floats(size_t(K) * D, K * 3 + D, -1.f, 1.f);
+      std::vector<uint32_t> mask;
+      if (c.mask) {
+        mask = test::random_uints(size_t(R) * K, R + K, 0, 1);
+        std::fill(mask.begin(), mask.begin() + K, 1u);  // row 0 fully blocked → zeros
+      }
+      gpu::Recorder rec(test::ctx());
+      auto out = test::arena().tensor(DType::f32, {R, D});
+      gpu::Tensor Mt = c.mask ? test::upload(DType::u32, {R, K}, mask) : gpu::Tensor{};
+      gpu::Tensor packed, Q, Kt, V;
+      if (c.packed) {  // self-attention layout: one [rows, 3D] tensor holding q | k | v
+        ASSERT_EQ(R, K);
+        std::vector<float> p(size_t(R) * 3 * D);
+        for (uint32_t r = 0; r < R; ++r)
+          for (uint32_t e = 0; e < D; ++e) {
+            p[r * 3 * D + e] = q[r * D + e];
+            p[r * 3 * D + D + e] = kk[r * D + e];
+            p[r * 3 * D + 2 * D + e] = v[r * D + e];
+          }
+        packed = test::upload(DType::f32, {R, 3 * D}, p);
+        k::masked_attention(rec, {&packed, 0, 3 * D}, {&packed, D, 3 * D}, {&packed, 2 * D, 3 * D}, R, K, c.heads, c.hd,
+                            c.mask ? &Mt : nullptr, out, qb);
+      } else {
+        Q = test::upload(DType::f32, {R, D}, q);
+        Kt = test::upload(DType::f32, {K, D}, kk);
+        V = test::upload(DType::f32, {K, D}, v);
+        k::masked_attention(rec, {&Q, 0, D}, {&Kt, 0, D}, {&V, 0, D}, R, K, c.heads, c.hd, c.mask ? &Mt : nullptr, out,
+                            qb);
+      }
+      rec.run();
+      const auto m8 = to_u8(mask);
+      const auto want =
+          ref::attention_core(to_double(q), to_double(kk), to_double(v), R, K, c.heads, c.hd, c.mask ? &m8 : nullptr);
+      const auto got = test::download<float>(out);
+      test::expect_close(got, want, 1e-6, what);
+      if (c.mask)
+        for (uint32_t e = 0; e < D; ++e) EXPECT_EQ(got[e], 0.f) << what << ": fully blocked row must be zero";
     }
-    gpu::Recorder rec(test::ctx());
-    auto out = test::arena().tensor(DType::f32, {R, D});
-    gpu::Tensor Mt = c.mask ? test::upload(DType::u32, {R, K}, mask) : gpu::Tensor{};
-    gpu::Tensor packed, Q, Kt, V;
-    if (c.packed) {  // self-attention layout: one [rows, 3D] tensor holding q | k | v
-      ASSERT_EQ(R, K);
-      std::vector<float> p(size_t(R) * 3 * D);
-      for (uint32_t r = 0; r < R; ++r)
-        for (uint32_t e = 0; e < D; ++e) {
-          p[r * 3 * D + e] = q[r * D + e];
-          p[r * 3 * D + D + e] = kk[r * D + e];
-          p[r * 3 * D + 2 * D + e] = v[r * D + e];
-        }
-      packed = test::upload(DType::f32, {R, 3 * D}, p);
-      k::masked_attention(rec, {&packed, 0, 3 * D}, {&packed, D, 3 * D}, {&packed, 2 * D, 3 * D}, R, K, c.heads, c.hd,
-                          c.mask ? &Mt : nullptr, out, qb);
-    } else {
-      Q = test::upload(DType::f32, {R, D}, q);
-      Kt = test::upload(DType::f32, {K, D}, kk);
-      V = test::upload(DType::f32, {K, D}, v);
-      k::masked_attention(rec, {&Q, 0, D}, {&Kt, 0, D}, {&V, 0, D}, R, K, c.heads, c.hd, c.mask ? &Mt : nullptr, out, qb);
-    }
-    rec.run();
-    const auto m8 = to_u8(mask);
-    const auto want = ref::attention_core(to_double(q), to_double(kk), to_double(v), R, K, c.heads, c.hd,
-                                          c.mask ? &m8 : nullptr);
-    const auto got = test::download<float>(out);
-    test::expect_close(got, want, 1e-6, what);
-    if (c.mask)
-      for (uint32_t e = 0; e < D; ++e) EXPECT_EQ(got[e], 0.f) << what << ": fully blocked row must be zero";
   }
- }
 }
 
 TEST(ModelDecoderKernels, MaskedAttentionRejectsBadViews) {
   auto t = test::arena().tensor(DType::f32, {4, 8});
   auto out = test::arena().tensor(DType::f32, {4, 8});
   gpu::Recorder rec(test::ctx());
-  test::expect_error([&] { k::masked_attention(rec, {&t, 0, 8}, {&t, 0, 8}, {&t, 0, 8}, 4, 4, 4, 2, nullptr, out); },
-                     "head dim");
-  test::expect_error([&] { k::masked_attention(rec, {&t, 0, 8}, {&t, 0, 8}, {&t, 0, 8}, 4, 5, 2, 4, nullptr, out); },
-                     "too small");
+  test::expect_error(
+      [&] {
+        k::masked_attention(rec, {&t, 0, 8}, {&t, 0, 8}, {&t, 0, 8}, 4, 4, 4, 2, nullptr, out);
+      },
+      "head dim");
+  test::expect_error(
+      [&] {
+        k::masked_attention(rec, {&t, 0, 8}, {&t, 0, 8}, {&t, 0, 8}, 4, 5, 2, 4, nullptr, out);
+      },
+      "too small");
 }
 
 TEST(ModelDecoderKernels, TopkRankWithTies) {
-  for (auto [Q, C, classes, kk] : {std::tuple{1u, 2u, 1u, 1u}, {37u, 2u, 1u, 20u}, {70u, 19u, 18u, 20u}, {5u, 2u, 1u, 5u}}) {
+  for (auto [Q, C, classes, kk] :
+       {std::tuple{1u, 2u, 1u, 1u}, {37u, 2u, 1u, 20u}, {70u, 19u, 18u, 20u}, {5u, 2u, 1u, 5u}}) {
     auto p = test::random_floats(size_t(Q) * C, Q * C, 0.f, 1.f);
     for (uint32_t i = 0; i + 3 < Q * C; i += 4) p[i + 3] = p[i];  // exact ties
-    if (Q * C > 6) p[5] = NAN;                                   // ranks as −∞
+    if (Q * C > 6) p[5] = NAN;                                    // ranks as −∞
     auto P = test::upload(DType::f32, {Q, C}, p);
     auto pair = test::arena().tensor(DType::i32, {kk}), query = test::arena().tensor(DType::i32, {kk});
     auto score = test::arena().tensor(DType::f32, {kk});

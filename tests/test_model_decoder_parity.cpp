@@ -102,7 +102,8 @@ TEST(ModelDecoderParity, FixtureFramesMatchReference) {
     ASSERT_GE(inst.size(), 1u) << at << "the fixture should keep instances";
     EXPECT_EQ(want_masks.shape, (std::vector<int64_t>{int64_t(inst.size()), N})) << at;
     test::expect_equal(inst.masks, want_masks.bytes, at + "inst_masks");
-    test::expect_close(inst.scores, std::vector<double>(want_scores.begin(), want_scores.end()), kTol, at + "inst_scores");
+    test::expect_close(inst.scores, std::vector<double>(want_scores.begin(), want_scores.end()), kTol,
+                       at + "inst_scores");
     const auto boxes = f32(dir, "inst_boxes");
     test::expect_close(inst.boxes, std::vector<double>(boxes.begin(), boxes.end()), kTol, at + "inst_boxes");
     if (cfg.merge_head) {

@@ -39,14 +39,15 @@ void expect_array(const fs::path& mine, const fs::path& ref, const std::string& 
 
 // Rows of a voxel feature array keyed by coordinate (voxel order is an implementation detail).
 std::map<std::array<int32_t, 3>, std::vector<float>> by_coord(const fs::path& dir, const std::string& coords,
-                                                             const std::string& feats) {
+                                                              const std::string& feats) {
   auto c = read_npy((dir / (coords + ".npy")).string()).as_i32();
   NpyArray f = read_npy((dir / (feats + ".npy")).string());
   auto v = f.as_f32();
   const size_t C = size_t(f.shape.at(1));
   std::map<std::array<int32_t, 3>, std::vector<float>> out;
   for (size_t i = 0; i < c.size() / 3; ++i)
-    out[{c[3 * i], c[3 * i + 1], c[3 * i + 2]}] = std::vector<float>(v.begin() + long(i * C), v.begin() + long((i + 1) * C));
+    out[{c[3 * i], c[3 * i + 1], c[3 * i + 2]}] =
+        std::vector<float>(v.begin() + long(i * C), v.begin() + long((i + 1) * C));
   return out;
 }
 
@@ -81,7 +82,8 @@ TEST(ModelParity, TinyFixtureMatchesTheReferenceStageByStage) {
     input.frame_index = size_t(f);
     FrameInstances inst = net.forward(input);
     // Structure first: identical voxels in the same (first-occurrence) order.
-    EXPECT_EQ(read_npy((mine / "voxel_coords.npy").string()).as_i32(), read_npy((ref / "voxel_coords.npy").string()).as_i32());
+    EXPECT_EQ(read_npy((mine / "voxel_coords.npy").string()).as_i32(),
+              read_npy((ref / "voxel_coords.npy").string()).as_i32());
     expect_voxels(mine, ref, "voxel_coords", "out_p1");
     for (int l = 0; l < 4; ++l) {
       std::string L = "level" + std::to_string(l);
@@ -95,7 +97,8 @@ TEST(ModelParity, TinyFixtureMatchesTheReferenceStageByStage) {
     auto rm = read_npy((ref / "inst_masks.npy").string());
     ASSERT_EQ(int64_t(inst.size()), rm.shape.at(0)) << "instance counts differ";
     EXPECT_GE(inst.size(), 1u);
-    EXPECT_EQ(inst.masks, rm.as_i32().empty() ? std::vector<uint8_t>{} : std::vector<uint8_t>(rm.bytes.begin(), rm.bytes.end()));
+    EXPECT_EQ(inst.masks,
+              rm.as_i32().empty() ? std::vector<uint8_t>{} : std::vector<uint8_t>(rm.bytes.begin(), rm.bytes.end()));
     expect_array(mine, ref, "inst_scores");
     expect_array(mine, ref, "inst_boxes");
     expect_array(mine, ref, "inst_merge_feats");

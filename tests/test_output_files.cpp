@@ -57,7 +57,8 @@ output::Scene random_scene(uint64_t seed, size_t P = 997) {
     i->aabb = {1e30f, 1e30f, 1e30f, -1e30f, -1e30f, -1e30f};
     for (uint32_t p : i->points)
       for (int x = 0; x < 3; ++x)
-        i->aabb[size_t(x)] = std::min(i->aabb[size_t(x)], s.points[6 * p + x]), i->aabb[size_t(x) + 3] = std::max(i->aabb[size_t(x) + 3], s.points[6 * p + x]);
+        i->aabb[size_t(x)] = std::min(i->aabb[size_t(x)], s.points[6 * p + x]),
+        i->aabb[size_t(x) + 3] = std::max(i->aabb[size_t(x) + 3], s.points[6 * p + x]);
     i->box = i->aabb;
   }
   s.instances = {a, c};
@@ -92,7 +93,8 @@ TEST(OutputRunFiles, RoundTripIsExact) {
   EXPECT_EQ(doc["points_file"], "points.bin");
   EXPECT_EQ(doc["instance_points_file"], "instance_points.bin");
   EXPECT_EQ(doc["instances"][1]["offset"], scene.instances[0].points.size());
-  EXPECT_EQ(fs::file_size(dir + "/instance_points.bin"), 4 * (scene.instances[0].points.size() + scene.instances[1].points.size()));
+  EXPECT_EQ(fs::file_size(dir + "/instance_points.bin"),
+            4 * (scene.instances[0].points.size() + scene.instances[1].points.size()));
   fs::remove_all(dir);
 }
 
@@ -119,9 +121,10 @@ TEST(OutputPly, HeaderAndRecordsAreExact) {
   const std::string header = ply.substr(0, h + header_end.size());
   EXPECT_EQ(header.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
   EXPECT_NE(header.find("element vertex 101\n"), std::string::npos);
-  EXPECT_NE(header.find("property float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
-                        "property uchar blue\nproperty int instance\nend_header\n"),
-            std::string::npos);
+  EXPECT_NE(
+      header.find("property float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+                  "property uchar blue\nproperty int instance\nend_header\n"),
+      std::string::npos);
   ASSERT_EQ(ply.size(), header.size() + 101 * 19);
   const auto owner = output::point_owner(scene);
   size_t none = 0;
@@ -162,7 +165,8 @@ TEST(OutputRender, TopDownShowsInstancesWhereTheyAre) {
   for (int i = 0; i < 50; ++i)
     for (int j = 0; j < 50; ++j)
       for (int side = 0; side < 2; ++side)
-        s.points.insert(s.points.end(), {(side ? 0.5f : -1.5f) + 0.02f * float(i), 0.02f * float(j), 0.0f, 128, 128, 128});
+        s.points.insert(s.points.end(),
+                        {(side ? 0.5f : -1.5f) + 0.02f * float(i), 0.02f * float(j), 0.0f, 128, 128, 128});
   output::SceneInstance left, right;
   left.id = 0, left.score = 0.8f, right.id = 1, right.score = 0.7f;
   for (uint32_t p = 0; p < s.num_points(); ++p) (p % 2 ? right : left).points.push_back(p);
@@ -189,7 +193,8 @@ TEST(OutputRender, CameraViewProjectsThroughThePose) {
   // One instance square 2 m in front of an identity camera (looking along +z), centred on the axis.
   output::Scene s;
   for (int i = -10; i <= 10; ++i)
-    for (int j = -10; j <= 10; ++j) s.points.insert(s.points.end(), {0.02f * float(i), 0.02f * float(j), 2.0f, 10, 20, 30});
+    for (int j = -10; j <= 10; ++j)
+      s.points.insert(s.points.end(), {0.02f * float(i), 0.02f * float(j), 2.0f, 10, 20, 30});
   output::SceneInstance inst;
   inst.score = 1;
   for (uint32_t p = 0; p < s.num_points(); ++p) inst.points.push_back(p);

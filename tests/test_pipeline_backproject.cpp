@@ -40,10 +40,22 @@ Frame random_frame(uint64_t seed) {
   for (double& v : q) v = rng.uniform(-1, 1), n += v * v;
   n = std::sqrt(n);
   const double x = q[0] / n, y = q[1] / n, z = q[2] / n, w = q[3] / n;
-  f.pose = {1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w), rng.uniform(-3, 3),
-            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), rng.uniform(-3, 3),
-            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y), rng.uniform(-3, 3),
-            0, 0, 0, 1};
+  f.pose = {1 - 2 * (y * y + z * z),
+            2 * (x * y - z * w),
+            2 * (x * z + y * w),
+            rng.uniform(-3, 3),
+            2 * (x * y + z * w),
+            1 - 2 * (x * x + z * z),
+            2 * (y * z - x * w),
+            rng.uniform(-3, 3),
+            2 * (x * z - y * w),
+            2 * (y * z + x * w),
+            1 - 2 * (x * x + y * y),
+            rng.uniform(-3, 3),
+            0,
+            0,
+            0,
+            1};
   return f;
 }
 
@@ -99,7 +111,7 @@ TEST(PipelineBackproject, SamplingIsSeededAndCarriesPixels) {
   test::expect_equal(a, b, "same seed");
   EXPECT_NE(a, c);
   EXPECT_EQ(std::set<size_t>(a.begin(), a.end()).size(), a.size());  // without replacement when m ≥ n
-  const auto over = io::sample_indices(m, 3 * m, 5);                   // with replacement otherwise
+  const auto over = io::sample_indices(m, 3 * m, 5);                 // with replacement otherwise
   EXPECT_EQ(over.size(), 3 * m);
   for (size_t i : over) EXPECT_LT(i, m);
   const io::PointCloud s = io::sample_points(pc, 300, 5);
@@ -129,5 +141,6 @@ TEST(PipelineBackproject, SequenceMaxDepthOption) {
   ASSERT_EQ(pc.size(), 32u);
   EXPECT_EQ(pc.pixel.front(), 16);  // the first pixel of row 2
   o.max_depth = -1;
-  EXPECT_NE(error_of([&] { io::open_sequence(d.string(), o); }).find("--max-depth: must be positive"), std::string::npos);
+  EXPECT_NE(error_of([&] { io::open_sequence(d.string(), o); }).find("--max-depth: must be positive"),
+            std::string::npos);
 }

@@ -118,8 +118,9 @@ TEST(PipelineFrameInput, SkippedFramesAndErrors) {
   for (size_t i = 0; i < f.input.num_points(); ++i) EXPECT_LE(f.input.xyz[3 * i + 2], 1.5f + 0.6f + 1e-6f);
   pipeline::MaskSet wrong = two_masks();
   wrong.width = kW + 1;
-  EXPECT_NE(error_of([&] { pipeline::prepare_rgbd_frame(img, kK, kPose, 1e-3, io::kNoMaxDepth, wrong, o, 0); })
-                .find("masks are 41x30 but the frame is 40x30"),
+  EXPECT_NE(error_of([&] {
+              pipeline::prepare_rgbd_frame(img, kK, kPose, 1e-3, io::kNoMaxDepth, wrong, o, 0);
+            }).find("masks are 41x30 but the frame is 40x30"),
             std::string::npos);
 }
 
@@ -136,14 +137,16 @@ TEST(PipelineFrameInput, SequenceWithMaskFolders) {
     cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
     cv::imwrite((d / "depth" / (std::to_string(i) + ".png")).string(), depth);
     cv::imwrite((d / "color" / (std::to_string(i) + ".png")).string(), bgr);
-    test::write_text_file(d / "pose" / (std::to_string(i) + ".txt"),
-                          i == 1 ? "nan 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n" : "0 -1 0 0.5\n1 0 0 -0.25\n0 0 1 1.5\n0 0 0 1\n");
+    test::write_text_file(
+        d / "pose" / (std::to_string(i) + ".txt"),
+        i == 1 ? "nan 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n" : "0 -1 0 0.5\n1 0 0 -0.25\n0 0 1 1.5\n0 0 0 1\n");
   }
   const fs::path masks = d / "masks";
   for (int i : {0, 1}) {
     fs::create_directories(masks / std::to_string(i));
     const auto set = two_masks();
-    for (size_t k = 0; k < 2; ++k) cv::imwrite((masks / std::to_string(i) / (std::to_string(k) + ".png")).string(), set.masks[k]);
+    for (size_t k = 0; k < 2; ++k)
+      cv::imwrite((masks / std::to_string(i) / (std::to_string(k) + ".png")).string(), set.masks[k]);
   }
   const io::Sequence seq = io::open_sequence(d.string());
   auto source = pipeline::open_mask_source("auto", seq);
@@ -169,13 +172,15 @@ TEST(PipelineFrameInput, SequenceWithMaskFolders) {
 TEST(PipelineFrameInput, PerPixelGroundTruthFollowsEachPoint) {
   // esam synth's gt/frames/{instance,semantic}/NAME.png: each sampled point takes its pixel's ids.
   const fs::path d = test::fresh_dir("frame_gt");
-  for (const char* sub : {"color", "depth", "pose", "gt/frames/instance", "gt/frames/semantic"}) fs::create_directories(d / sub);
+  for (const char* sub : {"color", "depth", "pose", "gt/frames/instance", "gt/frames/semantic"})
+    fs::create_directories(d / sub);
   test::write_text_file(d / "intrinsic.txt", "45 0 19.5\n0 47 14.5\n0 0 1\n");
   const io::RgbdImages img = random_images(21);
   cv::Mat depth(kH, kW, CV_16UC1), rgb(kH, kW, CV_8UC3), inst(kH, kW, CV_16UC1), sem(kH, kW, CV_8UC1);
   std::copy(img.depth.begin(), img.depth.end(), depth.ptr<uint16_t>());
   std::copy(img.rgb.begin(), img.rgb.end(), rgb.ptr<uint8_t>());
-  for (int p = 0; p < kH * kW; ++p) inst.ptr<uint16_t>()[p] = uint16_t(1000 + p), sem.ptr<uint8_t>()[p] = uint8_t(p % 251);
+  for (int p = 0; p < kH * kW; ++p)
+    inst.ptr<uint16_t>()[p] = uint16_t(1000 + p), sem.ptr<uint8_t>()[p] = uint8_t(p % 251);
   cv::imwrite((d / "depth" / "0.png").string(), depth);
   cv::imwrite((d / "color" / "0.png").string(), rgb);
   cv::imwrite((d / "gt/frames/instance/0.png").string(), inst);

@@ -63,7 +63,8 @@ TEST(PipelineMaskFiles, LabelPngOneMaskPerLabelInLabelOrder) {
   for (int v = 0; v < kH; ++v)
     for (int u = 0; u < kW; ++u) labels.at<uint16_t>(v, u) = values[rng.below(6)];
   cv::imwrite((d / "17.png").string(), labels);
-  const pipeline::MaskSet set = pipeline::read_frame_masks(d.string(), pipeline::detect_mask_layout(d.string()), "17", kW, kH);
+  const pipeline::MaskSet set =
+      pipeline::read_frame_masks(d.string(), pipeline::detect_mask_layout(d.string()), "17", kW, kH);
   EXPECT_EQ(pipeline::detect_mask_layout(d.string()), pipeline::MaskFileLayout::label);
   ASSERT_EQ(set.masks.size(), 4u);
   const uint16_t order[] = {5, 9, 300, 65535};
@@ -88,12 +89,14 @@ TEST(PipelineMaskFiles, BinaryFolderInIntegerOrder) {
   EXPECT_EQ(set.width, kW);
   EXPECT_EQ(set.height, kH);
   ASSERT_EQ(set.masks.size(), masks.size());
-  for (size_t k = 0; k < masks.size(); ++k) test::expect_equal(bytes_of(set.masks[k]), bytes_of(masks[k]), "mask " + std::to_string(k));
+  for (size_t k = 0; k < masks.size(); ++k)
+    test::expect_equal(bytes_of(set.masks[k]), bytes_of(masks[k]), "mask " + std::to_string(k));
   EXPECT_TRUE(pipeline::read_frame_masks(d.string(), pipeline::MaskFileLayout::binary, "5", kW, kH).masks.empty());
   // Non-zero means inside: a mask stored as 0/1 reads as 0/255.
   cv::imwrite((d / "4" / "0.png").string(), masks[0] / 255);
-  test::expect_equal(bytes_of(pipeline::read_frame_masks(d.string(), pipeline::MaskFileLayout::binary, "4", kW, kH).masks[0]),
-                     bytes_of(masks[0]), "0/1 mask");
+  test::expect_equal(
+      bytes_of(pipeline::read_frame_masks(d.string(), pipeline::MaskFileLayout::binary, "4", kW, kH).masks[0]),
+      bytes_of(masks[0]), "0/1 mask");
 }
 
 TEST(PipelineMaskFiles, ErrorsNameTheFile) {
@@ -129,7 +132,8 @@ TEST(PipelineMaskFiles, ErrorsNameTheFile) {
   EXPECT_NE(error_of([&] { pipeline::detect_mask_layout((d / "nope").string()); }).find("no such mask folder"),
             std::string::npos);
   const fs::path empty = test::fresh_dir("mask_empty");
-  EXPECT_NE(error_of([&] { pipeline::detect_mask_layout(empty.string()); }).find("empty mask folder"), std::string::npos);
+  EXPECT_NE(error_of([&] { pipeline::detect_mask_layout(empty.string()); }).find("empty mask folder"),
+            std::string::npos);
 }
 
 TEST(PipelineMaskFiles, SourceFollowsFrameNamesAndFactory) {
@@ -141,7 +145,9 @@ TEST(PipelineMaskFiles, SourceFollowsFrameNamesAndFactory) {
   // No masks/ folder: auto falls back to the segmenter.
   EXPECT_EQ(pipeline::open_mask_source("auto", seq)->name(), "segmenter");
   EXPECT_EQ(pipeline::open_mask_source("segmenter", seq)->name(), "segmenter");
-  EXPECT_NE(error_of([&] { pipeline::open_mask_source((rec / "nowhere").string(), seq); }).find("not 'auto', 'segmenter' or a mask folder"),
+  EXPECT_NE(error_of([&] {
+              pipeline::open_mask_source((rec / "nowhere").string(), seq);
+            }).find("not 'auto', 'segmenter' or a mask folder"),
             std::string::npos);
 
   const auto masks = random_masks(4, 21);
@@ -164,5 +170,6 @@ TEST(PipelineMaskFiles, SourceFollowsFrameNamesAndFactory) {
   // A frame image of another size than the masks is an error naming the mask file.
   io::RgbdImages bigger = img;
   bigger.width += 1;
-  EXPECT_NE(error_of([&] { from_labels->masks_for(seq, 0, bigger); }).find((labels / "0.png").string()), std::string::npos);
+  EXPECT_NE(error_of([&] { from_labels->masks_for(seq, 0, bigger); }).find((labels / "0.png").string()),
+            std::string::npos);
 }

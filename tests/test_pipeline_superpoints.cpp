@@ -109,7 +109,8 @@ TEST(PipelineSuperpoints, PaintingSmallerMasksWin) {
   EXPECT_EQ(ids[size_t(2 * kW + 2)], 0);
   EXPECT_EQ(ids[0], -1);
   pipeline::MaskSet wrong{kW, kH, {cv::Mat::zeros(kH, kW + 1, CV_8UC1)}};
-  EXPECT_NE(error_of([&] { pipeline::paint_masks(wrong); }).find("mask 0 is not an 8-bit 23x17 image"), std::string::npos);
+  EXPECT_NE(error_of([&] { pipeline::paint_masks(wrong); }).find("mask 0 is not an 8-bit 23x17 image"),
+            std::string::npos);
 }
 
 TEST(PipelineSuperpoints, CompactionPreservesOrder) {
@@ -190,7 +191,9 @@ TEST(PipelineSuperpoints, ClusterCountRules) {
   // No unmasked points: no k-means at all.
   std::vector<int32_t> all_masked(n, 6);
   EXPECT_EQ(pipeline::superpoints_from_groups(all_masked, pc, esam_e, sp), 1);
-  EXPECT_NE(error_of([&] { pipeline::superpoints_from_groups({1, 2}, pc, esam_e, sp); }).find("2 group ids for"),
+  EXPECT_NE(error_of([&] {
+              pipeline::superpoints_from_groups({1, 2}, pc, esam_e, sp);
+            }).find("2 group ids for"),
             std::string::npos);
 }
 
@@ -232,7 +235,8 @@ TEST(PipelineSuperpoints, FrameRecipeFromPixels) {
   EXPECT_EQ(*used.rbegin(), m - 1);
 
   pc.pixel[3] = kW * kH;
-  EXPECT_NE(error_of([&] { pipeline::frame_superpoints(set, pc, o, sp); }).find("outside the 23x17 masks"), std::string::npos);
+  EXPECT_NE(error_of([&] { pipeline::frame_superpoints(set, pc, o, sp); }).find("outside the 23x17 masks"),
+            std::string::npos);
   pc.pixel.clear();
   EXPECT_NE(error_of([&] { pipeline::frame_superpoints(set, pc, o, sp); }).find("no pixel indices"), std::string::npos);
 }

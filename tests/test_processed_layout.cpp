@@ -47,7 +47,8 @@ void write_frame(const fs::path& root, const std::string& name, const StoredFram
   }
 }
 
-fs::path processed_layout(const std::string& name, const std::vector<int>& ids, bool gt, std::map<int, StoredFrame>* frames = nullptr) {
+fs::path processed_layout(const std::string& name, const std::vector<int>& ids, bool gt,
+                          std::map<int, StoredFrame>* frames = nullptr) {
   fs::path d = test::fresh_dir(name);
   for (const char* sub : {"points", "super_points"}) fs::create_directories(d / sub);
   if (gt)
@@ -127,7 +128,8 @@ TEST(ProcessedLayout, PerSceneFoldersAreExplained) {
   fs::create_directories(d / "super_points" / "scene0000_00");
   EXPECT_NE(error_of([&] { io::open_sequence(d.string()); }).find("holds per-scene folders"), std::string::npos);
   fs::remove_all(d / "points" / "scene0000_00");
-  EXPECT_NE(error_of([&] { io::open_sequence(d.string()); }).find("no frames found (processed layout)"), std::string::npos);
+  EXPECT_NE(error_of([&] { io::open_sequence(d.string()); }).find("no frames found (processed layout)"),
+            std::string::npos);
 }
 
 TEST(ProcessedLayout, GroundTruthIsOptional) {
@@ -191,5 +193,6 @@ TEST(ProcessedLayout, BadFilesNameTheFile) {
   fs::remove_all(d / "super_points");
   io::SequenceOptions forced;
   forced.format = "processed";
-  EXPECT_NE(error_of([&] { io::open_sequence(d.string(), forced); }).find("super_points: missing folder"), std::string::npos);
+  EXPECT_NE(error_of([&] { io::open_sequence(d.string(), forced); }).find("super_points: missing folder"),
+            std::string::npos);
 }

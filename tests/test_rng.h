@@ -12,8 +12,8 @@ struct SplitMix64 {
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
     return z ^ (z >> 31);
   }
-  double unit() { return double(next() >> 11) * 0x1.0p-53; }                  // [0, 1)
-  uint32_t below(uint32_t n) { return uint32_t(next() % n); }                 // bias irrelevant for test data
+  double unit() { return double(next() >> 11) * 0x1.0p-53; }   // [0, 1)
+  uint32_t below(uint32_t n) { return uint32_t(next() % n); }  // bias irrelevant for test data
   float range(double lo, double hi) { return float(lo + unit() * (hi - lo)); }
 };
 

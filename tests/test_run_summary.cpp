@@ -19,7 +19,7 @@ FrameResult frame(size_t index, double ms, bool skipped = false) {
 }  // namespace
 
 TEST(RunSummaryLatency, NearestRankPercentilesOverProcessedFrames) {
-  std::vector<FrameResult> frames{frame(0, 0.5, true), frame(1, 900)};  // a skipped frame, then the first
+  std::vector<FrameResult> frames{frame(0, 0.5, true), frame(1, 900)};      // a skipped frame, then the first
   for (size_t i = 2; i <= 100; ++i) frames.push_back(frame(i, double(i)));  // 2 … 100 ms
   const auto st = esam::session::latency_stats(frames);
   EXPECT_EQ(st.frames, 100u);

@@ -113,7 +113,8 @@ TEST(RuntimeArena, DeviceMemoryIsCountedAndLimited) {
   d.quiet = true;
   gpu::Context dc(d);
   EXPECT_GT(dc.device_memory_limit(), 0u);
-  if (dc.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU) EXPECT_LE(dc.device_memory_limit(), dc.caps().device_local_heap_bytes);
+  if (dc.caps().vk_type != VK_PHYSICAL_DEVICE_TYPE_CPU)
+    EXPECT_LE(dc.device_memory_limit(), dc.caps().device_local_heap_bytes);
 }
 
 TEST(RuntimeArena, NegativeShapeIsAnError) {
@@ -134,17 +135,20 @@ TEST(RuntimePipeline, CachedBySpecializationConstants) {
   EXPECT_EQ(p1.reflection.push_bytes, 4u);
   EXPECT_NE(error_of([&] { ctx.pipeline("no_such_kernel"); }).find("no embedded shader named 'no_such_kernel'"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { ctx.pipeline("copy_u32x4", {{"NO_SUCH", 1}}); })
-                .find("copy_u32x4 has no specialization constant named 'NO_SUCH' (known: local_size_x)"),
+  EXPECT_NE(error_of([&] {
+              ctx.pipeline("copy_u32x4", {{"NO_SUCH", 1}});
+            }).find("copy_u32x4 has no specialization constant named 'NO_SUCH' (known: local_size_x)"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { ctx.pipeline("copy_u32x4", {{"local_size_x", 64}, {"local_size_x", 32}}); }).find("given twice"),
+  EXPECT_NE(error_of([&] {
+              ctx.pipeline("copy_u32x4", {{"local_size_x", 64}, {"local_size_x", 32}});
+            }).find("given twice"),
             std::string::npos);
   auto& g = ctx.pipeline("gemm", {});
   EXPECT_EQ(g.reflection.push_bytes, 13u * 4u);
   EXPECT_EQ(g.reflection.resources.size(), 4u);
   // Spec constants by the names the shader declares (shaders/gemm.comp), the workgroup size as local_size_x.
-  const std::map<std::string, uint32_t> gemm_constants = {{"local_size_x", 0}, {"TM", 1},  {"EPILOGUE", 2}, {"HAS_BIAS", 3},
-                                                          {"VEC4", 4},         {"TN4", 5}, {"LANES_ON_M", 6}};
+  const std::map<std::string, uint32_t> gemm_constants = {
+      {"local_size_x", 0}, {"TM", 1}, {"EPILOGUE", 2}, {"HAS_BIAS", 3}, {"VEC4", 4}, {"TN4", 5}, {"LANES_ON_M", 6}};
   EXPECT_EQ(g.reflection.spec_constants, gemm_constants);
   const size_t before = ctx.pipeline_count();
   auto& g1 = ctx.pipeline("gemm", {{"TM", 16}, {"VEC4", 1}});
@@ -158,21 +162,30 @@ TEST(RuntimeRecorder, DispatchArgumentChecks) {
   gpu::Recorder rec(test::ctx());
   auto& p = test::ctx().pipeline("copy_u32x4", {{"local_size_x", 64}});
   uint32_t n4 = 4;
-  EXPECT_NE(error_of([&] { rec.dispatch(p, {gpu::in(a, 4)}, n4, 1, 1, 1, "x"); }).find("1 arguments given, the shader has 2"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { rec.dispatch(p, {gpu::in(a, 4)}, n4, 1, 1, 1, "x"); }).find("1 arguments given, the shader has 2"),
+      std::string::npos);
   uint64_t wrong = 4;
-  EXPECT_NE(error_of([&] { rec.dispatch(p, {gpu::in(a, 4), gpu::out(a)}, wrong, 1, 1, 1, "x"); }).find("push constants"),
+  EXPECT_NE(error_of([&] {
+              rec.dispatch(p, {gpu::in(a, 4), gpu::out(a)}, wrong, 1, 1, 1, "x");
+            }).find("push constants"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { rec.dispatch(p, {gpu::out(a), gpu::out(a)}, n4, 1, 1, 1, "x"); }).find("read-only texel"),
+  EXPECT_NE(error_of([&] {
+              rec.dispatch(p, {gpu::out(a), gpu::out(a)}, n4, 1, 1, 1, "x");
+            }).find("read-only texel"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { rec.dispatch(p, {gpu::in(a, 4), gpu::out(a)}, n4, 1u << 20, 1, 1, "x"); }).find("exceeds the device limit"),
+  EXPECT_NE(error_of([&] {
+              rec.dispatch(p, {gpu::in(a, 4), gpu::out(a)}, n4, 1u << 20, 1, 1, "x");
+            }).find("exceeds the device limit"),
             std::string::npos);
   // A storage binding larger than maxStorageBufferRange is refused with a clear message.
   const uint64_t limit = test::ctx().caps().max_storage_buffer_range;
   if (limit < (1ull << 30)) {
     gpu::Arena big(test::ctx(), "big", gpu::MemoryKind::device, 1u << 20);
     auto huge = big.tensor(DType::u32, {int64_t(limit / 4 + 16)});
-    EXPECT_NE(error_of([&] { rec.dispatch(p, {gpu::in(a, 4), gpu::out(huge)}, n4, 1, 1, 1, "x"); }).find("maxStorageBufferRange"),
+    EXPECT_NE(error_of([&] {
+                rec.dispatch(p, {gpu::in(a, 4), gpu::out(huge)}, n4, 1, 1, 1, "x");
+              }).find("maxStorageBufferRange"),
               std::string::npos);
   }
 }
@@ -234,8 +247,10 @@ TEST(RuntimeValidation, LayerReportsErrorsToTheCounter) {
 TEST(RuntimeDevice, SelectionByTypeIndexAndName) {
   std::vector<gpu::DeviceCaps> devs(3);
   devs[0].index = 0, devs[0].name = "llvmpipe", devs[0].vk_type = VK_PHYSICAL_DEVICE_TYPE_CPU, devs[0].type = "cpu";
-  devs[1].index = 1, devs[1].name = "Intel UHD", devs[1].vk_type = VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU, devs[1].type = "integrated";
-  devs[2].index = 2, devs[2].name = "NVIDIA H100", devs[2].vk_type = VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU, devs[2].type = "discrete";
+  devs[1].index = 1, devs[1].name = "Intel UHD", devs[1].vk_type = VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU,
+  devs[1].type = "integrated";
+  devs[2].index = 2, devs[2].name = "NVIDIA H100", devs[2].vk_type = VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU,
+  devs[2].type = "discrete";
   EXPECT_EQ(gpu::pick_device(devs, ""), 2u);
   EXPECT_EQ(gpu::pick_device(devs, "0"), 0u);
   EXPECT_EQ(gpu::pick_device(devs, "intel"), 1u);

@@ -114,7 +114,8 @@ TEST(SamUpsample, RealDecoderOutputsWhenInstalled) {
   d.prompts = int(low.shape[0]), d.low_res = int(low.shape[2]);
   d.logits = low.as_f32();
   d.iou = esam::model::read_npy(g + "iou_predictions.npy").as_f32();
-  for (int p = 0; p < d.prompts; ++p) d.points.emplace_back(prompts[size_t(p) * 2] / 1.6f, prompts[size_t(p) * 2 + 1] / 1.6f);
+  for (int p = 0; p < d.prompts; ++p)
+    d.points.emplace_back(prompts[size_t(p) * 2] / 1.6f, prompts[size_t(p) * 2 + 1] / 1.6f);
   const ModelFrame frame(640, 480);
   const LogitUpsampler up(frame, d.low_res);
   const size_t LL = size_t(d.low_res) * d.low_res;
@@ -125,8 +126,8 @@ TEST(SamUpsample, RealDecoderOutputsWhenInstalled) {
     const float s_low = stability_score(d.logits.data() + i * LL, d.low_res, 192, 256, 0.f, 1.f);
     sum += std::abs(s_low - s_full), worst = std::max(worst, double(std::abs(s_low - s_full)));
   }
-  std::printf("real outputs: |low-res − full-resolution stability| mean %.4f, max %.4f over %d\n", sum / (d.prompts * 3),
-              worst, d.prompts * 3);
+  std::printf("real outputs: |low-res − full-resolution stability| mean %.4f, max %.4f over %d\n",
+              sum / (d.prompts * 3), worst, d.prompts * 3);
   EXPECT_LT(worst, 0.05);
   for (MaskPolicy policy : {MaskPolicy::sam, MaskPolicy::whole})
     for (bool full : {false, true}) {
@@ -142,10 +143,10 @@ TEST(SamUpsample, RealDecoderOutputsWhenInstalled) {
 TEST(SamFilters, StabilityScoreOnHandMadeLogits) {
   // 4×4 logits with a 3-column valid region: > +1 at 3 pixels, > −1 at 6; the padded column holds
   // large values that must not count.
-  const float l[16] = {2, 2, 0, 9,  //
-                       2, 0, -3, 9,  //
+  const float l[16] = {2,    2,  0,  9,  //
+                       2,    0,  -3, 9,  //
                        0.5f, -2, -2, 9,  //
-                       -2, -2, -2, 9};
+                       -2,   -2, -2, 9};
   EXPECT_FLOAT_EQ(stability_score(l, 4, 4, 3, 0.f, 1.f), 3.f / 6.f);
   EXPECT_FLOAT_EQ(stability_score(l, 4, 4, 4, 0.f, 1.f), 7.f / 10.f);
   EXPECT_EQ(count_above(l, 4, 4, 3, 0.f), 4);
@@ -177,8 +178,8 @@ TEST(SamFilters, BoxNmsOrderTiesAndStrictThreshold) {
 TEST(SamFilters, ContainmentNmsKeepsTheWhole) {
   cv::Mat whole = cv::Mat::zeros(20, 20, CV_8UC1), part = whole.clone(), other = whole.clone();
   whole(cv::Rect(2, 2, 12, 12)) = 255;
-  part(cv::Rect(3, 3, 4, 4)) = 255;      // inside the whole
-  other(cv::Rect(10, 10, 8, 8)) = 255;   // 16 of 64 pixels inside the whole
+  part(cv::Rect(3, 3, 4, 4)) = 255;     // inside the whole
+  other(cv::Rect(10, 10, 8, 8)) = 255;  // 16 of 64 pixels inside the whole
   const std::vector<cv::Mat> masks = {part, whole, other};
   EXPECT_EQ(containment_nms(masks, {1, 0, 2}, 0.7, 0.8), (std::vector<int>{1, 2}));
   // Visited part first, the whole is no part of it (it is larger): both stay.
@@ -190,8 +191,8 @@ TEST(SamFilters, ContainmentNmsKeepsTheWhole) {
 TEST(SamPostprocess, RemoveSmallRegions) {
   cv::Mat m = cv::Mat::zeros(20, 20, CV_8UC1);
   m(cv::Rect(2, 2, 10, 10)) = 255;
-  m.at<uint8_t>(6, 6) = 0;              // a one-pixel hole
-  m(cv::Rect(16, 16, 2, 2)) = 255;      // a 4-pixel island
+  m.at<uint8_t>(6, 6) = 0;          // a one-pixel hole
+  m(cv::Rect(16, 16, 2, 2)) = 255;  // a 4-pixel island
   cv::Mat holes = m.clone();
   EXPECT_TRUE(remove_small_regions(holes, 5, RegionMode::holes));
   EXPECT_EQ(holes.at<uint8_t>(6, 6), 255);
@@ -326,7 +327,8 @@ TEST(SamGenerator, WholePolicyKeepsTheWholeSamKeepsBoth) {
   // Deterministic.
   const auto again = generate_masks(d, ModelFrame(N, N, N), plain(MaskPolicy::sam));
   ASSERT_EQ(again.masks.size(), sam.masks.size());
-  for (size_t i = 0; i < sam.masks.size(); ++i) EXPECT_EQ(cv::countNonZero(again.masks[i].mask != sam.masks[i].mask), 0);
+  for (size_t i = 0; i < sam.masks.size(); ++i)
+    EXPECT_EQ(cv::countNonZero(again.masks[i].mask != sam.masks[i].mask), 0);
   EXPECT_EQ(mask_policy("whole"), MaskPolicy::whole);
   EXPECT_THROW(mask_policy("biggest"), esam::Error);
 }

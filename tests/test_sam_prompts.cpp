@@ -19,7 +19,7 @@ TEST(SamPrompts, GridAsBuildPointGrid) {
   EXPECT_EQ(g[3], cv::Point2f(0.75f, 0.75f));
   const auto p = grid_prompts(4, 640, 480);
   ASSERT_EQ(p.size(), 16u);
-  EXPECT_FLOAT_EQ(p[0].x, 80.f);   // (0 + 0.5) / 4 · 640
+  EXPECT_FLOAT_EQ(p[0].x, 80.f);  // (0 + 0.5) / 4 · 640
   EXPECT_FLOAT_EQ(p[0].y, 60.f);
   EXPECT_FLOAT_EQ(p[15].x, 560.f);
   EXPECT_FLOAT_EQ(p[15].y, 420.f);

@@ -59,7 +59,8 @@ TEST(KernelScan, OddSizes) {
 TEST(KernelScan, BlockBoundaries) {
   // The default block is 16 invocations x 64 elements = 1024 elements.
   uint32_t seed = 30;
-  for (uint32_t n : {1023u, 1024u, 1025u, 2047u, 2048u, 4099u, 65537u}) run_scan(test::random_uints(n, seed++, 0, 1000));
+  for (uint32_t n : {1023u, 1024u, 1025u, 2047u, 2048u, 4099u, 65537u})
+    run_scan(test::random_uints(n, seed++, 0, 1000));
 }
 
 TEST(KernelScan, SeveralLevels) {

@@ -24,8 +24,8 @@ std::string describe(const Case& c, ops::SegmentOp op) {
 }
 
 // Runs the op on the GPU and returns out (optionally through a 1-D layout when C == 1).
-std::vector<float> run(const std::vector<float>& values, const std::vector<uint32_t>& ids, DType id_dtype, const Case& c,
-                       ops::SegmentOp op, bool one_dim = false) {
+std::vector<float> run(const std::vector<float>& values, const std::vector<uint32_t>& ids, DType id_dtype,
+                       const Case& c, ops::SegmentOp op, bool one_dim = false) {
   auto v = one_dim ? test::upload(DType::f32, {c.N}, values) : test::upload(DType::f32, {c.N, c.C}, values);
   auto id = test::upload(id_dtype, {c.N}, ids);
   auto out = one_dim ? test::arena().tensor(DType::f32, {c.S}) : test::arena().tensor(DType::f32, {c.S, c.C});
@@ -40,14 +40,14 @@ void check(const Case& c, uint32_t seed, DType id_dtype = DType::u32, bool one_d
   auto ids = test::random_uints(c.N, seed + 1, 0, c.S ? c.S - 1 : 0);
   std::vector<int64_t> ids64(ids.begin(), ids.end());
   for (auto op : kOps)
-    test::expect_close(run(values, ids, id_dtype, c, op, one_dim), ref::segment_reduce(values, ids64, c.C, c.S, uint32_t(op)),
-                       1e-6, describe(c, op));
+    test::expect_close(run(values, ids, id_dtype, c, op, one_dim),
+                       ref::segment_reduce(values, ids64, c.C, c.S, uint32_t(op)), 1e-6, describe(c, op));
 }
 
 }  // namespace
 
 TEST(KernelSegment, OddShapesAllOps) {
-  const Case cases[] = {{1, 1, 1},    {2, 3, 1},    {13, 3, 5},    {1031, 7, 61},  {5003, 4, 257},
+  const Case cases[] = {{1, 1, 1},     {2, 3, 1},       {13, 3, 5},      {1031, 7, 61}, {5003, 4, 257},
                         {20011, 5, 1}, {3001, 8, 2999}, {4099, 13, 127}, {61, 2, 1031}};
   uint32_t seed = 200;
   for (const Case& c : cases) check(c, seed += 2);

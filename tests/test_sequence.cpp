@@ -35,7 +35,8 @@ void write_frame(const fs::path& root, int i, int w = 8, int h = 6, bool empty_d
   cv::Mat color(h, w, CV_8UC3, cv::Scalar(10, 20, 30));
   cv::imwrite((root / "depth" / (std::to_string(i) + ".png")).string(), depth);
   cv::imwrite((root / "color" / (std::to_string(i) + ".png")).string(), color);
-  write_text(root / "pose" / (std::to_string(i) + ".txt"), "1 0 0 " + std::to_string(i) + "\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  write_text(root / "pose" / (std::to_string(i) + ".txt"),
+             "1 0 0 " + std::to_string(i) + "\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
 }
 
 fs::path esam_layout(const std::string& name, int frames) {
@@ -90,7 +91,8 @@ TEST(IoSequence, BadInputsNameTheFile) {
   io::SequenceOptions bad_format;
   bad_format.format = "kitti";
   fs::path d = esam_layout("bad", 2);
-  EXPECT_NE(error_of([&] { io::open_sequence(d.string(), bad_format); }).find("unknown format 'kitti'"), std::string::npos);
+  EXPECT_NE(error_of([&] { io::open_sequence(d.string(), bad_format); }).find("unknown format 'kitti'"),
+            std::string::npos);
 
   fs::remove(d / "intrinsic.txt");
   std::string e = error_of([&] { io::open_sequence(d.string()); });
@@ -119,13 +121,15 @@ TEST(IoSequence, BadInputsNameTheFile) {
   e = error_of([&] { io::read_images(io::open_sequence(d.string()).frames[1]); });
   EXPECT_NE(e.find("colour is 8x5 but depth"), std::string::npos) << e;
   write_text(d / "color" / "1.png", "not an image");
-  EXPECT_NE(error_of([&] { io::read_images(io::open_sequence(d.string()).frames[1]); }).find("cannot read the colour image"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { io::read_images(io::open_sequence(d.string()).frames[1]); }).find("cannot read the colour image"),
+      std::string::npos);
   write_frame(d, 1, 8, 6, true);
   EXPECT_NE(error_of([&] { io::read_images(io::open_sequence(d.string()).frames[1]); }).find("empty depth"),
             std::string::npos);
   cv::imwrite((d / "depth" / "1.png").string(), cv::Mat(6, 8, CV_8UC1, cv::Scalar(9)));
-  EXPECT_NE(error_of([&] { io::read_images(io::open_sequence(d.string()).frames[1]); }).find("16-bit"), std::string::npos);
+  EXPECT_NE(error_of([&] { io::read_images(io::open_sequence(d.string()).frames[1]); }).find("16-bit"),
+            std::string::npos);
   fs::remove_all(d / "depth");
   EXPECT_NE(error_of([&] { io::open_sequence(d.string()); }).find("depth: missing folder"), std::string::npos);
 }
@@ -139,7 +143,8 @@ TEST(IoSequence, TumAssociationAndQuaternions) {
   write_text(d / "rgb.txt", "# color images\n1.000 rgb/a.png\n2.000 rgb/a.png\n");
   write_text(d / "depth.txt", "# depth maps\n1.010 depth/a.png\n1.500 depth/a.png\n2.005 depth/a.png\n");
   // A rotation of 90° about z (qz = qw = √½) and a translation.
-  write_text(d / "groundtruth.txt", "# tx ty tz qx qy qz qw\n1.005 1 2 3 0 0 0.70710678 0.70710678\n2.0 0 0 0 0 0 0 1\n");
+  write_text(d / "groundtruth.txt",
+             "# tx ty tz qx qy qz qw\n1.005 1 2 3 0 0 0.70710678 0.70710678\n2.0 0 0 0 0 0 0 1\n");
   auto s = io::open_sequence(d.string());
   EXPECT_EQ(s.format, "tum");
   ASSERT_EQ(s.frames.size(), 2u);  // the depth frame at 1.5 s has no colour within 20 ms
@@ -256,8 +261,7 @@ TEST(IoSequence, MaskAtTheColourSizeIsResizedToTheDepth) {
   EXPECT_NE(e.find((binary / "0" / "1.png").string()), std::string::npos) << e;
   EXPECT_NE(e.find("mask is 10x10 but the frame is 8x6 (its colour 16x12 before resizing)"), std::string::npos) << e;
   // Without a resized colour, the colour's size is no excuse.
-  const std::string direct = error_of([&] {
-    pipeline::read_frame_masks(labels.string(), pipeline::MaskFileLayout::label, "0", 8, 6);
-  });
+  const std::string direct =
+      error_of([&] { pipeline::read_frame_masks(labels.string(), pipeline::MaskFileLayout::label, "0", 8, 6); });
   EXPECT_NE(direct.find("mask is 16x12 but the frame is 8x6"), std::string::npos) << direct;
 }

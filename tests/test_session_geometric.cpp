@@ -37,7 +37,8 @@ TEST(SessionGeometric, StaticRoomGivesOneInstancePerObject) {
     EXPECT_EQ(r.points, 20000u);
     auto idx = shadow.insert(f.input.xyz.data(), f.rgb255.data(), f.input.num_points());
     votes.resize(shadow.size());
-    for (size_t i = 0; i < idx.size(); ++i) ++votes[idx[i]][int32_t(std::lround(f.rgb255[3 * i]))];  // red identifies the surface
+    for (size_t i = 0; i < idx.size(); ++i)
+      ++votes[idx[i]][int32_t(std::lround(f.rgb255[3 * i]))];  // red identifies the surface
   }
   ASSERT_EQ(shadow.size(), s.map().size());
   std::map<int, int> red_to_surface;
@@ -69,9 +70,10 @@ TEST(SessionGeometric, StaticRoomGivesOneInstancePerObject) {
     EXPECT_GE(double(best->second), 0.9 * double(i.points.size())) << "instance " << i.id << " mixes surfaces";
     ++instances_per_surface[best->first];
     if (std::getenv("ESAM_TEST_VERBOSE"))
-      std::printf("instance %u surface %d frames %u-%u count %u points %zu score %.3f box %.2f %.2f %.2f %.2f %.2f %.2f\n", i.id,
-                  best->first, i.first_frame, i.last_frame, s.merger().instances()[i.id].count, i.points.size(), i.score,
-                  i.box[0], i.box[1], i.box[2], i.box[3], i.box[4], i.box[5]);
+      std::printf(
+          "instance %u surface %d frames %u-%u count %u points %zu score %.3f box %.2f %.2f %.2f %.2f %.2f %.2f\n",
+          i.id, best->first, i.first_frame, i.last_frame, s.merger().instances()[i.id].count, i.points.size(), i.score,
+          i.box[0], i.box[1], i.box[2], i.box[3], i.box[4], i.box[5]);
   }
   // The two identical boxes far apart (surfaces 5 and 6, both in view during the turn) are one instance
   // each. Every box seen has one main instance holding ≥ 80 % of its map voxels; a box first glimpsed at
@@ -164,10 +166,11 @@ TEST(SessionGeometric, MemoryPlateausOnALongStream) {
     if (t + 1 == 80) after_one_turn = s.memory_bytes();
   }
   const size_t end = s.memory_bytes();
-  std::printf("[ memory ] %zu frames: map %zu voxels, %.2f MiB; merger %zu instances, %.2f MiB; total %.2f MiB "
-              "(after 80 frames %.2f MiB)\n",
-              frames, s.map().size(), double(s.map().memory_bytes()) / (1 << 20), s.merger().instances().size(),
-              double(s.merger().memory_bytes()) / (1 << 20), double(end) / (1 << 20), double(after_one_turn) / (1 << 20));
+  std::printf(
+      "[ memory ] %zu frames: map %zu voxels, %.2f MiB; merger %zu instances, %.2f MiB; total %.2f MiB "
+      "(after 80 frames %.2f MiB)\n",
+      frames, s.map().size(), double(s.map().memory_bytes()) / (1 << 20), s.merger().instances().size(),
+      double(s.merger().memory_bytes()) / (1 << 20), double(end) / (1 << 20), double(after_one_turn) / (1 << 20));
   ASSERT_GT(after_one_turn, 0u);
   EXPECT_LT(double(end), 1.25 * double(after_one_turn)) << "state memory kept growing with frames";
 }
@@ -196,12 +199,14 @@ TEST(SessionGeometricSegmenter, MatchesDefinition) {
         if (in.superpoints[i] == s) {
           mask[i] = 1, ++n;
           for (int a = 0; a < 3; ++a)
-            box[size_t(a)] = std::min(box[size_t(a)], in.xyz[3 * i + a]), box[size_t(a) + 3] = std::max(box[size_t(a) + 3], in.xyz[3 * i + a]);
+            box[size_t(a)] = std::min(box[size_t(a)], in.xyz[3 * i + a]),
+            box[size_t(a) + 3] = std::max(box[size_t(a) + 3], in.xyz[3 * i + a]);
         }
       if (n <= 100) continue;
       ASSERT_LT(k, got.size());
       EXPECT_EQ(std::vector<uint8_t>(got.masks.begin() + k * N, got.masks.begin() + (k + 1) * N), mask);
-      EXPECT_EQ(std::vector<float>(got.boxes.begin() + 6 * k, got.boxes.begin() + 6 * k + 6), std::vector<float>(box.begin(), box.end()));
+      EXPECT_EQ(std::vector<float>(got.boxes.begin() + 6 * k, got.boxes.begin() + 6 * k + 6),
+                std::vector<float>(box.begin(), box.end()));
       EXPECT_EQ(got.scores[k], float(double(n) / (double(n) + 1000.0)));
       EXPECT_EQ(got.labels[k], 0);
       ++k;

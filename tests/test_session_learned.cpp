@@ -75,9 +75,10 @@ TEST(SessionLearned, ColourFeaturesMergeEachSurfaceIntoOneInstance) {
   }
   size_t repeated = 0;
   for (auto& [k, n] : by_colour) repeated += n > 1;
-  std::printf("[ learned ] %zu instances, %zu distinct features, %zu repeated, %zu matches\n", s.merger().instances().size(),
-              by_colour.size(), repeated, matched);
+  std::printf("[ learned ] %zu instances, %zu distinct features, %zu repeated, %zu matches\n",
+              s.merger().instances().size(), by_colour.size(), repeated, matched);
   EXPECT_LE(repeated, 2u) << "a surface split into several instances";
   // Without a device the learned rule is refused.
-  test::expect_error([&] { session::OnlineSession(nullptr, o, std::make_unique<ColourFeatureSegmenter>()); }, "GPU context");
+  test::expect_error([&] { session::OnlineSession(nullptr, o, std::make_unique<ColourFeatureSegmenter>()); },
+                     "GPU context");
 }

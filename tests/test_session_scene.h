@@ -20,14 +20,16 @@ struct SyntheticRoom {
   struct Box {
     std::array<float, 6> aabb;
   };
-  std::vector<Box> boxes;         // objects: surface ids 5 + index
-  std::vector<float> xyz, rgb;    // dense samples
-  std::vector<int32_t> surface;   // 0 floor, 1–4 walls, 5+ boxes
+  std::vector<Box> boxes;        // objects: surface ids 5 + index
+  std::vector<float> xyz, rgb;   // dense samples
+  std::vector<int32_t> surface;  // 0 floor, 1–4 walls, 5+ boxes
   int32_t num_surfaces = 5;
 
   explicit SyntheticRoom(uint64_t seed = 1, double samples_per_m2 = 4000) {
-    boxes = {{{0.5f, 0.5f, 0, 1.0f, 0.9f, 0.45f}}, {{4.5f, 4.6f, 0, 5.0f, 5.0f, 0.45f}},  // identical pair, far apart
-             {{2.6f, 1.0f, 0, 3.4f, 1.5f, 0.7f}},  {{1.0f, 3.5f, 0, 1.4f, 4.3f, 0.9f}},
+    boxes = {{{0.5f, 0.5f, 0, 1.0f, 0.9f, 0.45f}},
+             {{4.5f, 4.6f, 0, 5.0f, 5.0f, 0.45f}},  // identical pair, far apart
+             {{2.6f, 1.0f, 0, 3.4f, 1.5f, 0.7f}},
+             {{1.0f, 3.5f, 0, 1.4f, 4.3f, 0.9f}},
              {{4.2f, 1.2f, 0, 4.8f, 1.6f, 0.35f}}};
     num_surfaces = 5 + int32_t(boxes.size());
     SplitMix64 rng{seed};
@@ -45,9 +47,9 @@ struct SyntheticRoom {
         surface.push_back(id);
       }
     };
-    patch(0, 2, 0.0f, 0, 6, 0, 6);                                                    // floor
-    patch(1, 0, 0.0f, 0, 6, 0, 2.5f), patch(2, 0, 6.0f, 0, 6, 0, 2.5f);               // walls x = 0, 6
-    patch(3, 1, 0.0f, 0, 6, 0, 2.5f), patch(4, 1, 6.0f, 0, 6, 0, 2.5f);               // walls y = 0, 6
+    patch(0, 2, 0.0f, 0, 6, 0, 6);                                       // floor
+    patch(1, 0, 0.0f, 0, 6, 0, 2.5f), patch(2, 0, 6.0f, 0, 6, 0, 2.5f);  // walls x = 0, 6
+    patch(3, 1, 0.0f, 0, 6, 0, 2.5f), patch(4, 1, 6.0f, 0, 6, 0, 2.5f);  // walls y = 0, 6
     for (size_t b = 0; b < boxes.size(); ++b) {
       const auto& B = boxes[b].aabb;
       const int32_t id = 5 + int32_t(b);

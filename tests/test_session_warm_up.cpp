@@ -8,7 +8,8 @@
 #include "session/warm_up.h"
 
 TEST(SessionWarmUp, SyntheticRoomFrameIsAValidDeterministicFrame) {
-  const auto a = esam::session::synthetic_room_frame(5000, 1, 0.f), b = esam::session::synthetic_room_frame(5000, 1, 0.f);
+  const auto a = esam::session::synthetic_room_frame(5000, 1, 0.f),
+             b = esam::session::synthetic_room_frame(5000, 1, 0.f);
   EXPECT_EQ(a.xyz, b.xyz);
   EXPECT_EQ(a.superpoints, b.superpoints);
   ASSERT_EQ(a.num_points(), 5000u);

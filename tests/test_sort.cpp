@@ -45,7 +45,8 @@ std::vector<uint32_t> iota(size_t n) {
 TEST(KernelSort, OddSizesFullKeys) {
   uint32_t seed = 100;
   for (uint32_t n : test::kOddSizes)
-    expect_sorted_like_reference(test::random_uints(n, seed, 0, 0xFFFFFFFFu), test::random_uints(n, seed + 1, 0, 0xFFFFFFFFu), 32),
+    expect_sorted_like_reference(test::random_uints(n, seed, 0, 0xFFFFFFFFu),
+                                 test::random_uints(n, seed + 1, 0, 0xFFFFFFFFu), 32),
         seed += 2;
 }
 

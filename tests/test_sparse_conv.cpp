@@ -31,8 +31,8 @@ struct Case {
   uint32_t n_in, n_out, volume, cin, cout;
   double density = 0.3;
   bool identity = false, affine = false, residual = false, relu = false;
-  uint32_t plan = 0;  // > 0: a tile plan with parts of this many offsets (the tile kernel), else the pair lists
-  bool single = false;  // at most one pair per row (like an up-sampling map), and the map says so
+  uint32_t plan = 0;       // > 0: a tile plan with parts of this many offsets (the tile kernel), else the pair lists
+  bool single = false;     // at most one pair per row (like an up-sampling map), and the map says so
   bool every_row = false;  // with single: every row has its pair
 };
 
@@ -68,8 +68,9 @@ std::vector<float> run_case(const Case& c, uint32_t seed) {
   auto shift = test::random_floats(c.cout, seed + 3);
   auto res = test::random_floats(size_t(c.n_out) * c.cout, seed + 4);
   std::vector<int32_t> nbr;
-  if (!c.identity) nbr = c.single ? one_pair_map(c.n_out, c.volume, c.n_in, seed + 5, c.every_row)
-                                 : random_map(c.n_out, c.volume, c.n_in, c.density, seed + 5);
+  if (!c.identity)
+    nbr = c.single ? one_pair_map(c.n_out, c.volume, c.n_in, seed + 5, c.every_row)
+                   : random_map(c.n_out, c.volume, c.n_in, c.density, seed + 5);
 
   sparse::KernelMap map;
   map.volume = c.volume;
@@ -79,7 +80,8 @@ std::vector<float> run_case(const Case& c, uint32_t seed) {
   map.one_pair_per_row = c.single;
   if (!c.identity) map.neighbors = test::upload(DType::i32, {c.n_out, c.volume}, nbr);
   auto In = test::upload(DType::f32, {c.n_in, c.cin}, in);
-  auto W = c.identity ? test::upload(DType::f32, {c.cin, c.cout}, w) : test::upload(DType::f32, {c.volume, c.cin, c.cout}, w);
+  auto W = c.identity ? test::upload(DType::f32, {c.cin, c.cout}, w)
+                      : test::upload(DType::f32, {c.volume, c.cin, c.cout}, w);
   auto Scale = test::upload(DType::f32, {c.cout}, scale);
   auto Shift = test::upload(DType::f32, {c.cout}, shift);
   auto Res = test::upload(DType::f32, {c.n_out, c.cout}, res);
@@ -97,9 +99,9 @@ std::vector<float> run_case(const Case& c, uint32_t seed) {
   sparse::sparse_conv(rec, In, map, W, Out, epi);
   rec.run();
   auto got = test::download<float>(Out);
-  auto want = ref::sparse_conv(in, c.identity ? nullptr : &nbr, w, c.n_out, c.volume, c.cin, c.cout,
-                               c.affine ? &scale : nullptr, c.affine ? &shift : nullptr, c.residual ? &res : nullptr,
-                               c.relu);
+  auto want =
+      ref::sparse_conv(in, c.identity ? nullptr : &nbr, w, c.n_out, c.volume, c.cin, c.cout,
+                       c.affine ? &scale : nullptr, c.affine ? &shift : nullptr, c.residual ? &res : nullptr, c.relu);
   test::expect_close(got, want, 1e-6, describe(c));
   return got;
 }
@@ -178,8 +180,8 @@ TEST(KernelSparseConv, RowKernelForFewInputChannels) {
     run_case(c, seed += 13);
   }
   run_case({700, 1001, 125, 3, 32, 0.12, false, true, false, true}, 1300);  // conv0: 5³, RGB -> 32
-  run_case({300, 250, 27, 4, 96, 0.6}, 1301);                            // three blocks of 32 columns
-  run_case({300, 257, 8, 1, 5, 1.0}, 1302);                              // every pair present
+  run_case({300, 250, 27, 4, 96, 0.6}, 1301);                               // three blocks of 32 columns
+  run_case({300, 257, 8, 1, 5, 1.0}, 1302);                                 // every pair present
   const Case c{400, 333, 125, 3, 32, 0.12, false, true, true, true};
   test::expect_equal(run_case(c, 1303), run_case(c, 1303), "rerun on the row kernel");
 }
@@ -210,8 +212,8 @@ TEST(KernelSparseConv, OnePairPerRowMaps) {
 }
 
 TEST(KernelSparseConv, EmptyCases) {
-  run_case({20, 0, 27, 32, 32}, 800);            // no outputs: nothing to do
-  run_case({0, 17, 27, 8, 12, 0.5, false, true, true, true}, 801);  // no inputs: epilogue of 0
+  run_case({20, 0, 27, 32, 32}, 800);                                  // no outputs: nothing to do
+  run_case({0, 17, 27, 8, 12, 0.5, false, true, true, true}, 801);     // no inputs: epilogue of 0
   run_case({40, 33, 27, 16, 16, 0.0, false, true, false, true}, 802);  // a table of -1 only
   run_case(planned({0, 17, 8, 8, 12, 0.5, false, true, true, true}, 8), 803);
   run_case(planned({40, 33, 27, 16, 16, 0.0, false, true, false, true}, 9), 804);
@@ -234,12 +236,14 @@ TEST(KernelSparseConv, DeterministicRerun) {
 // torch_weight[:, :, iz, iy, ix] and the neighbour of o through k is o + (ix, iy, iz) - K/2.
 TEST(KernelSparseConv, MatchesDenseConv3dOnFullGrid) {
   const uint32_t X = 6, Y = 5, Z = 7, V = X * Y * Z;
-  struct Dense { uint32_t K, cin, cout; };
+  struct Dense {
+    uint32_t K, cin, cout;
+  };
   uint32_t seed = 1000;
   for (Dense d : {Dense{3, 8, 12}, Dense{3, 3, 5}, Dense{5, 3, 32}}) {
     const uint32_t K = d.K, vol = K * K * K;
     const int r = int(K / 2);
-    auto grid_in = test::random_floats(size_t(d.cin) * V, seed += 3);    // [Cin][z][y][x]
+    auto grid_in = test::random_floats(size_t(d.cin) * V, seed += 3);            // [Cin][z][y][x]
     auto torch_w = test::random_floats(size_t(d.cout) * d.cin * vol, seed + 1);  // [Cout][Cin][kz][ky][kx]
     std::vector<float> feats(size_t(V) * d.cin), w(size_t(vol) * d.cin * d.cout);
     for (uint32_t v = 0; v < V; ++v)
@@ -249,8 +253,7 @@ TEST(KernelSparseConv, MatchesDenseConv3dOnFullGrid) {
       const int ix = int(k % K), iy = int(k / K % K), iz = int(k / (K * K));
       for (uint32_t ci = 0; ci < d.cin; ++ci)
         for (uint32_t co = 0; co < d.cout; ++co)
-          w[(size_t(k) * d.cin + ci) * d.cout + co] =
-              torch_w[(((size_t(co) * d.cin + ci) * K + iz) * K + iy) * K + ix];
+          w[(size_t(k) * d.cin + ci) * d.cout + co] = torch_w[(((size_t(co) * d.cin + ci) * K + iz) * K + iy) * K + ix];
       for (int z = 0; z < int(Z); ++z)
         for (int y = 0; y < int(Y); ++y)
           for (int x = 0; x < int(X); ++x) {

@@ -67,6 +67,7 @@ TEST(KernelSparseConv, TuningOptionsPickTheGpuPaths) {
   const std::vector<float> forced = run_conv(gpu_paths, d);
   EXPECT_EQ(gpu_paths.validation_errors(), 0u);
   test::expect_equal(forced, base, "GPU paths against the default context");
-  const auto want = ref::sparse_conv(d.in, &d.nbr, d.w, d.n_out, d.volume, d.cin, d.cout, nullptr, nullptr, nullptr, false);
+  const auto want =
+      ref::sparse_conv(d.in, &d.nbr, d.w, d.n_out, d.volume, d.cin, d.cout, nullptr, nullptr, nullptr, false);
   test::expect_close(base, want, 1e-6, "default context");
 }

@@ -25,7 +25,8 @@ std::vector<int32_t> lookup_ref(const std::vector<Coord>& keys, const std::vecto
   return out;
 }
 
-std::vector<int32_t> gpu_lookup(const std::vector<Coord>& keys, const std::vector<Coord>& queries, uint32_t capacity = 0) {
+std::vector<int32_t> gpu_lookup(const std::vector<Coord>& keys, const std::vector<Coord>& queries,
+                                uint32_t capacity = 0) {
   auto k = test::upload_coords(keys);
   auto q = test::upload_coords(queries);
   auto out = test::arena().tensor(DType::i32, {int64_t(queries.size())});
@@ -59,8 +60,13 @@ TEST(KernelSparseHash, LookupWithDuplicatesKeepsSmallestRow) {
 }
 
 TEST(KernelSparseHash, ExtremeCoordinates) {
-  std::vector<Coord> keys = {{1 << 20, -(1 << 20), 0}, {-(1 << 20), 1 << 20, (1 << 20) - 1}, {INT_MAX, INT_MIN, 0},
-                             {INT_MIN, INT_MIN, INT_MIN}, {0, 0, 0}, {-1, -1, -1}, {1 << 20, -(1 << 20), 0}};
+  std::vector<Coord> keys = {{1 << 20, -(1 << 20), 0},
+                             {-(1 << 20), 1 << 20, (1 << 20) - 1},
+                             {INT_MAX, INT_MIN, 0},
+                             {INT_MIN, INT_MIN, INT_MIN},
+                             {0, 0, 0},
+                             {-1, -1, -1},
+                             {1 << 20, -(1 << 20), 0}};
   const auto near = test::random_coords(500, 3, 1, (1 << 20) - 10, 20);
   keys.insert(keys.end(), near.begin(), near.end());
   std::vector<Coord> queries = keys;

@@ -55,7 +55,8 @@ void check_down_hash(const sparse::Downsampling& d, const std::vector<Coord>& fi
     got.resize(fine.size());
     test::expect_equal(got, found, what + ": fine inputs through the table");
   }
-  test::expect_equal(test::download<int32_t>(sub.neighbors), ref::kernel_map(want.coords, want.coords, 3, int32_t(2 * s)),
+  test::expect_equal(test::download<int32_t>(sub.neighbors),
+                     ref::kernel_map(want.coords, want.coords, 3, int32_t(2 * s)),
                      what + ": coarse K=3 map from the table");
   if (!fine.empty())
     test::expect_equal(test::download<int32_t>(up.neighbors), ref::upsample(want.coords, fine, s),
@@ -86,7 +87,8 @@ sparse::Downsampling check_down(const std::vector<Coord>& c, uint32_t s, const s
     // (with a budget of one probe, inputs of one voxel still finish in one workgroup).
     const bool fused = sparse::one_workgroup_downsampling(test::ctx().caps());
     if (tuning.fused_max == 0 || !fused || c.empty()) EXPECT_EQ(d.hash.capacity, 0u) << path;
-    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && fused && !c.empty()) EXPECT_GT(d.hash.capacity, 0u) << path;
+    if (tuning.fused_max > 0 && tuning.fused_probe_budget > 1 && fused && !c.empty())
+      EXPECT_GT(d.hash.capacity, 0u) << path;
     if (d.hash.capacity > 0) check_down_hash(d, c, want, s, path);
   }
   return d;
@@ -130,13 +132,14 @@ TEST(KernelSparseKernelMap, SubmanifoldAllKernelsAndStrides) {
 
 TEST(KernelSparseKernelMap, DownsampleAllStrides) {
   uint32_t seed = 200;
-  for (uint32_t s : {1u, 2u, 4u, 8u}) check_down(test::random_coords(2000, seed++, s, -11, 23), s, "s=" + std::to_string(s));
+  for (uint32_t s : {1u, 2u, 4u, 8u})
+    check_down(test::random_coords(2000, seed++, s, -11, 23), s, "s=" + std::to_string(s));
 }
 
 // Row counts that leave the one-workgroup kernel's lanes uneven (its 8 lanes own ceil(n / 8) rows each, the
 // last ones fewer or none): a lane that finishes early runs on under a dead mask while other lanes still
-// iterate, so values that leave its loops wrongly (a load's, which reads 0 there) can show only here. 5003 rows are above kFusedClearMax: the
-// host fills the table and neighbours instead of the kernel clearing them.
+// iterate, so values that leave its loops wrongly (a load's, which reads 0 there) can show only here. 5003 rows are
+// above kFusedClearMax: the host fills the table and neighbours instead of the kernel clearing them.
 TEST(KernelSparseKernelMap, DownsampleUnevenLanes) {
   uint32_t seed = 250;
   for (auto [n, s] : {std::pair{1999u, 1u}, {1305u, 4u}, {37u, 2u}, {9u, 1u}, {5003u, 1u}})
@@ -209,7 +212,8 @@ TEST(KernelSparseKernelMap, ArgumentErrorsAreClear) {
   // A table over another coordinate set (here the first 5 rows of the same buffer) is refused.
   auto c = test::upload_coords(test::random_coords(10, 7, 1, -3, 6));
   const sparse::CoordHash other = sparse::hash_build(rec, test::arena().tensor(DType::i32, {5, 4}));
-  test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), c, 1, 3, 1, &other); }, "not over these coordinates");
+  test::expect_error([&] { sparse::submanifold_map(rec, test::arena(), c, 1, 3, 1, &other); },
+                     "not over these coordinates");
   test::expect_error([&] { sparse::upsample_map(rec, test::arena(), c, c, 1, &other); }, "not over these coordinates");
 }
 
@@ -225,7 +229,8 @@ TEST(KernelSparseKernelMap, TenThousandVoxelsK3Timed) {
     double us = 0;
     for (const auto& d : rec.timings()) us += d.gpu_us;
     if (run == 1) {
-      std::printf("[ info ] submanifold_map 10k voxels K=3: %.0f us GPU over %zu dispatches\n", us, rec.timings().size());
+      std::printf("[ info ] submanifold_map 10k voxels K=3: %.0f us GPU over %zu dispatches\n", us,
+                  rec.timings().size());
       test::expect_equal(test::download<int32_t>(m.neighbors), ref::kernel_map(c, c, 3, 1), "10k K=3");
     }
   }

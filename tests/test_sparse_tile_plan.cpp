@@ -45,8 +45,8 @@ void check_plan(uint32_t n_out, uint32_t volume, uint32_t pv, double density, ui
   const auto nbr = random_table(n_out, volume, density, seed);
   const auto want = reference_order(nbr, n_out, volume, pv);
   for (uint32_t small_max : {sparse::kTilePlanSmallMax, 0u}) {
-    const std::string what = "n_out=" + std::to_string(n_out) + " volume=" + std::to_string(volume) + " pv=" +
-                             std::to_string(pv) + (small_max ? " (one workgroup)" : " (radix argsort)");
+    const std::string what = "n_out=" + std::to_string(n_out) + " volume=" + std::to_string(volume) +
+                             " pv=" + std::to_string(pv) + (small_max ? " (one workgroup)" : " (radix argsort)");
     sparse::KernelMap m;
     m.volume = volume;
     m.n_in = 1000;

@@ -32,10 +32,15 @@ bool sphere_trace(const Primitive& p, Vec3 o, Vec3 d, double& t_hit) {
 Primitive random_primitive(Rng& r, int kind) {
   const Vec3 c{r.uniform(-1, 1), r.uniform(-1, 1), r.uniform(-1, 1)};
   switch (kind) {
-    case 0: return make_box(c, {r.uniform(0.05, 1), r.uniform(0.05, 1), r.uniform(0.05, 1)}, r.uniform(-3, 3));
-    case 1: return make_cylinder(c, r.uniform(0.02, 0.6), r.uniform(0.05, 1.2));
-    case 2: return make_sphere(c, r.uniform(0.02, 0.8));
-    default: return make_quad(c, {r.uniform(0.1, 2), r.uniform(0.1, 2), r.uniform(0.1, 2)}, r.integer(0, 2), r.chance(0.5) ? 1 : -1);
+    case 0:
+      return make_box(c, {r.uniform(0.05, 1), r.uniform(0.05, 1), r.uniform(0.05, 1)}, r.uniform(-3, 3));
+    case 1:
+      return make_cylinder(c, r.uniform(0.02, 0.6), r.uniform(0.05, 1.2));
+    case 2:
+      return make_sphere(c, r.uniform(0.02, 0.8));
+    default:
+      return make_quad(c, {r.uniform(0.1, 2), r.uniform(0.1, 2), r.uniform(0.1, 2)}, r.integer(0, 2),
+                       r.chance(0.5) ? 1 : -1);
   }
 }
 
@@ -152,7 +157,8 @@ TEST(SynthGeometry, MeshVerticesAndSegments) {
   for (size_t v = 0; v < m.size(); ++v) {
     const Vec3 x{m.xyzrgb[6 * v], m.xyzrgb[6 * v + 1], m.xyzrgb[6 * v + 2]};
     for (size_t q = 0; q < scene.parts.size(); ++q)
-      if (int(q) != m.part[v]) ASSERT_FALSE(inside(scene.parts[q].prim, x, 0.003)) << "vertex " << v << " in part " << q;
+      if (int(q) != m.part[v])
+        ASSERT_FALSE(inside(scene.parts[q].prim, x, 0.003)) << "vertex " << v << " in part " << q;
   }
 }
 
@@ -164,10 +170,10 @@ TEST(SynthGroundTruth, ObservedVerticesAreTheMeasuredSurface) {
     m.xyzrgb.insert(m.xyzrgb.end(), {float(x), float(y), float(z), 0.f, 0.f, 0.f});
     m.instance.push_back(0), m.semantic.push_back(1), m.segment.push_back(0), m.part.push_back(0);
   };
-  add(0, 0, 2.0);   // on the wall the camera sees at 2 m
-  add(0, 0, 2.5);   // behind it
-  add(5, 0, 2.0);   // outside the image
-  add(0.1, 0, 2.0); // on the wall, but where the sensor has a hole
+  add(0, 0, 2.0);    // on the wall the camera sees at 2 m
+  add(0, 0, 2.5);    // behind it
+  add(5, 0, 2.0);    // outside the image
+  add(0.1, 0, 2.0);  // on the wall, but where the sensor has a hole
   CameraPose cam;
   cam.right = {1, 0, 0}, cam.down = {0, 1, 0}, cam.forward = {0, 0, 1}, cam.centre = {0, 0, 0};
   const esam::io::Intrinsics K{100, 100, 15.5, 11.5};

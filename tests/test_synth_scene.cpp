@@ -116,7 +116,8 @@ TEST_F(SynthScene, LayoutIsReadableByOpenSequence) {
     const io::RgbdImages im = io::read_images(seq.frames[i]);
     EXPECT_EQ(im.width, 320);
     EXPECT_EQ(im.height, 240);
-    for (const char* d : {"instance", "part", "semantic"}) EXPECT_TRUE(fs::exists(dir_ / "gt/frames" / d / (std::to_string(i) + ".png")));
+    for (const char* d : {"instance", "part", "semantic"})
+      EXPECT_TRUE(fs::exists(dir_ / "gt/frames" / d / (std::to_string(i) + ".png")));
     EXPECT_TRUE(fs::is_directory(dir_ / "masks" / "sam-like" / std::to_string(i)));
   }
   const auto scene = read_json(dir_ / "gt" / "scene.json");
@@ -200,7 +201,8 @@ TEST_F(SynthScene, GroundTruthFilesAgree) {
         ASSERT_TRUE(cls >= 1 && cls <= 3);
       }
     }
-    for (const auto& [id, o] : by_instance) EXPECT_EQ(table[std::make_pair(f, id)], pixels[id]) << "frame " << f << " instance " << id;
+    for (const auto& [id, o] : by_instance)
+      EXPECT_EQ(table[std::make_pair(f, id)], pixels[id]) << "frame " << f << " instance " << id;
   }
 }
 
@@ -241,7 +243,8 @@ TEST_F(SynthScene, OracleMasksAreTheGroundTruthRegions) {
     const cv::Mat se = cv::imread((dir_ / "gt/frames/semantic" / (i + ".png")).string(), cv::IMREAD_UNCHANGED);
     std::multiset<std::string> want, got;
     std::set<int> ids, stuff;
-    for (int k = 0; k < in.rows * in.cols; ++k) (in.ptr<uint16_t>()[k] ? ids.insert(in.ptr<uint16_t>()[k]) : stuff.insert(se.data[k]));
+    for (int k = 0; k < in.rows * in.cols; ++k)
+      (in.ptr<uint16_t>()[k] ? ids.insert(in.ptr<uint16_t>()[k]) : stuff.insert(se.data[k]));
     for (int id : ids) {
       std::string m(size_t(in.rows * in.cols), '\0');
       for (int k = 0; k < in.rows * in.cols; ++k) m[k] = in.ptr<uint16_t>()[k] == id ? char(255) : 0;
@@ -264,7 +267,8 @@ TEST_F(SynthScene, OracleMasksAreTheGroundTruthRegions) {
       ASSERT_EQ(m.type(), CV_8UC1);
       got.insert(std::string(reinterpret_cast<const char*>(m.data), m.total()));
     }
-    EXPECT_TRUE(got == want) << "frame " << f << ": " << got.size() << " oracle masks, " << want.size() << " GT regions";
+    EXPECT_TRUE(got == want) << "frame " << f << ": " << got.size() << " oracle masks, " << want.size()
+                             << " GT regions";
     // The noisy presets write binary masks of the right size too.
     for (const char* preset : {"sam-like", "fastsam-like"})
       for (const auto& e : fs::directory_iterator(dir_ / "masks" / preset / i)) {
@@ -282,11 +286,13 @@ TEST_F(SynthScene, SceneHasTheRequiredObjectKinds) {
   ASSERT_LE(objects.size(), 15u);
   std::map<std::string, std::vector<nlohmann::json>> by_name, by_role;
   for (const auto& o : objects) by_name[o["name"]].push_back(o), by_role[o["role"]].push_back(o);
-  for (const char* n : {"chair", "table", "shelf", "desk", "monitor", "sofa", "poster", "ball"}) EXPECT_TRUE(by_name.count(n)) << n;
+  for (const char* n : {"chair", "table", "shelf", "desk", "monitor", "sofa", "poster", "ball"})
+    EXPECT_TRUE(by_name.count(n)) << n;
   // Two identical chairs: same box size and parts.
   ASSERT_EQ(by_role["identical"].size(), 2u);
-  const auto& c0 = by_role["identical"][0]["aabb"], &c1 = by_role["identical"][1]["aabb"];
-  for (int a = 0; a < 3; ++a) EXPECT_NEAR(c0[a + 3].get<double>() - c0[a].get<double>(), c1[a + 3].get<double>() - c1[a].get<double>(), 1e-9);
+  const auto &c0 = by_role["identical"][0]["aabb"], &c1 = by_role["identical"][1]["aabb"];
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(c0[a + 3].get<double>() - c0[a].get<double>(), c1[a + 3].get<double>() - c1[a].get<double>(), 1e-9);
   // (num_vertices counts only the observed surface, which differs between the two.)
   EXPECT_EQ(by_role["identical"][0]["parts"].size(), by_role["identical"][1]["parts"].size());
   EXPECT_GE(by_name["chair"][0]["parts"].size(), 6u);  // seat, back, 4 legs
@@ -299,7 +305,8 @@ TEST_F(SynthScene, SceneHasTheRequiredObjectKinds) {
   // Thin poster (≤ 2 cm), tiny ball (< 100 mesh vertices, but some).
   const auto& pa = by_role["thin"].at(0)["aabb"];
   EXPECT_LE(std::min({pa[3].get<double>() - pa[0].get<double>(), pa[4].get<double>() - pa[1].get<double>(),
-                      pa[5].get<double>() - pa[2].get<double>()}), 0.02);
+                      pa[5].get<double>() - pa[2].get<double>()}),
+            0.02);
   const size_t tiny = by_role["tiny"].at(0)["num_vertices"].get<size_t>();
   EXPECT_GT(tiny, 0u);
   EXPECT_LT(tiny, 100u);
@@ -308,95 +315,100 @@ TEST_F(SynthScene, SceneHasTheRequiredObjectKinds) {
 
 TEST(SynthTrajectory, RevisitsOcclusionPartialViewsAndTheLargeObjectIsNeverWhole) {
   for (const uint64_t seed : {kSeed, uint64_t(1), uint64_t(2)})
-  for (bool fast : {false, true}) {
-    SCOPED_TRACE("seed " + std::to_string(seed) + (fast ? " fast" : " default"));
-    const Scene scene = build_scene(seed);
-    const int frames = 60, w = 80, h = 60;
-    const auto poses = make_trajectory(scene, frames, fast, seed);
-    ASSERT_EQ(poses.size(), size_t(frames));
-    const io::Intrinsics K = scaled_intrinsics(w, h);
-    const Object* table = nullptr, *sofa = nullptr;
-    for (const auto& o : scene.objects) {
-      if (o.name == "table") table = &o;
-      if (o.role == "large") sofa = &o;
-    }
-    ASSERT_TRUE(table && sofa);
-    std::vector<bool> table_seen, cut(scene.objects.size()), whole(scene.objects.size());
-    bool occluded = false;
-    double max_step = 0, max_turn = 0;
-    int sofa_seen = 0;
-    for (int f = 0; f < frames; ++f) {
-      const CameraPose& c = poses[f];
-      EXPECT_GE(c.centre.z, 1.2 - 1e-9);
-      EXPECT_LE(c.centre.z, 1.6 + 1e-9);
-      if (f) max_step = std::max(max_step, length(c.centre - poses[f - 1].centre));
-      for (const auto& part : scene.parts)  // the camera is never inside or grazing a solid
-        ASSERT_FALSE(inside(part.prim, c.centre, 0) || surface_distance(part.prim, c.centre) < 0.15) << "frame " << f << ": " << part.name;
-      if (f) max_turn = std::max(max_turn, std::acos(std::min(1.0, dot(c.forward, poses[f - 1].forward))) * 180 / M_PI);
-      const RenderedFrame r = render(scene, c, K, w, h);
-      bool seen = false, sofa_here = false;
-      for (int p : r.part) {
-        seen |= p >= 0 && scene.parts[p].object == table - scene.objects.data();
-        sofa_here |= p >= 0 && scene.parts[p].object == sofa - scene.objects.data();
+    for (bool fast : {false, true}) {
+      SCOPED_TRACE("seed " + std::to_string(seed) + (fast ? " fast" : " default"));
+      const Scene scene = build_scene(seed);
+      const int frames = 60, w = 80, h = 60;
+      const auto poses = make_trajectory(scene, frames, fast, seed);
+      ASSERT_EQ(poses.size(), size_t(frames));
+      const io::Intrinsics K = scaled_intrinsics(w, h);
+      const Object *table = nullptr, *sofa = nullptr;
+      for (const auto& o : scene.objects) {
+        if (o.name == "table") table = &o;
+        if (o.role == "large") sofa = &o;
       }
-      table_seen.push_back(seen);
-      sofa_seen += sofa_here;
-      // Per object: cut by the image border (visible and touching it) or whole (visible, not touching).
-      std::vector<bool> visible(scene.objects.size()), at_border(scene.objects.size());
-      int table_u0 = w, table_u1 = -1, table_v0 = h, table_v1 = -1;
-      for (int v = 0; v < h; ++v)
-        for (int u = 0; u < w; ++u) {
-          const int p = r.part[size_t(v) * w + u];
-          const int o = p >= 0 ? scene.parts[p].object : -1;
-          if (o < 0) continue;
-          visible[o] = true;
-          if (u == 0 || v == 0 || u == w - 1 || v == h - 1) at_border[o] = true;
-          if (&scene.objects[o] == table)
-            table_u0 = std::min(table_u0, u), table_u1 = std::max(table_u1, u), table_v0 = std::min(table_v0, v), table_v1 = std::max(table_v1, v);
+      ASSERT_TRUE(table && sofa);
+      std::vector<bool> table_seen, cut(scene.objects.size()), whole(scene.objects.size());
+      bool occluded = false;
+      double max_step = 0, max_turn = 0;
+      int sofa_seen = 0;
+      for (int f = 0; f < frames; ++f) {
+        const CameraPose& c = poses[f];
+        EXPECT_GE(c.centre.z, 1.2 - 1e-9);
+        EXPECT_LE(c.centre.z, 1.6 + 1e-9);
+        if (f) max_step = std::max(max_step, length(c.centre - poses[f - 1].centre));
+        for (const auto& part : scene.parts)  // the camera is never inside or grazing a solid
+          ASSERT_FALSE(inside(part.prim, c.centre, 0) || surface_distance(part.prim, c.centre) < 0.15)
+              << "frame " << f << ": " << part.name;
+        if (f)
+          max_turn = std::max(max_turn, std::acos(std::min(1.0, dot(c.forward, poses[f - 1].forward))) * 180 / M_PI);
+        const RenderedFrame r = render(scene, c, K, w, h);
+        bool seen = false, sofa_here = false;
+        for (int p : r.part) {
+          seen |= p >= 0 && scene.parts[p].object == table - scene.objects.data();
+          sofa_here |= p >= 0 && scene.parts[p].object == sofa - scene.objects.data();
         }
-      for (size_t o = 0; o < scene.objects.size(); ++o) {
-        if (visible[o] && at_border[o]) cut[o] = true;
-        if (visible[o] && !at_border[o]) whole[o] = true;
-      }
-      // Occlusion: lamp pixels inside the table's image extent.
-      for (int v = table_v0; v <= table_v1; ++v)
-        for (int u = table_u0; u <= table_u1; ++u) {
-          const int p = r.part[size_t(v) * w + u];
-          occluded |= p >= 0 && scene.objects[size_t(std::max(scene.parts[p].object, 0))].role == "occluder" && scene.parts[p].object >= 0;
+        table_seen.push_back(seen);
+        sofa_seen += sofa_here;
+        // Per object: cut by the image border (visible and touching it) or whole (visible, not touching).
+        std::vector<bool> visible(scene.objects.size()), at_border(scene.objects.size());
+        int table_u0 = w, table_u1 = -1, table_v0 = h, table_v1 = -1;
+        for (int v = 0; v < h; ++v)
+          for (int u = 0; u < w; ++u) {
+            const int p = r.part[size_t(v) * w + u];
+            const int o = p >= 0 ? scene.parts[p].object : -1;
+            if (o < 0) continue;
+            visible[o] = true;
+            if (u == 0 || v == 0 || u == w - 1 || v == h - 1) at_border[o] = true;
+            if (&scene.objects[o] == table)
+              table_u0 = std::min(table_u0, u), table_u1 = std::max(table_u1, u), table_v0 = std::min(table_v0, v),
+              table_v1 = std::max(table_v1, v);
+          }
+        for (size_t o = 0; o < scene.objects.size(); ++o) {
+          if (visible[o] && at_border[o]) cut[o] = true;
+          if (visible[o] && !at_border[o]) whole[o] = true;
         }
-      // Never whole: some corner of the sofa's box is behind the camera or outside the image.
-      bool outside = false;
-      for (int k = 0; k < 8; ++k) {
-        const Vec3 x{k & 1 ? sofa->aabb.hi.x : sofa->aabb.lo.x, k & 2 ? sofa->aabb.hi.y : sofa->aabb.lo.y,
-                     k & 4 ? sofa->aabb.hi.z : sofa->aabb.lo.z};
-        const Vec3 d = x - c.centre;
-        const double zc = dot(d, c.forward), u = K.fx * dot(d, c.right) / zc + K.cx, v = K.fy * dot(d, c.down) / zc + K.cy;
-        outside |= zc <= 0 || u < -0.5 || v < -0.5 || u > w - 0.5 || v > h - 0.5;
+        // Occlusion: lamp pixels inside the table's image extent.
+        for (int v = table_v0; v <= table_v1; ++v)
+          for (int u = table_u0; u <= table_u1; ++u) {
+            const int p = r.part[size_t(v) * w + u];
+            occluded |= p >= 0 && scene.objects[size_t(std::max(scene.parts[p].object, 0))].role == "occluder" &&
+                        scene.parts[p].object >= 0;
+          }
+        // Never whole: some corner of the sofa's box is behind the camera or outside the image.
+        bool outside = false;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3 x{k & 1 ? sofa->aabb.hi.x : sofa->aabb.lo.x, k & 2 ? sofa->aabb.hi.y : sofa->aabb.lo.y,
+                       k & 4 ? sofa->aabb.hi.z : sofa->aabb.lo.z};
+          const Vec3 d = x - c.centre;
+          const double zc = dot(d, c.forward), u = K.fx * dot(d, c.right) / zc + K.cx,
+                       v = K.fy * dot(d, c.down) / zc + K.cy;
+          outside |= zc <= 0 || u < -0.5 || v < -0.5 || u > w - 0.5 || v > h - 0.5;
+        }
+        EXPECT_TRUE(outside) << "frame " << f << " sees the whole sofa";
       }
-      EXPECT_TRUE(outside) << "frame " << f << " sees the whole sofa";
-    }
-    EXPECT_GT(sofa_seen, 5);
-    EXPECT_TRUE(occluded) << "the lamp never hides part of the table";
-    size_t partial_then_whole = 0;
-    for (size_t o = 0; o < scene.objects.size(); ++o) partial_then_whole += cut[o] && whole[o];
-    EXPECT_GE(partial_then_whole, 3u) << "objects cut by the border in some frames and whole in others";
-    // The table is seen, leaves the view for ≥ 10 frames, and is seen again.
-    int first = -1, last = -1, longest_gap = 0, gap = 0;
-    for (int f = 0; f < frames; ++f) {
-      if (table_seen[f]) {
-        if (first < 0) first = f;
-        if (first >= 0 && gap > longest_gap && last >= 0) longest_gap = gap;
-        last = f, gap = 0;
-      } else {
-        ++gap;
+      EXPECT_GT(sofa_seen, 5);
+      EXPECT_TRUE(occluded) << "the lamp never hides part of the table";
+      size_t partial_then_whole = 0;
+      for (size_t o = 0; o < scene.objects.size(); ++o) partial_then_whole += cut[o] && whole[o];
+      EXPECT_GE(partial_then_whole, 3u) << "objects cut by the border in some frames and whole in others";
+      // The table is seen, leaves the view for ≥ 10 frames, and is seen again.
+      int first = -1, last = -1, longest_gap = 0, gap = 0;
+      for (int f = 0; f < frames; ++f) {
+        if (table_seen[f]) {
+          if (first < 0) first = f;
+          if (first >= 0 && gap > longest_gap && last >= 0) longest_gap = gap;
+          last = f, gap = 0;
+        } else {
+          ++gap;
+        }
+      }
+      EXPECT_GE(longest_gap, 10) << (fast ? "fast" : "default");
+      if (!fast) {  // ESAM's processed-frame baseline is ~10–25 cm and 5–15°; the path keeps near it
+        EXPECT_LT(max_step, 0.35);
+        EXPECT_LT(max_turn, 30.0);
       }
     }
-    EXPECT_GE(longest_gap, 10) << (fast ? "fast" : "default");
-    if (!fast) {  // ESAM's processed-frame baseline is ~10–25 cm and 5–15°; the path keeps near it
-      EXPECT_LT(max_step, 0.35);
-      EXPECT_LT(max_turn, 30.0);
-    }
-  }
 }
 
 TEST(SynthSensor, HolesNoiseAndRange) {
@@ -452,12 +464,27 @@ TEST(SynthSensor, HolesNoiseAndRange) {
 }
 
 TEST(SynthErrors, BadOptionsAndOutputFolders) {
-  EXPECT_NE(error_of([] { resolve_options("small", {0, std::nullopt, std::nullopt}); }).find("at least 1"), std::string::npos);
-  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::string("320by240"), std::nullopt}); }).find("--size"), std::string::npos);
-  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::string("8x8"), std::nullopt}); }).find("16..4096"), std::string::npos);
-  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::string("x240"), std::nullopt}); }).find("WxH"), std::string::npos);
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {0, std::nullopt, std::nullopt});
+            }).find("at least 1"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {std::nullopt, std::string("320by240"), std::nullopt});
+            }).find("--size"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {std::nullopt, std::string("8x8"), std::nullopt});
+            }).find("16..4096"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {std::nullopt, std::string("x240"), std::nullopt});
+            }).find("WxH"),
+            std::string::npos);
   EXPECT_NE(error_of([] { resolve_options("huge", {}); }).find("unknown preset"), std::string::npos);
-  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::nullopt, -0.1}); }).find("--pose-noise"), std::string::npos);
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {std::nullopt, std::nullopt, -0.1});
+            }).find("--pose-noise"),
+            std::string::npos);
   EXPECT_NE(error_of([] { mask_preset("sam"); }).find("unknown mask preset"), std::string::npos);
   EXPECT_EQ(parse_size("320x240"), std::make_pair(320, 240));
 
@@ -533,8 +560,13 @@ TEST(SynthTrajectory, LapsWalkThePathBackAndForth) {
   EXPECT_TRUE(same_eye(laps[30], one[30]));  // lap 3 ends at the end
   EXPECT_TRUE(same_eye(laps[5], laps[15]));  // lap 2 retraces lap 1
   EXPECT_FALSE(same_eye(laps[5], laps[10]));
-  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 0}); }).find("--laps"), std::string::npos);
-  EXPECT_NE(error_of([] { resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 9}); }).find("frame per lap"),
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 0});
+            }).find("--laps"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 9});
+            }).find("frame per lap"),
             std::string::npos);
   EXPECT_EQ(resolve_options("small", {std::nullopt, std::nullopt, std::nullopt, 8}).laps, 8);
 }

@@ -24,8 +24,8 @@ void run_partition(uint32_t B, uint32_t H, uint32_t W, uint32_t C, uint32_t win,
   ops::window_partition(rec, X, win, O);
   rec.run();
   test::expect_equal(test::download<float>(O), ref::window_partition(x, B, H, W, C, win),
-                     "partition " + std::to_string(H) + "x" + std::to_string(W) + " C=" + std::to_string(C) + " win=" +
-                         std::to_string(win));
+                     "partition " + std::to_string(H) + "x" + std::to_string(W) + " C=" + std::to_string(C) +
+                         " win=" + std::to_string(win));
 }
 
 void run_reverse(uint32_t B, uint32_t H, uint32_t W, uint32_t C, uint32_t win, int residual, uint32_t seed) {
@@ -39,8 +39,8 @@ void run_reverse(uint32_t B, uint32_t H, uint32_t W, uint32_t C, uint32_t win, i
   ops::window_reverse(rec, Wn, win, residual ? &R : nullptr, O);
   rec.run();
   test::expect_equal(test::download<float>(O), ref::window_reverse(w, B, H, W, C, win, residual ? &r : nullptr),
-                     "reverse " + std::to_string(H) + "x" + std::to_string(W) + " C=" + std::to_string(C) + " win=" +
-                         std::to_string(win) + " residual=" + std::to_string(residual));
+                     "reverse " + std::to_string(H) + "x" + std::to_string(W) + " C=" + std::to_string(C) +
+                         " win=" + std::to_string(win) + " residual=" + std::to_string(residual));
 }
 
 }  // namespace

@@ -32,7 +32,8 @@ struct TinyRecording {
         for (int u = 0; u < W; ++u) {
           const bool box = std::abs(u - W / 2 + 2 * t) < 15 && std::abs(v - H / 2) < 12;
           depth.at<uint16_t>(v, u) = uint16_t(box ? 900 : 1200);
-          color.at<cv::Vec3b>(v, u) = box ? cv::Vec3b(30, 40, 200) : cv::Vec3b(uint8_t(120 + (u % 7)), 140, uint8_t(100 + (v % 5)));
+          color.at<cv::Vec3b>(v, u) =
+              box ? cv::Vec3b(30, 40, 200) : cv::Vec3b(uint8_t(120 + (u % 7)), 140, uint8_t(100 + (v % 5)));
         }
       fs::create_directories(dir / "depth"), fs::create_directories(dir / "color");
       cv::imwrite((dir / "depth" / (std::to_string(t) + ".png")).string(), depth);

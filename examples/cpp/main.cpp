@@ -15,9 +15,12 @@ int main(int argc, char** argv) {
   esam::RecordingOptions recording_options;
   for (int a = 2; a + 1 < argc; a += 2) {
     const std::string flag = argv[a], value = argv[a + 1];
-    if (flag == "--weights") config.weights = value;
-    else if (flag == "--masks") recording_options.masks = value;
-    else if (flag == "--max-frames") recording_options.max_frames = std::strtoul(value.c_str(), nullptr, 10);
+    if (flag == "--weights")
+      config.weights = value;
+    else if (flag == "--masks")
+      recording_options.masks = value;
+    else if (flag == "--max-frames")
+      recording_options.max_frames = std::strtoul(value.c_str(), nullptr, 10);
     else {
       std::fprintf(stderr, "unknown option %s\n", flag.c_str());
       return 2;

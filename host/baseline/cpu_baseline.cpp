@@ -12,9 +12,7 @@ namespace esam::baseline {
 using Clock = std::chrono::steady_clock;
 using RowMat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-static double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+static double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 double eigen_gemm_seconds(uint32_t M, uint32_t N, uint32_t K, int threads, int reps) {
   Eigen::setNbThreads(threads);

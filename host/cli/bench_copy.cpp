@@ -21,7 +21,8 @@ nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o) {
   auto& p = ctx.pipeline("copy_u32x4", {{"local_size_x", 64}});
   const uint32_t n4 = uint32_t(bytes / 16);
   const uint32_t groups = (n4 + 255) / 256;
-  for (int r = 0; r < o.reps + 1; ++r) rec.dispatch(p, {gpu::in(src, 4), gpu::out(dst)}, n4, groups, 1, 1, "copy_u32x4");
+  for (int r = 0; r < o.reps + 1; ++r)
+    rec.dispatch(p, {gpu::in(src, 4), gpu::out(dst)}, n4, groups, 1, 1, "copy_u32x4");
   rec.run();
   const double kernel_gbps = 2.0 * double(bytes) / (best_gpu_us(rec, "copy_u32x4") * 1e3);
 
@@ -36,10 +37,16 @@ nlohmann::json bench_copy(gpu::Context& ctx, const BenchOptions& o) {
   const double copy_gbps = 2.0 * double(bytes) / best_copy * 1e-9;
   const double memcpy_gbps = baseline::memcpy_gbps(bytes, o.reps);
   std::printf("\ncopy %zu MiB (GB/s = read + write)   %10s %10s %8s\n", bytes >> 20, "GB/s", "memcpy", "ratio");
-  std::printf("  texel-read kernel                  %10.1f %10.1f %8.3f\n", kernel_gbps, memcpy_gbps, kernel_gbps / memcpy_gbps);
-  std::printf("  vkCmdCopyBuffer (+submit, wall)    %10.1f %10.1f %8.3f\n", copy_gbps, memcpy_gbps, copy_gbps / memcpy_gbps);
-  return {{"bytes", bytes}, {"kernel_gbps", kernel_gbps}, {"copy_buffer_gbps", copy_gbps}, {"memcpy_gbps", memcpy_gbps},
-          {"kernel_ratio", kernel_gbps / memcpy_gbps}, {"copy_buffer_ratio", copy_gbps / memcpy_gbps}};
+  std::printf("  texel-read kernel                  %10.1f %10.1f %8.3f\n", kernel_gbps, memcpy_gbps,
+              kernel_gbps / memcpy_gbps);
+  std::printf("  vkCmdCopyBuffer (+submit, wall)    %10.1f %10.1f %8.3f\n", copy_gbps, memcpy_gbps,
+              copy_gbps / memcpy_gbps);
+  return {{"bytes", bytes},
+          {"kernel_gbps", kernel_gbps},
+          {"copy_buffer_gbps", copy_gbps},
+          {"memcpy_gbps", memcpy_gbps},
+          {"kernel_ratio", kernel_gbps / memcpy_gbps},
+          {"copy_buffer_ratio", copy_gbps / memcpy_gbps}};
 }
 
 nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o) {
@@ -64,9 +71,10 @@ nlohmann::json bench_dispatch(gpu::Context& ctx, const BenchOptions& o) {
       best_submit = std::min(best_submit, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
   }
-  std::printf("\ndispatch: %.2f µs per dispatch (%d dependent dispatches in one batch, wall); "
-              "%.1f µs to record, submit and wait for a one-dispatch batch\n",
-              best * 1e6, n, best_submit * 1e6);
+  std::printf(
+      "\ndispatch: %.2f µs per dispatch (%d dependent dispatches in one batch, wall); "
+      "%.1f µs to record, submit and wait for a one-dispatch batch\n",
+      best * 1e6, n, best_submit * 1e6);
   return {{"us_per_dispatch", best * 1e6}, {"dispatches", n}, {"us_single_batch", best_submit * 1e6}};
 }
 

@@ -30,7 +30,10 @@ void fill_random(gpu::Context& ctx, const gpu::Tensor& t, uint32_t seed) {
 }
 
 nlohmann::json bench_gemm(gpu::Context& ctx, const BenchOptions& o) {
-  struct Shape { uint32_t M, K, N; const char* what; };
+  struct Shape {
+    uint32_t M, K, N;
+    const char* what;
+  };
   std::vector<Shape> shapes = {{1024, 1024, 1024, "square"},
                                {20000, 1728, 64, "im2col conv 3x3x3, 64 ch"},
                                {20000, 99, 256, "point mask MLP, K=99"}};
@@ -57,8 +60,14 @@ nlohmann::json bench_gemm(gpu::Context& ctx, const BenchOptions& o) {
     char name[64];
     std::snprintf(name, sizeof name, "%ux%ux%u", s.M, s.K, s.N);
     std::printf("  %-22s %12.1f %14.1f %8.3f  %s\n", name, gpu_gflops, cpu_gflops, gpu_gflops / cpu_gflops, path);
-    rows.push_back({{"M", s.M}, {"K", s.K}, {"N", s.N}, {"case", s.what}, {"gflops", gpu_gflops},
-                    {"eigen_gflops", cpu_gflops}, {"ratio", gpu_gflops / cpu_gflops}, {"path", path}});
+    rows.push_back({{"M", s.M},
+                    {"K", s.K},
+                    {"N", s.N},
+                    {"case", s.what},
+                    {"gflops", gpu_gflops},
+                    {"eigen_gflops", cpu_gflops},
+                    {"ratio", gpu_gflops / cpu_gflops},
+                    {"path", path}});
   }
   return rows;
 }

@@ -52,7 +52,8 @@ std::vector<model::FrameInput> bench_frames(const BenchOptions& o, const model::
 nlohmann::json reference_baseline(const BenchOptions& o, const std::vector<model::FrameInput>& frames) {
   require(frames.size() >= 2, "bench model", "needs two frames");
   const std::string tool = std::string(ESAM_SOURCE_DIR) + "/tools/reference/bench_reference.py";
-  if (!std::filesystem::exists(tool) || !std::filesystem::exists("/usr/bin/python3")) return {{"error", "reference not found"}};
+  if (!std::filesystem::exists(tool) || !std::filesystem::exists("/usr/bin/python3"))
+    return {{"error", "reference not found"}};
   auto tmp = std::filesystem::temp_directory_path() / ("esam_bench_model_" + std::to_string(::getpid()));
   std::filesystem::create_directories(tmp);
   // The reference times one frame on its own (its adapters in first-frame mode): the timed frame 1.
@@ -96,7 +97,8 @@ nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o) {
     }
   }
   model::FrameFlops fl = model::frame_flops(cfg, net.last_stats());
-  double stage_ms[7] = {best.upload, best.voxelize, best.backbone, best.adapters, best.pooling, best.decoder, best.postprocess};
+  double stage_ms[7] = {best.upload,  best.voxelize, best.backbone,   best.adapters,
+                        best.pooling, best.decoder,  best.postprocess};
   double stage_gf[7] = {0, 0, fl.backbone, fl.adapters, fl.pooling, fl.decoder, fl.postprocess};
   nlohmann::json stages = nlohmann::json::array();
   std::printf("%-12s %10s %10s %10s\n", "stage", "ms", "GFLOP", "GFLOP/s");
@@ -109,9 +111,14 @@ nlohmann::json bench_model(gpu::Context& ctx, const BenchOptions& o) {
   double total_gf = fl.total() * 1e-9;
   std::printf("%-12s %10.1f %10.2f %10.1f   (%zu instances kept; peak device memory %.1f MiB)\n", "total", best_total,
               total_gf, total_gf / (best_total * 1e-3), kept, double(net.device_bytes_peak()) / (1 << 20));
-  nlohmann::json out = {{"weights", o.weights_path}, {"variant", cfg.variant}, {"points", frames[1].num_points()},
-                        {"superpoints", frames[1].num_superpoints}, {"stages", stages}, {"total_ms", best_total},
-                        {"total_gflop", total_gf}, {"instances", kept},
+  nlohmann::json out = {{"weights", o.weights_path},
+                        {"variant", cfg.variant},
+                        {"points", frames[1].num_points()},
+                        {"superpoints", frames[1].num_superpoints},
+                        {"stages", stages},
+                        {"total_ms", best_total},
+                        {"total_gflop", total_gf},
+                        {"instances", kept},
                         {"peak_device_bytes", net.device_bytes_peak()}};
   if (!o.dump_dir.empty()) {
     // The same two frames once more with stage dumps on (untimed), beside their inputs, so that

@@ -145,7 +145,11 @@ nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o) {
     else
       std::snprintf(label, sizeof label, "decoder per prompt, batch %d", batch);
     std::printf("%-34s %10.1f ms %8.2f GFLOP %8.1f GFLOP/s\n", label, best, dec_gf, dec_gf / (best * 1e-3));
-    dec.push_back({{"batch", batch}, {"batch_run", ran}, {"prompts", n}, {"ms_per_prompt", best}, {"gflop_per_prompt", dec_gf},
+    dec.push_back({{"batch", batch},
+                   {"batch_run", ran},
+                   {"prompts", n},
+                   {"ms_per_prompt", best},
+                   {"gflop_per_prompt", dec_gf},
                    {"gflops", dec_gf / (best * 1e-3)}});
   }
   out["decoder"] = dec;
@@ -166,9 +170,14 @@ nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o) {
     if (o.quick && mode == sam::PromptMode::grid) std::snprintf(label, sizeof label, "generator, 4x4 grid");
     std::printf("%-34s %10.1f ms  (encoder %.0f, decoder %.0f, prompts %.0f, generator %.0f; %zu masks kept)\n", label,
                 r.total_ms(), r.encoder_ms, r.decoder_ms, r.prompts_ms, r.generator_ms, r.generated.masks.size());
-    gen.push_back({{"prompts_mode", sam::prompt_mode_name(mode)}, {"prompts", r.prompts.size()},
-                   {"ms", r.total_ms()}, {"encoder_ms", r.encoder_ms}, {"decoder_ms", r.decoder_ms},
-                   {"prompt_ms", r.prompts_ms}, {"generator_ms", r.generator_ms}, {"masks", r.generated.masks.size()}});
+    gen.push_back({{"prompts_mode", sam::prompt_mode_name(mode)},
+                   {"prompts", r.prompts.size()},
+                   {"ms", r.total_ms()},
+                   {"encoder_ms", r.encoder_ms},
+                   {"decoder_ms", r.decoder_ms},
+                   {"prompt_ms", r.prompts_ms},
+                   {"generator_ms", r.generator_ms},
+                   {"masks", r.generated.masks.size()}});
   }
   out["generator"] = gen;
   out["peak_device_bytes"] = net.device_bytes_peak();
@@ -181,9 +190,10 @@ nlohmann::json bench_sam(gpu::Context& ctx, const BenchOptions& o) {
     if (ref.contains("encoder_ms_best")) {
       const double re = ref["encoder_ms_best"].get<double>(), rd = ref["decoder_ms_per_prompt_best"].get<double>();
       const double vd = dec[1]["ms_per_prompt"].get<double>();
-      std::printf("PyTorch reference on the CPU (%d threads): encoder %.1f ms (ESAM-VK %.2fx), decoder %.1f ms per "
-                  "prompt at batch 16 (ESAM-VK %.2fx)\n",
-                  ref.value("threads", 0), re, re / enc_best, rd, rd / vd);
+      std::printf(
+          "PyTorch reference on the CPU (%d threads): encoder %.1f ms (ESAM-VK %.2fx), decoder %.1f ms per "
+          "prompt at batch 16 (ESAM-VK %.2fx)\n",
+          ref.value("threads", 0), re, re / enc_best, rd, rd / vd);
       out["speedup_encoder_vs_reference"] = re / enc_best;
       out["speedup_decoder_vs_reference"] = rd / vd;
     } else {

@@ -38,11 +38,15 @@ nlohmann::json bench_sort(gpu::Context& ctx, const BenchOptions& o) {
   const double cpu = baseline::stable_sort_seconds(n, o.reps);
   const double gpu_rate = double(n) / best_wall, gpu_kernel_rate = double(n) / best_gpu, cpu_rate = double(n) / cpu;
   std::printf("\nsort %zu (u32 key, u32 payload), stable   %12s %14s %8s\n", n, "Mkeys/s", "stable_sort", "ratio");
-  std::printf("  radix sort, wall (record+submit+wait)     %12.1f %14.1f %8.3f\n", gpu_rate * 1e-6, cpu_rate * 1e-6, gpu_rate / cpu_rate);
-  std::printf("  radix sort, GPU time of its dispatches    %12.1f %14.1f %8.3f\n", gpu_kernel_rate * 1e-6, cpu_rate * 1e-6,
-              gpu_kernel_rate / cpu_rate);
-  return {{"n", n}, {"mkeys_per_s", gpu_rate * 1e-6}, {"mkeys_per_s_gpu_time", gpu_kernel_rate * 1e-6},
-          {"stable_sort_mkeys_per_s", cpu_rate * 1e-6}, {"ratio", gpu_rate / cpu_rate}};
+  std::printf("  radix sort, wall (record+submit+wait)     %12.1f %14.1f %8.3f\n", gpu_rate * 1e-6, cpu_rate * 1e-6,
+              gpu_rate / cpu_rate);
+  std::printf("  radix sort, GPU time of its dispatches    %12.1f %14.1f %8.3f\n", gpu_kernel_rate * 1e-6,
+              cpu_rate * 1e-6, gpu_kernel_rate / cpu_rate);
+  return {{"n", n},
+          {"mkeys_per_s", gpu_rate * 1e-6},
+          {"mkeys_per_s_gpu_time", gpu_kernel_rate * 1e-6},
+          {"stable_sort_mkeys_per_s", cpu_rate * 1e-6},
+          {"ratio", gpu_rate / cpu_rate}};
 }
 
 }  // namespace esam::cli

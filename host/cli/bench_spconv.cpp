@@ -22,24 +22,36 @@ namespace {
 
 struct Layer {
   const char* name;
-  int level;       // 0..4 = stride 1..16 (of the output)
-  char kind;       // 's' submanifold, 'd' stride-2 down (input level-1), 'u' transposed up (input level+1)
+  int level;  // 0..4 = stride 1..16 (of the output)
+  char kind;  // 's' submanifold, 'd' stride-2 down (input level-1), 'u' transposed up (input level+1)
   uint32_t K, dilation, cin, cout;
 };
 
 const Layer kLayers[] = {
-    {"conv0p1s1 5x5x5", 0, 's', 5, 1, 3, 32},     {"conv1p1s2", 1, 'd', 2, 1, 32, 32},
-    {"block1", 1, 's', 3, 1, 32, 32},             {"conv2p2s2", 2, 'd', 2, 1, 32, 32},
-    {"block2 (first)", 2, 's', 3, 1, 32, 64},     {"block2", 2, 's', 3, 1, 64, 64},
-    {"adapter d3 (level 1)", 2, 's', 3, 3, 64, 64}, {"conv3p4s2", 3, 'd', 2, 1, 64, 64},
-    {"block3 (first)", 3, 's', 3, 1, 64, 128},    {"block3", 3, 's', 3, 1, 128, 128},
-    {"conv4p8s2", 4, 'd', 2, 1, 128, 128},        {"block4 (first)", 4, 's', 3, 1, 128, 256},
-    {"block4", 4, 's', 3, 1, 256, 256},           {"convtr4p16s2", 3, 'u', 2, 1, 256, 256},
-    {"block5 (first)", 3, 's', 3, 1, 384, 256},   {"block5", 3, 's', 3, 1, 256, 256},
-    {"convtr5p8s2", 2, 'u', 2, 1, 256, 128},      {"block6 (first)", 2, 's', 3, 1, 192, 128},
-    {"block6", 2, 's', 3, 1, 128, 128},           {"convtr6p4s2", 1, 'u', 2, 1, 128, 96},
-    {"block7 (first)", 1, 's', 3, 1, 128, 96},    {"block7", 1, 's', 3, 1, 96, 96},
-    {"convtr7p2s2", 0, 'u', 2, 1, 96, 96},        {"block8 (first)", 0, 's', 3, 1, 128, 96},
+    {"conv0p1s1 5x5x5", 0, 's', 5, 1, 3, 32},
+    {"conv1p1s2", 1, 'd', 2, 1, 32, 32},
+    {"block1", 1, 's', 3, 1, 32, 32},
+    {"conv2p2s2", 2, 'd', 2, 1, 32, 32},
+    {"block2 (first)", 2, 's', 3, 1, 32, 64},
+    {"block2", 2, 's', 3, 1, 64, 64},
+    {"adapter d3 (level 1)", 2, 's', 3, 3, 64, 64},
+    {"conv3p4s2", 3, 'd', 2, 1, 64, 64},
+    {"block3 (first)", 3, 's', 3, 1, 64, 128},
+    {"block3", 3, 's', 3, 1, 128, 128},
+    {"conv4p8s2", 4, 'd', 2, 1, 128, 128},
+    {"block4 (first)", 4, 's', 3, 1, 128, 256},
+    {"block4", 4, 's', 3, 1, 256, 256},
+    {"convtr4p16s2", 3, 'u', 2, 1, 256, 256},
+    {"block5 (first)", 3, 's', 3, 1, 384, 256},
+    {"block5", 3, 's', 3, 1, 256, 256},
+    {"convtr5p8s2", 2, 'u', 2, 1, 256, 128},
+    {"block6 (first)", 2, 's', 3, 1, 192, 128},
+    {"block6", 2, 's', 3, 1, 128, 128},
+    {"convtr6p4s2", 1, 'u', 2, 1, 128, 96},
+    {"block7 (first)", 1, 's', 3, 1, 128, 96},
+    {"block7", 1, 's', 3, 1, 96, 96},
+    {"convtr7p2s2", 0, 'u', 2, 1, 96, 96},
+    {"block8 (first)", 0, 's', 3, 1, 128, 96},
     {"block8", 0, 's', 3, 1, 96, 96},
 };
 
@@ -108,7 +120,8 @@ double best_frame_build_us(gpu::Recorder& rec, int reps, bool first_in_batch, Pr
 }
 
 // Best rate of `reps` timed dense GEMMs A [M, K] x B [N, K]^T after a warm-up run (it carries the JIT).
-double dense_gemm_gflops(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor& C, int reps) {
+double dense_gemm_gflops(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor& C,
+                         int reps) {
   for (int r = 0; r < reps + 1; ++r) ops::gemm(rec, A, B, nullptr, C);
   rec.run();
   return 2.0 * double(A.shape[0]) * double(B.shape[0]) * double(A.shape[1]) / (best_gpu_us(rec, "gemm") * 1e3);
@@ -148,16 +161,18 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
   std::vector<double> down_build_us = {0};
   const auto no_prelude = [](sparse::CoordinateManager&) { return 0; };
   for (int l = 1; l < 5; ++l) {
-    down_build_us.push_back(best_frame_build_us(rec, o.reps, false, no_prelude, [&](sparse::CoordinateManager& built, int) {
-      built.downsample(rec, level_coords.back(), 1u << (l - 1));
-    }));
+    down_build_us.push_back(best_frame_build_us(
+        rec, o.reps, false, no_prelude,
+        [&](sparse::CoordinateManager& built, int) { built.downsample(rec, level_coords.back(), 1u << (l - 1)); }));
     const auto& d = cm.downsample(rec, level_coords.back(), 1u << (l - 1));
     level_coords.push_back(d.coords);
   }
-  std::printf("\nspconv on %zu points -> voxels per stride 1/2/4/8/16: %lld / %lld / %lld / %lld / %lld "
-              "(voxelise %.2f ms)\n", pc.size(), (long long)level_coords[0].shape[0], (long long)level_coords[1].shape[0],
-              (long long)level_coords[2].shape[0], (long long)level_coords[3].shape[0], (long long)level_coords[4].shape[0],
-              voxelize_us * 1e-3);
+  std::printf(
+      "\nspconv on %zu points -> voxels per stride 1/2/4/8/16: %lld / %lld / %lld / %lld / %lld "
+      "(voxelise %.2f ms)\n",
+      pc.size(), (long long)level_coords[0].shape[0], (long long)level_coords[1].shape[0],
+      (long long)level_coords[2].shape[0], (long long)level_coords[3].shape[0], (long long)level_coords[4].shape[0],
+      voxelize_us * 1e-3);
   std::printf("  dense GEMM %ux%ux%u before the layers: %.1f GFLOP/s\n", gM, gK, gN, dense_before);
 
   nlohmann::json rows = nlohmann::json::array();
@@ -243,9 +258,19 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
     }
     std::printf("  measured %s (%.1f GFLOP/s)\n", L.name, gflops);
     std::fflush(stdout);
-    rows.push_back({{"layer", L.name}, {"stride", stride}, {"K", L.K}, {"dilation", L.dilation}, {"cin", L.cin},
-                    {"cout", L.cout}, {"voxels", map->n_out}, {"pairs", pairs}, {"map_ms", map_us * 1e-3},
-                    {"conv_ms", conv_us * 1e-3}, {"prepass_ms", prepass_us * 1e-3}, {"gflops", gflops}, {"same_shape_gemm_gflops", same_shape_gflops},
+    rows.push_back({{"layer", L.name},
+                    {"stride", stride},
+                    {"K", L.K},
+                    {"dilation", L.dilation},
+                    {"cin", L.cin},
+                    {"cout", L.cout},
+                    {"voxels", map->n_out},
+                    {"pairs", pairs},
+                    {"map_ms", map_us * 1e-3},
+                    {"conv_ms", conv_us * 1e-3},
+                    {"prepass_ms", prepass_us * 1e-3},
+                    {"gflops", gflops},
+                    {"same_shape_gemm_gflops", same_shape_gflops},
                     {"map_to_conv", map_us / conv_us}});
   }
   const double dense_after = measure_dense(), dense_gflops = std::max(dense_before, dense_after);
@@ -263,9 +288,12 @@ nlohmann::json bench_spconv(gpu::Context& ctx, const BenchOptions& o) {
                 (unsigned long long)r["voxels"], (unsigned long long)r["pairs"], double(r["map_ms"]),
                 double(r["conv_ms"]), gflops, double(r["ratio_to_dense"]), double(r["ratio_to_same_shape"]));
   }
-  nlohmann::json result = {{"points", pc.size()}, {"dense_gemm_gflops", dense_gflops},
-                            {"dense_gemm_gflops_before", dense_before}, {"dense_gemm_gflops_after", dense_after},
-                            {"voxelize_ms", voxelize_us * 1e-3}, {"layers", rows}};
+  nlohmann::json result = {{"points", pc.size()},
+                           {"dense_gemm_gflops", dense_gflops},
+                           {"dense_gemm_gflops_before", dense_before},
+                           {"dense_gemm_gflops_after", dense_after},
+                           {"voxelize_ms", voxelize_us * 1e-3},
+                           {"layers", rows}};
   if (o.layers.empty() || std::find(o.layers.begin(), o.layers.end(), "full") != o.layers.end())
     result["full_tables"] = bench_spconv_full_tables(ctx, o, dense_gflops);
   return result;

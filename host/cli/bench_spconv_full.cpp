@@ -61,8 +61,13 @@ nlohmann::json bench_spconv_full_tables(gpu::Context& ctx, const BenchOptions& o
       const double gflops = flops / (us * 1e3);
       const std::string shape = std::to_string(ch) + ">" + std::to_string(ch);
       std::printf("  %-10s %-12s %9.3f %9.1f %7.2f\n", shape.c_str(), name, us * 1e-3, gflops, gflops / dense_gflops);
-      rows.push_back({{"cin", ch}, {"cout", ch}, {"rows", n}, {"kernel", name}, {"conv_ms", us * 1e-3},
-                      {"gflops", gflops}, {"ratio_to_dense", gflops / dense_gflops}});
+      rows.push_back({{"cin", ch},
+                      {"cout", ch},
+                      {"rows", n},
+                      {"kernel", name},
+                      {"conv_ms", us * 1e-3},
+                      {"gflops", gflops},
+                      {"ratio_to_dense", gflops / dense_gflops}});
     }
   }
   return rows;

@@ -37,8 +37,9 @@ void refuse_processed_input(const ConvertArgs& a) {
   require(a.format != "processed", "--format", "processed input is already in the layout convert writes");
   const fs::path in(a.input);
   if (fs::is_directory(in / "points") && fs::is_directory(in / "super_points"))
-    fail(a.input, "is already in ESAM's processed layout (points/ and super_points/): nothing to convert; run it "
-                  "directly or copy its folders into the split");
+    fail(a.input,
+         "is already in ESAM's processed layout (points/ and super_points/): nothing to convert; run it "
+         "directly or copy its folders into the split");
 }
 
 io::Sequence open_input(const ConvertArgs& a, bool has_depth_scale, bool has_max_depth) {
@@ -68,13 +69,14 @@ void prepare_destination(const ConvertArgs& a, const io::ProcessedScenePaths& pa
       const std::string stem = e.path().stem().string();
       if (e.is_regular_file() && e.path().extension() == ".bin" && !stem.empty() &&
           stem.find_first_not_of("0123456789") == std::string::npos)
-        fail(a.out, "is one processed recording (" + e.path().string() + "), not a split of scenes: choose another --out");
+        fail(a.out,
+             "is one processed recording (" + e.path().string() + "), not a split of scenes: choose another --out");
     }
   const std::vector<std::string> existing = io::existing_scene_entries(paths);
   if (existing.empty()) return;
   if (!a.force)
-    fail(existing.front(), "already exists and is not empty: scene '" + paths.scene +
-                               "' was converted into " + a.out + " before; pass --force to replace it or --scene NAME to add it under another name");
+    fail(existing.front(), "already exists and is not empty: scene '" + paths.scene + "' was converted into " + a.out +
+                               " before; pass --force to replace it or --scene NAME to add it under another name");
   io::remove_scene_entries(paths);
 }
 
@@ -89,7 +91,8 @@ std::vector<int64_t> scannet200_thing_ids() {
 
 std::unique_ptr<pipeline::MaskSource> open_masks(const std::string& spec, const io::Sequence& seq) {
   require(spec != "sam", "--masks",
-          "convert runs on the CPU and does not run SAM: pass a mask folder (e.g. the SAM masks `esam sam INPUT --out DIR` writes) or segmenter");
+          "convert runs on the CPU and does not run SAM: pass a mask folder (e.g. the SAM masks `esam sam INPUT --out "
+          "DIR` writes) or segmenter");
   return pipeline::open_mask_source(spec, seq);
 }
 
@@ -107,7 +110,8 @@ io::ProcessedFrame processed_frame(const pipeline::PreparedFrame& f) {
 bool names_are_frame_numbers(const io::Sequence& seq) {
   std::set<unsigned long long> seen;
   for (const io::FrameFiles& f : seq.frames) {
-    if (f.name.empty() || f.name.size() > 18 || f.name.find_first_not_of("0123456789") != std::string::npos) return false;
+    if (f.name.empty() || f.name.size() > 18 || f.name.find_first_not_of("0123456789") != std::string::npos)
+      return false;
     if (!seen.insert(std::stoull(f.name)).second) return false;
   }
   return true;
@@ -118,7 +122,9 @@ size_t convert_frames(const io::Sequence& seq, pipeline::MaskSource& masks, cons
                       const io::ProcessedScenePaths& paths) {
   const bool keep_names = names_are_frame_numbers(seq);
   if (!keep_names)
-    std::fprintf(stderr, "esam convert: frame names are not distinct integers (e.g. '%s'): frames are written as 0..%zu in recording order\n",
+    std::fprintf(stderr,
+                 "esam convert: frame names are not distinct integers (e.g. '%s'): frames are written as 0..%zu in "
+                 "recording order\n",
                  seq.frames.front().name.c_str(), seq.frames.size() - 1);
   pipeline::FrameOptions fo;
   fo.num_points = a.points;
@@ -128,14 +134,16 @@ size_t convert_frames(const io::Sequence& seq, pipeline::MaskSource& masks, cons
   std::string last_notice;
   for (size_t i = 0; i < seq.frames.size(); ++i) {
     const pipeline::PreparedFrame f = pipeline::prepare_sequence_frame(seq, i, masks, fo);
-    if (!f.notice.empty() && f.notice != last_notice) progress.message("esam convert: frame " + f.name + ": " + f.notice);
+    if (!f.notice.empty() && f.notice != last_notice)
+      progress.message("esam convert: frame " + f.name + ": " + f.notice);
     if (!f.notice.empty()) last_notice = f.notice;
     if (f.skipped) {
       progress.message("esam convert: warning: frame " + f.name + " skipped (not written): " + f.skip_reason);
       progress.update(i + 1, f.name + ": skipped");
       continue;
     }
-    io::write_processed_frame(io::processed_frame_files(paths, keep_names ? f.name : std::to_string(i)), processed_frame(f));
+    io::write_processed_frame(io::processed_frame_files(paths, keep_names ? f.name : std::to_string(i)),
+                              processed_frame(f));
     ++written;
     progress.update(i + 1, f.name + ": " + std::to_string(f.input.num_points()) + " points, " +
                                std::to_string(f.input.num_superpoints) + " superpoints");
@@ -196,12 +204,22 @@ int run_convert(const ConvertArgs& a, bool has_depth_scale, bool has_max_depth) 
 
 const Command convert_command(40, [](CLI::App& app) -> Command::Run {
   auto a = std::make_shared<ConvertArgs>();
-  auto* sub = app.add_subcommand("convert", "Write a posed RGB-D recording in ESAM's processed layout (one scene of a split)");
-  sub->add_option("input", a->input, "Recording folder (esam, redwood or tum layout; an esam synth scene also gives its ground truth)")->required();
-  sub->add_option("--to", a->to, "Target layout: processed (ESAM's points/<scene>/, super_points/<scene>/ and, for synth scenes, the reconstructed-scene ground truth)")->required();
-  sub->add_option("--out", a->out, "Split folder ROOT to write the scene into (created if needed; other scenes are kept)")->required();
+  auto* sub =
+      app.add_subcommand("convert", "Write a posed RGB-D recording in ESAM's processed layout (one scene of a split)");
+  sub->add_option("input", a->input,
+                  "Recording folder (esam, redwood or tum layout; an esam synth scene also gives its ground truth)")
+      ->required();
+  sub->add_option("--to", a->to,
+                  "Target layout: processed (ESAM's points/<scene>/, super_points/<scene>/ and, for synth scenes, the "
+                  "reconstructed-scene ground truth)")
+      ->required();
+  sub->add_option("--out", a->out,
+                  "Split folder ROOT to write the scene into (created if needed; other scenes are kept)")
+      ->required();
   sub->add_option("--scene", a->scene, "Scene name in the split (default: the input folder's name)");
-  sub->add_option("--masks", a->masks, "2D masks for the superpoints: auto (INPUT/masks if it holds masks, else segmenter), segmenter, or a mask folder");
+  sub->add_option("--masks", a->masks,
+                  "2D masks for the superpoints: auto (INPUT/masks if it holds masks, else segmenter), segmenter, or a "
+                  "mask folder");
   sub->add_option("--points", a->points, "Points sampled per frame (ESAM: 20000); as esam run --points");
   sub->add_option("--seed", a->seed, "Run seed (point sampling, k-means); as esam run --seed");
   sub->add_option("--every", a->every, "Use every N-th frame");

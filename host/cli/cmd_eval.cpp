@@ -75,8 +75,9 @@ int run_split_eval(const EvalCliOptions& o) {
 
 int run_eval(const EvalCliOptions& o) {
   if (!o.masks.empty()) return run_mask_eval(o);
-  require(!o.pred.empty(), "esam eval",
-          "give --pred RUN (a run directory), --pred RUNS --scenes LIST|all (a split) or --masks DIR (a 2D mask folder)");
+  require(
+      !o.pred.empty(), "esam eval",
+      "give --pred RUN (a run directory), --pred RUNS --scenes LIST|all (a split) or --masks DIR (a 2D mask folder)");
   require(!o.label_ids || o.class_aware, "esam eval", "--label-ids applies to --class-aware only");
   if (!o.scenes.empty()) return run_split_eval(o);
   eval::GtOptions g;
@@ -93,22 +94,28 @@ int run_eval(const EvalCliOptions& o) {
 
 const Command eval_command(50, [](CLI::App& app) -> Command::Run {
   auto o = std::make_shared<EvalCliOptions>();
-  auto* sub = app.add_subcommand("eval", "Score an `esam run` result against ground truth (ScanNet instance AP, AP50, AP25), or 2D masks (--masks)");
-  auto* pred = sub->add_option("--pred", o->pred,
-                               "Run directory written by `esam run --out`; with --scenes, the folder of per-scene runs RUNS/<scene>/");
-  sub->add_option("--masks", o->masks,
-                  "2D mask quality instead: a mask folder (label PNGs or <frame>/<k>.png folders, e.g. SCENE/masks/sam-like) "
-                  "or 'segmenter', scored against --gt's per-frame instance images")
+  auto* sub = app.add_subcommand(
+      "eval",
+      "Score an `esam run` result against ground truth (ScanNet instance AP, AP50, AP25), or 2D masks (--masks)");
+  auto* pred = sub->add_option(
+      "--pred", o->pred,
+      "Run directory written by `esam run --out`; with --scenes, the folder of per-scene runs RUNS/<scene>/");
+  sub->add_option(
+         "--masks", o->masks,
+         "2D mask quality instead: a mask folder (label PNGs or <frame>/<k>.png folders, e.g. SCENE/masks/sam-like) "
+         "or 'segmenter', scored against --gt's per-frame instance images")
       ->excludes(pred);
   sub->add_option("--every", o->every, "--masks: every n-th frame (as esam run --every)");
-  sub->add_option("--min-visible", o->min_visible, "--masks: objects with fewer visible pixels in a frame are not counted as visible")
+  sub->add_option("--min-visible", o->min_visible,
+                  "--masks: objects with fewer visible pixels in a frame are not counted as visible")
       ->check(CLI::NonNegativeNumber);
-  sub->add_option("--gt", o->gt,
-                  "Synthetic scene directory (or its gt/ folder), or the ScanNet processed root with --scene; with --scenes, "
-                  "the processed root or a folder of synthetic scenes")
+  sub->add_option(
+         "--gt", o->gt,
+         "Synthetic scene directory (or its gt/ folder), or the ScanNet processed root with --scene; with --scenes, "
+         "the processed root or a folder of synthetic scenes")
       ->required();
-  auto* scene = sub->add_option("--scene", o->scene,
-                                "ScanNet layout: the scene name (reads points/<scene>.bin, instance_mask/, semantic_mask/)");
+  auto* scene = sub->add_option(
+      "--scene", o->scene, "ScanNet layout: the scene name (reads points/<scene>.bin, instance_mask/, semantic_mask/)");
   sub->add_option("--scenes", o->scenes,
                   "Evaluate a split pooled into one AP: comma-separated scene names, or all (every scene of --gt); "
                   "--pred is then RUNS with one run folder RUNS/<scene>/ per scene")
@@ -117,18 +124,23 @@ const Command eval_command(50, [](CLI::App& app) -> Command::Run {
                   "Order the matching visits GT instances in: layout (the layout's official order: object id for the "
                   "processed layout, encoded id for synthetic scenes), object-id or encoded-id")
       ->check(CLI::IsMember({"layout", "object-id", "encoded-id"}));
-  sub->add_option("--labels", o->labels, "ScanNet layout: label set of semantic_mask, scannet200 (raw ids) or scannet20 (NYU40)")
+  sub->add_option("--labels", o->labels,
+                  "ScanNet layout: label set of semantic_mask, scannet200 (raw ids) or scannet20 (NYU40)")
       ->check(CLI::IsMember({"scannet200", "scannet20"}));
-  sub->add_option("--json", o->json_path, "Also write the numbers (with per-threshold APs and counts) as JSON to this file");
-  sub->add_flag("--class-aware", o->class_aware,
-                "One class per thing class, predictions by their label (default: class-agnostic, all things one class)");
-  sub->add_flag("--label-ids", o->label_ids,
-                "--class-aware: the run's labels are class ids (default: the model's class index k = the k-th thing class)");
+  sub->add_option("--json", o->json_path,
+                  "Also write the numbers (with per-threshold APs and counts) as JSON to this file");
+  sub->add_flag(
+      "--class-aware", o->class_aware,
+      "One class per thing class, predictions by their label (default: class-agnostic, all things one class)");
+  sub->add_flag(
+      "--label-ids", o->label_ids,
+      "--class-aware: the run's labels are class ids (default: the model's class index k = the k-th thing class)");
   sub->add_flag("--no-mapping", o->no_mapping, "Predictions are already over the GT vertices: skip the 1-NN transfer");
   sub->add_flag("--no-smoothing", o->no_smoothing, "Skip the segment smoothing (mean > 0.5 per mesh segment)");
-  auto* stuff = sub->add_option("--stuff-ids", o->stuff_ids,
-                                "Class ids treated as stuff (void), overriding the data's (ScanNet200 default 1 3 = wall, floor)")
-                    ->delimiter(',');
+  auto* stuff =
+      sub->add_option("--stuff-ids", o->stuff_ids,
+                      "Class ids treated as stuff (void), overriding the data's (ScanNet200 default 1 3 = wall, floor)")
+          ->delimiter(',');
   return [o, stuff] {
     o->stuff_given = stuff->count() > 0;
     return run_eval(*o);

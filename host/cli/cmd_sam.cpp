@@ -68,11 +68,15 @@ void write_masks(const fs::path& out, const std::string& stem, const io::RgbdIma
     const auto& m = r.generated.masks[k];
     require(cv::imwrite((tmp / (std::to_string(k) + ".png")).string(), m.mask), "esam sam",
             "cannot write " + (tmp / (std::to_string(k) + ".png")).string());
-    masks.push_back({{"file", stem + "/" + std::to_string(k) + ".png"}, {"prompt", m.prompt}, {"output", m.output},
-                     {"predicted_iou", m.predicted_iou}, {"stability", m.stability}, {"area", m.area}});
+    masks.push_back({{"file", stem + "/" + std::to_string(k) + ".png"},
+                     {"prompt", m.prompt},
+                     {"output", m.output},
+                     {"predicted_iou", m.predicted_iou},
+                     {"stability", m.stability},
+                     {"area", m.area}});
   }
   fs::remove_all(dir);
-  fs::rename(tmp, dir);  // the frame's folder appears complete or not at all
+  fs::rename(tmp, dir);                      // the frame's folder appears complete or not at all
   fs::create_directories(out / "overlays");  // a folder: the mask folder's layout stays detectable
   const std::string pic = (out / "overlays" / (stem + ".png")).string();
   require(cv::imwrite(pic, overlay(img, r)), "esam sam", "cannot write " + pic);
@@ -82,11 +86,18 @@ void write_masks(const fs::path& out, const std::string& stem, const io::RgbdIma
   nlohmann::json j = {{"masks", masks},
                       {"prompts", prompts},
                       {"stats",
-                       {{"candidates", s.candidates}, {"passed_iou", s.passed_iou}, {"passed_stability", s.passed_stability},
-                        {"selected", s.selected}, {"after_nms", s.after_nms}, {"kept", s.kept}}},
+                       {{"candidates", s.candidates},
+                        {"passed_iou", s.passed_iou},
+                        {"passed_stability", s.passed_stability},
+                        {"selected", s.selected},
+                        {"after_nms", s.after_nms},
+                        {"kept", s.kept}}},
                       {"ms",
-                       {{"preprocess", r.preprocess_ms}, {"prompts", r.prompts_ms}, {"encoder", r.encoder_ms},
-                        {"decoder", r.decoder_ms}, {"generator", r.generator_ms}}}};
+                       {{"preprocess", r.preprocess_ms},
+                        {"prompts", r.prompts_ms},
+                        {"encoder", r.encoder_ms},
+                        {"decoder", r.decoder_ms},
+                        {"generator", r.generator_ms}}}};
   output::write_file_atomic((out / (stem + ".json")).string(), j.dump(1) + "\n");
 }
 
@@ -161,7 +172,8 @@ int run_sam(SamArgs& a) {
       const size_t comma = in.find(',');
       if (comma != std::string::npos) image = in.substr(0, comma), depth = in.substr(comma + 1);
       if (depth.empty() && (o.prompts == sam::PromptMode::segments || o.generator.depth_cut)) {
-        std::fprintf(stderr, "esam sam: %s has no depth image (IMAGE,DEPTH.png): a %dx%d grid of prompts, no depth cut\n",
+        std::fprintf(stderr,
+                     "esam sam: %s has no depth image (IMAGE,DEPTH.png): a %dx%d grid of prompts, no depth cut\n",
                      image.c_str(), o.generator.points_per_side, o.generator.points_per_side);
         o.prompts = sam::PromptMode::grid;
         o.generator.depth_cut = false;
@@ -204,10 +216,11 @@ int run_sam(SamArgs& a) {
     }
   }
   for (const auto& v : variants)
-    std::printf("esam sam: %s%zu masks in %zu image(s); masks in %s (esam run --masks %s), overlays "
-                "%s/overlays/\n",
-                v.name.empty() ? "" : (v.name + ": ").c_str(), v.masks, jobs.size(), v.dir.c_str(), v.dir.c_str(),
-                v.dir.c_str());
+    std::printf(
+        "esam sam: %s%zu masks in %zu image(s); masks in %s (esam run --masks %s), overlays "
+        "%s/overlays/\n",
+        v.name.empty() ? "" : (v.name + ": ").c_str(), v.masks, jobs.size(), v.dir.c_str(), v.dir.c_str(),
+        v.dir.c_str());
   std::printf("esam sam: %.2f s per image up to the generator (preprocessing, prompts, encoder, decoder)\n",
               device_ms / 1000.0 / double(jobs.size()));
   return 0;
@@ -215,13 +228,18 @@ int run_sam(SamArgs& a) {
 
 const Command sam_command(35, [](CLI::App& app) -> Command::Run {
   auto a = std::make_shared<SamArgs>();
-  auto* sub = app.add_subcommand("sam", "SAM's automatic masks (MobileSAM encoder + SAM decoder on Vulkan) for images or a recording");
+  auto* sub = app.add_subcommand(
+      "sam", "SAM's automatic masks (MobileSAM encoder + SAM decoder on Vulkan) for images or a recording");
   sub->add_option("input", a->inputs, "IMAGE[,DEPTH.png] ... or one recording folder")->required();
   sub->add_option("--out", a->out, "Output mask folder (binary layout: DIR/<frame>/<k>.png)")->required();
-  sub->add_option("--dump", a->dump, "Write input.npy, image_embedding.npy, prompts.npy, low_res_logits.npy, iou_predictions.npy (last image)");
+  sub->add_option(
+      "--dump", a->dump,
+      "Write input.npy, image_embedding.npy, prompts.npy, low_res_logits.npy, iou_predictions.npy (last image)");
   sub->add_option("--every", a->every, "Recording: every n-th frame");
   sub->add_option("--max-frames", a->max_frames, "Recording: at most this many frames");
-  sub->add_option("--variants", a->variants, "Several selections from one decode, each into OUT/<variant>/: POLICY[+cut][@STABILITY] (depth cut, stability threshold), e.g. whole,sam,whole+cut,whole@0.85")
+  sub->add_option("--variants", a->variants,
+                  "Several selections from one decode, each into OUT/<variant>/: POLICY[+cut][@STABILITY] (depth cut, "
+                  "stability threshold), e.g. whole,sam,whole+cut,whole@0.85")
       ->delimiter(',');
   a->sam.add_to(*sub);
   return [a] { return run_sam(*a); };

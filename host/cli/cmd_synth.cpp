@@ -42,13 +42,17 @@ int run_synth(const SynthArgs& a) {
 const Command synth_command(30, [](CLI::App& app) -> Command::Run {
   auto a = std::make_shared<SynthArgs>();
   auto* sub = app.add_subcommand("synth", "Write a procedural RGB-D scene with ground truth and fake-SAM masks");
-  sub->add_option("--out", a->out, "Output folder (refused when it exists and is not empty, unless --force)")->required();
-  sub->add_option("--seed", a->seed, "Scene, trajectory and noise seed (same seed and version → identical files)")->required();
-  sub->add_option("--preset", a->preset, "small (320x240, 8 frames), default (640x480, 60 frames) or fast (jerky, more dropout)");
+  sub->add_option("--out", a->out, "Output folder (refused when it exists and is not empty, unless --force)")
+      ->required();
+  sub->add_option("--seed", a->seed, "Scene, trajectory and noise seed (same seed and version → identical files)")
+      ->required();
+  sub->add_option("--preset", a->preset,
+                  "small (320x240, 8 frames), default (640x480, 60 frames) or fast (jerky, more dropout)");
   sub->add_option("--frames", a->frames, "Number of frames (overrides the preset)");
   sub->add_option("--size", a->size, "Image size WxH (intrinsics scaled from ScanNet's 640x480)");
   sub->add_option("--pose-noise", a->pose_noise, "Drift of the input poses in metres (true poses stay in gt/pose)");
-  sub->add_option("--laps", a->laps, "Walk the trajectory N times, back and forth (a long stream revisiting the room; default 1)");
+  sub->add_option("--laps", a->laps,
+                  "Walk the trajectory N times, back and forth (a long stream revisiting the room; default 1)");
   sub->add_flag("--force", a->force, "Replace the generator's entries in a non-empty --out");
   return [a] { return run_synth(*a); };
 });

@@ -9,11 +9,11 @@
 namespace esam::cli {
 
 struct SamCliOptions {
-  std::string weights;            // "" = sam::default_sam_weights()
-  std::string policy = "whole";   // sam | whole
+  std::string weights;               // "" = sam::default_sam_weights()
+  std::string policy = "whole";      // sam | whole
   std::string prompts = "segments";  // grid | segments
   int points_per_side = 16;
-  bool depth_cut = true;            // images without depth: off
+  bool depth_cut = true;  // images without depth: off
   int batch = 16;
   int max_prompts = 32;
   float pred_iou_thresh = 0.88f, stability_thresh = 0.95f;

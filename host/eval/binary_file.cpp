@@ -51,8 +51,9 @@ int64_t json_integer(const nlohmann::json& j, int64_t lo, int64_t hi, const std:
   // Unsigned values above INT64_MAX cannot be in range of any caller.
   if (j.is_number_unsigned() && j.get<uint64_t>() > uint64_t(INT64_MAX)) fail(where, what + " is out of range");
   const int64_t v = j.get<int64_t>();
-  require(v >= lo && v <= hi, where,
-          what + " = " + std::to_string(v) + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  require(
+      v >= lo && v <= hi, where,
+      what + " = " + std::to_string(v) + " is out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return v;
 }
 

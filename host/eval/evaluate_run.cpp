@@ -42,7 +42,8 @@ Scene prepare_scene(const RunResult& run, const GroundTruth& gt, const EvalOptio
   sum.segment_smoothing = mapping.segment_smoothing;
   if (options.segment_smoothing && gt.segments.empty())
     sum.notes.push_back("ground truth has no segments: segment smoothing skipped");
-  if (!gt.segments.empty()) sum.num_segments = std::unordered_set<uint32_t>(gt.segments.begin(), gt.segments.end()).size();
+  if (!gt.segments.empty())
+    sum.num_segments = std::unordered_set<uint32_t>(gt.segments.begin(), gt.segments.end()).size();
 
   std::vector<Prediction> predictions = predictions_in_model_order(run);
   if (options.class_aware && !predictions.empty() &&
@@ -52,9 +53,10 @@ Scene prepare_scene(const RunResult& run, const GroundTruth& gt, const EvalOptio
     } else {
       const int32_t first = gt.thing_labels.empty() ? 0 : gt.thing_labels.front();
       auto name = gt.class_names.find(first);
-      sum.notes.push_back("every predicted label is 0 (a class-agnostic run?): class-aware scoring reads label 0 as the "
-                          "first thing class, " + std::to_string(first) +
-                          (name != gt.class_names.end() ? " " + name->second : std::string()));
+      sum.notes.push_back(
+          "every predicted label is 0 (a class-agnostic run?): class-aware scoring reads label 0 as the "
+          "first thing class, " +
+          std::to_string(first) + (name != gt.class_names.end() ? " " + name->second : std::string()));
     }
   }
   if (options.class_aware && options.labels == LabelMode::thing_index)

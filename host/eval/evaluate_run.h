@@ -25,25 +25,25 @@ enum class LabelMode {
 const char* label_mode_name(LabelMode mode);  // "thing-index" | "class-id"
 
 struct EvalOptions {
-  bool class_aware = false;        // false: every thing instance is one class "object" (ESAM's CA protocol)
+  bool class_aware = false;                   // false: every thing instance is one class "object" (ESAM's CA protocol)
   LabelMode labels = LabelMode::thing_index;  // class-aware only
-  bool nearest_neighbour = true;   // false: the run's points must be the GT vertices, in order
-  bool segment_smoothing = true;   // applied when the GT has segments (as ESAM does); a note otherwise
-  uint32_t min_region_size = 100;  // ESAM's evaluator uses 100
-  std::optional<GtOrder> gt_order;  // overrides the GT layout's visiting order (GroundTruth::gt_order)
+  bool nearest_neighbour = true;              // false: the run's points must be the GT vertices, in order
+  bool segment_smoothing = true;              // applied when the GT has segments (as ESAM does); a note otherwise
+  uint32_t min_region_size = 100;             // ESAM's evaluator uses 100
+  std::optional<GtOrder> gt_order;            // overrides the GT layout's visiting order (GroundTruth::gt_order)
 };
 
 // What one scene brings to an evaluation, besides its Scene.
 struct SceneSummary {
-  std::string name;               // split scene name ("" for a single run)
+  std::string name;  // split scene name ("" for a single run)
   std::string pred_dir, gt_source;
   size_t num_points = 0, num_vertices = 0, num_segments = 0;
   bool segment_smoothing = false;
   GtOrder gt_order = GtOrder::encoded_id;
-  bool model_order = false;       // predictions visited in the run's model_order (false: file order)
-  size_t predictions = 0;         // instances in the run
-  size_t predictions_empty = 0;   // with no vertex left after mapping and smoothing
-  uint64_t gt_instances = 0;      // thing instances in the GT (any size)
+  bool model_order = false;         // predictions visited in the run's model_order (false: file order)
+  size_t predictions = 0;           // instances in the run
+  size_t predictions_empty = 0;     // with no vertex left after mapping and smoothing
+  uint64_t gt_instances = 0;        // thing instances in the GT (any size)
   uint64_t gt_instances_small = 0;  // of those, fewer than min_region_size vertices (excluded)
   std::vector<std::string> notes;
 };
@@ -65,9 +65,9 @@ struct EvalReport {
   bool model_order = false;
   uint32_t min_region_size = 0;
   size_t num_points = 0, num_vertices = 0, num_segments = 0;
-  size_t predictions = 0;         // instances in the run
-  size_t predictions_empty = 0;   // with no vertex left after mapping and smoothing
-  uint64_t gt_instances = 0;      // thing instances in the GT (any size)
+  size_t predictions = 0;           // instances in the run
+  size_t predictions_empty = 0;     // with no vertex left after mapping and smoothing
+  uint64_t gt_instances = 0;        // thing instances in the GT (any size)
   uint64_t gt_instances_small = 0;  // of those, fewer than min_region_size vertices (excluded)
   std::map<int32_t, std::string> class_names;
   std::vector<std::string> notes;  // e.g. smoothing skipped for lack of segments

@@ -28,11 +28,14 @@ std::string scene_count(size_t n) { return std::to_string(n) + (n == 1 ? " scene
 
 }  // namespace
 
-std::vector<std::string> select_split_scenes(const GtSplit& gt, const std::string& pred_root, const std::string& scenes) {
-  require(fs::is_directory(pred_root), kOption, pred_root + ": not a directory (--pred RUNS: a folder of per-scene run folders)");
+std::vector<std::string> select_split_scenes(const GtSplit& gt, const std::string& pred_root,
+                                             const std::string& scenes) {
+  require(fs::is_directory(pred_root), kOption,
+          pred_root + ": not a directory (--pred RUNS: a folder of per-scene run folders)");
   require(!fs::exists(fs::path(pred_root) / "instances.json"), kOption,
-          pred_root + " is one run directory; with --scenes, --pred is the folder of per-scene runs RUNS/<scene>/ "
-                      "(as `esam run --scenes … --out RUNS` writes them)");
+          pred_root +
+              " is one run directory; with --scenes, --pred is the folder of per-scene runs RUNS/<scene>/ "
+              "(as `esam run --scenes … --out RUNS` writes them)");
   auto has_run = [&](const std::string& s) { return fs::is_directory(fs::path(pred_root) / s); };
   const std::set<std::string> in_gt(gt.scenes.begin(), gt.scenes.end());
   std::vector<std::string> chosen;
@@ -58,7 +61,8 @@ std::vector<std::string> select_split_scenes(const GtSplit& gt, const std::strin
     require(in_gt.count(name), kOption,
             "unknown scene " + name + ": the ground truth at " + gt.root + " has no such scene (it has " +
                 scene_count(gt.scenes.size()) + ", first: " + gt.scenes.front() + ")");
-    require(has_run(name), kOption, "scene " + name + " has no run: " + (fs::path(pred_root) / name).string() + " is not a directory");
+    require(has_run(name), kOption,
+            "scene " + name + " has no run: " + (fs::path(pred_root) / name).string() + " is not a directory");
     chosen.push_back(name);
   }
   require(!chosen.empty(), kOption, "no scene given");
@@ -97,8 +101,9 @@ SplitReport evaluate_split(const std::string& pred_root, const std::string& gt_r
         rep.gt_order = o.eval.gt_order.value_or(gt.gt_order);
       }
       require(gt.thing_labels == thing_labels, "eval::evaluate_split",
-              "its thing classes (" + std::to_string(gt.thing_labels.size()) + ", " + gt.source + ") differ from scene " +
-                  first_scene + "'s (" + std::to_string(thing_labels.size()) + "): a pooled evaluation needs one class list");
+              "its thing classes (" + std::to_string(gt.thing_labels.size()) + ", " + gt.source +
+                  ") differ from scene " + first_scene + "'s (" + std::to_string(thing_labels.size()) +
+                  "): a pooled evaluation needs one class list");
       for (const auto& [id, n] : gt.class_names) rep.class_names.emplace(id, n);
       const RunResult run = load_run((fs::path(pred_root) / name).string());
       const Scene scene = prepare_scene(run, gt, o.eval, sum);
@@ -106,10 +111,14 @@ SplitReport evaluate_split(const std::string& pred_root, const std::string& gt_r
     } catch (const Error& e) {
       fail("esam eval", "scene " + name + ": " + e.what());
     }
-    if (sum.segment_smoothing) ++rep.scenes_smoothed;
-    else if (o.eval.segment_smoothing) unsmoothed.push_back(name);
-    if (sum.model_order) ++rep.scenes_model_order;
-    else if (sum.predictions > 1) file_order.push_back(name);
+    if (sum.segment_smoothing)
+      ++rep.scenes_smoothed;
+    else if (o.eval.segment_smoothing)
+      unsmoothed.push_back(name);
+    if (sum.model_order)
+      ++rep.scenes_model_order;
+    else if (sum.predictions > 1)
+      file_order.push_back(name);
     rep.predictions += sum.predictions;
     rep.predictions_empty += sum.predictions_empty;
     rep.gt_instances += sum.gt_instances;
@@ -118,10 +127,13 @@ SplitReport evaluate_split(const std::string& pred_root, const std::string& gt_r
   }
   rep.ap = evaluator->result();
   if (!unsmoothed.empty())
-    rep.notes.push_back(scene_count(unsmoothed.size()) + " without segments, smoothing skipped there: " + name_list(unsmoothed));
+    rep.notes.push_back(scene_count(unsmoothed.size()) +
+                        " without segments, smoothing skipped there: " + name_list(unsmoothed));
   if (!file_order.empty())
-    rep.notes.push_back(scene_count(file_order.size()) + " with runs written before model_order, predictions visited in "
-                        "file (score) order: " + name_list(file_order));
+    rep.notes.push_back(scene_count(file_order.size()) +
+                        " with runs written before model_order, predictions visited in "
+                        "file (score) order: " +
+                        name_list(file_order));
   std::set<std::string> other;
   for (const SceneSummary& s : rep.scenes)
     for (const std::string& n : s.notes)

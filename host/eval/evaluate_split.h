@@ -26,9 +26,9 @@ struct SplitOptions {
 };
 
 struct SplitReport {
-  ApResult ap;                       // pooled; ap.scenes[i] are the counts of scenes[i]
+  ApResult ap;                                // pooled; ap.scenes[i] are the counts of scenes[i]
   std::string pred_root, gt_root, gt_layout;  // layout "processed" | "synthetic"
-  std::string label_set;             // processed layout: scannet200 | scannet20
+  std::string label_set;                      // processed layout: scannet200 | scannet20
   bool class_aware = false, nearest_neighbour = false;
   LabelMode labels = LabelMode::thing_index;
   GtOrder gt_order = GtOrder::encoded_id;
@@ -46,7 +46,8 @@ struct SplitReport {
 // every run folder in RUNS (a sub-folder holding instances.json) must be a scene of the GT. A list:
 // each name must be a GT scene with a run folder (other run folders are ignored). Throws esam::Error
 // naming the scene(s) and folders otherwise, and on an empty or repeated name.
-std::vector<std::string> select_split_scenes(const GtSplit& gt, const std::string& pred_root, const std::string& scenes);
+std::vector<std::string> select_split_scenes(const GtSplit& gt, const std::string& pred_root,
+                                             const std::string& scenes);
 
 // Throws esam::Error as select_split_scenes, and for a scene whose files are bad (the loaders' errors,
 // prefixed with the scene's name), whose thing classes differ from the first scene's, or whose run does

@@ -29,7 +29,8 @@ std::vector<float> read_vertices(const std::string& path) {
   for (size_t v = 0; v < nv; ++v)
     for (size_t d = 0; d < 3; ++d) {
       xyz[3 * v + d] = rows[6 * v + d];
-      require(std::isfinite(xyz[3 * v + d]), kWhere, path + ": vertex " + std::to_string(v) + " has a non-finite coordinate");
+      require(std::isfinite(xyz[3 * v + d]), kWhere,
+              path + ": vertex " + std::to_string(v) + " has a non-finite coordinate");
     }
   return xyz;
 }
@@ -37,14 +38,16 @@ std::vector<float> read_vertices(const std::string& path) {
 std::vector<int64_t> read_per_vertex(const std::string& path, size_t nv, const std::string& points_path) {
   std::vector<int64_t> v = read_binary_rows<int64_t>(path, 1);
   require(v.size() == nv, kWhere,
-          path + ": " + std::to_string(v.size()) + " values but " + points_path + " has " + std::to_string(nv) + " vertices");
+          path + ": " + std::to_string(v.size()) + " values but " + points_path + " has " + std::to_string(nv) +
+              " vertices");
   return v;
 }
 
 std::vector<int64_t> int_list(const nlohmann::json& j, const std::string& what) {
   require(j.is_array(), kWhere, what + " is not an array");
   std::vector<int64_t> out;
-  for (size_t i = 0; i < j.size(); ++i) out.push_back(json_integer(j[i], 0, kMaxClass, what + "[" + std::to_string(i) + "]"));
+  for (size_t i = 0; i < j.size(); ++i)
+    out.push_back(json_integer(j[i], 0, kMaxClass, what + "[" + std::to_string(i) + "]"));
   return out;
 }
 
@@ -64,7 +67,8 @@ std::vector<uint32_t> read_segments(const std::string& path, size_t num_vertices
       out[v] = uint32_t(s[v].get<uint64_t>());
       continue;
     }
-    out[v] = uint32_t(json_integer(s[v], 0, std::numeric_limits<uint32_t>::max(), path + " segIndices[" + std::to_string(v) + "]"));
+    out[v] = uint32_t(
+        json_integer(s[v], 0, std::numeric_limits<uint32_t>::max(), path + " segIndices[" + std::to_string(v) + "]"));
   }
   return out;
 }
@@ -108,7 +112,8 @@ GroundTruth load_synthetic_gt(const std::string& gt_dir, const std::optional<std
     require(t > 0, kWhere, classes_path + ": thing class 0 (0 is void)");
     require(!stuff_set.count(t), kWhere, classes_path + ": class " + std::to_string(t) + " is both stuff and thing");
   }
-  const std::set<int64_t> void_set = stuff_ids ? std::set<int64_t>(stuff_ids->begin(), stuff_ids->end()) : std::set<int64_t>{};
+  const std::set<int64_t> void_set =
+      stuff_ids ? std::set<int64_t>(stuff_ids->begin(), stuff_ids->end()) : std::set<int64_t>{};
   for (int64_t t : thing_set)
     if (!void_set.count(t)) gt.thing_labels.push_back(int32_t(t));
   require(!gt.thing_labels.empty(), kWhere, "--stuff-ids leaves no thing class of " + classes_path);
@@ -122,7 +127,8 @@ GroundTruth load_synthetic_gt(const std::string& gt_dir, const std::optional<std
     require(id > 0 && id / kLabelDivisor <= kMaxClass, kWhere, at + " (not 1000·class + instance)");
     require(id % kLabelDivisor >= 1, kWhere, at + ": instance number 0 (must be >= 1)");
     const int64_t label = id / kLabelDivisor;
-    require(thing_set.count(label), kWhere, at + ": class " + std::to_string(label) + " is not a thing class of " + classes_path);
+    require(thing_set.count(label), kWhere,
+            at + ": class " + std::to_string(label) + " is not a thing class of " + classes_path);
     require(label == s, kWhere, at + " but " + sem_path + " gives class " + std::to_string(s));
     if (!void_set.count(label)) gt.gt_ids[v] = uint32_t(id);
   }
@@ -175,9 +181,9 @@ GroundTruth load_scannet_gt(const std::string& root, const std::string& scene, c
       auto& [cls, first] = object_class[size_t(id)];
       if (cls < 0) cls = s, first = v;
       require(cls == s, kWhere,
-              inst_path + ": object id " + std::to_string(id) + " has thing class " + std::to_string(cls) + " at vertex " +
-                  std::to_string(first) + " but class " + std::to_string(s) + " at vertex " + std::to_string(v) + " (" +
-                  sem_path + "): one object must have one class");
+              inst_path + ": object id " + std::to_string(id) + " has thing class " + std::to_string(cls) +
+                  " at vertex " + std::to_string(first) + " but class " + std::to_string(s) + " at vertex " +
+                  std::to_string(v) + " (" + sem_path + "): one object must have one class");
       gt.gt_ids[v] = uint32_t(s * kLabelDivisor + id);
     }
   }
@@ -209,8 +215,9 @@ GtSplit list_gt_scenes(const std::string& root) {
       if (e.is_regular_file() && e.path().extension() == ".bin") split.scenes.push_back(e.path().stem().string());
     }
     require(!split.scenes.empty() || !frame_folders, kWhere,
-            root + ": points/ holds per-frame folders (points/<scene>/<i>.bin, ESAM's multi-view split), not the "
-                   "reconstructed scenes points/<scene>.bin that ground truth is read from");
+            root +
+                ": points/ holds per-frame folders (points/<scene>/<i>.bin, ESAM's multi-view split), not the "
+                "reconstructed scenes points/<scene>.bin that ground truth is read from");
     require(!split.scenes.empty(), kWhere, (r / "points").string() + ": no <scene>.bin files");
   } else {
     require(!is_synthetic_scene(r), kWhere,
@@ -219,8 +226,9 @@ GtSplit list_gt_scenes(const std::string& root) {
     for (const auto& e : fs::directory_iterator(r))
       if (e.is_directory() && is_synthetic_scene(e.path())) split.scenes.push_back(e.path().filename().string());
     require(!split.scenes.empty(), kWhere,
-            root + ": no scenes found (expected the ESAM processed layout points/<scene>.bin + instance_mask/ + "
-                   "semantic_mask/, or sub-folders <scene>/gt/ of synthetic scenes)");
+            root +
+                ": no scenes found (expected the ESAM processed layout points/<scene>.bin + instance_mask/ + "
+                "semantic_mask/, or sub-folders <scene>/gt/ of synthetic scenes)");
   }
   std::sort(split.scenes.begin(), split.scenes.end());
   return split;
@@ -243,8 +251,8 @@ GroundTruth load_ground_truth(const std::string& dir, const GtOptions& options) 
     return load_synthetic_gt(dir, options.stuff_ids);
   if (fs::is_directory(d / "points") && fs::is_directory(d / "instance_mask"))
     fail(kWhere, dir + ": looks like the ScanNet layout (points/, instance_mask/): give the scene with --scene");
-  fail(kWhere, dir + ": no ground truth found (expected " + (d / "gt" / "points.bin").string() + ", or points.bin and " +
-                   "instance_mask.bin in " + dir + ", or the ScanNet layout with --scene)");
+  fail(kWhere, dir + ": no ground truth found (expected " + (d / "gt" / "points.bin").string() +
+                   ", or points.bin and " + "instance_mask.bin in " + dir + ", or the ScanNet layout with --scene)");
 }
 
 }  // namespace esam::eval

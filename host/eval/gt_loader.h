@@ -33,21 +33,21 @@
 namespace esam::eval {
 
 struct GroundTruth {
-  std::string source;                   // what was read, for the report
-  std::vector<float> vertices_xyz;      // V×3
-  std::vector<uint32_t> gt_ids;         // V, ScanNet encoding
-  std::vector<uint32_t> segments;       // V segment ids, or empty when the data has none
-  std::string segments_file;            // where they came from ("" when none)
-  std::vector<int32_t> thing_labels;    // ascending
+  std::string source;                          // what was read, for the report
+  std::vector<float> vertices_xyz;             // V×3
+  std::vector<uint32_t> gt_ids;                // V, ScanNet encoding
+  std::vector<uint32_t> segments;              // V segment ids, or empty when the data has none
+  std::string segments_file;                   // where they came from ("" when none)
+  std::vector<int32_t> thing_labels;           // ascending
   std::map<int32_t, std::string> class_names;  // where known
-  GtOrder gt_order = GtOrder::encoded_id;  // the layout's official GT visiting order (above)
-  std::string layout;                      // "synthetic" | "processed"
+  GtOrder gt_order = GtOrder::encoded_id;      // the layout's official GT visiting order (above)
+  std::string layout;                          // "synthetic" | "processed"
   size_t num_vertices() const { return gt_ids.size(); }
 };
 
 struct GtOptions {
-  std::string scene;                           // non-empty: the ScanNet layout, this scene
-  std::string label_set = "scannet200";        // ScanNet layout only
+  std::string scene;                              // non-empty: the ScanNet layout, this scene
+  std::string label_set = "scannet200";           // ScanNet layout only
   std::optional<std::vector<int64_t>> stuff_ids;  // overrides the layout's stuff classes (become void)
 };
 
@@ -61,13 +61,14 @@ GroundTruth load_synthetic_gt(const std::string& gt_dir, const std::optional<std
 
 // Throws esam::Error naming the file likewise (negative ids, object ids >= 1000 that the encoding
 // cannot hold).
-GroundTruth load_scannet_gt(const std::string& root, const std::string& scene, const std::string& label_set = "scannet200",
+GroundTruth load_scannet_gt(const std::string& root, const std::string& scene,
+                            const std::string& label_set = "scannet200",
                             const std::optional<std::vector<int64_t>>& stuff_ids = {});
 
 // The scenes of a GT root (layouts above), sorted ascending.
 struct GtSplit {
   std::string root;
-  std::string layout;               // "processed" | "synthetic"
+  std::string layout;  // "processed" | "synthetic"
   std::vector<std::string> scenes;
 };
 // Throws esam::Error naming the folder when it does not exist, is itself one synthetic scene, is ESAM's

@@ -33,14 +33,14 @@ struct Overlap {
 struct PredInst {
   int cls = 0;
   uint32_t count = 0;
-  uint32_t void_inter = 0;        // vertices on void (label not a thing label, incl. 0 and groups)
+  uint32_t void_inter = 0;  // vertices on void (label not a thing label, incl. 0 and groups)
   double score = 0.0;
   std::vector<Overlap> overlaps;  // every thing GT it touches, ascending GT id (any class)
 };
 
 // A scene after association: the script's gt2pred / pred2gt.
 struct Assoc {
-  std::vector<GtInst> gts;  // ascending id (np.unique order)
+  std::vector<GtInst> gts;      // ascending id (np.unique order)
   std::vector<uint32_t> order;  // the GT visiting order of the matching (indices into gts)
   std::vector<PredInst> preds;  // input order, small / bad-label ones removed
   // Per GT: the same-class predictions touching it, in prediction order, with the intersection.
@@ -51,8 +51,7 @@ double overlap_iou(uint32_t inter, uint32_t gt_count, uint32_t pred_count) {
   return double(inter) / double(gt_count + pred_count - inter);
 }
 
-Assoc associate(const Scene& scene, const ApOptions& opt, const std::map<int32_t, int>& class_of_label,
-                ApResult& res) {
+Assoc associate(const Scene& scene, const ApOptions& opt, const std::map<int32_t, int>& class_of_label, ApResult& res) {
   Assoc a;
   const size_t nv = scene.gt_ids.size();
   auto thing_class = [&](uint32_t id) -> int {  // -1 when the vertex is void
@@ -78,9 +77,8 @@ Assoc associate(const Scene& scene, const ApOptions& opt, const std::map<int32_t
   a.order.resize(a.gts.size());
   for (uint32_t g = 0; g < a.order.size(); ++g) a.order[g] = g;
   if (scene.gt_order == GtOrder::object_id)  // gts are in ascending encoded id: equal numbers keep that order
-    std::stable_sort(a.order.begin(), a.order.end(), [&](uint32_t x, uint32_t y) {
-      return a.gts[x].id % kLabelDivisor < a.gts[y].id % kLabelDivisor;
-    });
+    std::stable_sort(a.order.begin(), a.order.end(),
+                     [&](uint32_t x, uint32_t y) { return a.gts[x].id % kLabelDivisor < a.gts[y].id % kLabelDivisor; });
 
   std::vector<uint32_t> inter(a.gts.size(), 0);
   std::vector<uint32_t> touched;
@@ -166,9 +164,9 @@ std::vector<uint32_t> mask_indices(const Prediction& p, size_t num_vertices) {
   require(p.vertices.empty() || p.bitset.empty(), where, "prediction gives both a vertex list and a bitset");
   std::vector<uint32_t> out;
   if (!p.bitset.empty()) {
-    require(p.bitset.size() == num_vertices, where,
-            "bitset has " + std::to_string(p.bitset.size()) + " flags for " + std::to_string(num_vertices) +
-                " vertices");
+    require(
+        p.bitset.size() == num_vertices, where,
+        "bitset has " + std::to_string(p.bitset.size()) + " flags for " + std::to_string(num_vertices) + " vertices");
     for (size_t v = 0; v < num_vertices; ++v)
       if (p.bitset[v]) out.push_back(uint32_t(v));
     return out;
@@ -381,9 +379,8 @@ ApResult InstanceEvaluator::result() const {
   res.ap25 = nanmean(ap25);
 
   for (size_t si = 0; si < assoc.size(); ++si) add_diagnostics(assoc[si], matched_at_50[si], res.diagnostics);
-  res.diagnostics.fragmentation = res.diagnostics.matched_gt
-                                      ? double(res.diagnostics.fragments) / double(res.diagnostics.matched_gt)
-                                      : kNaN;
+  res.diagnostics.fragmentation =
+      res.diagnostics.matched_gt ? double(res.diagnostics.fragments) / double(res.diagnostics.matched_gt) : kNaN;
   return res;
 }
 

@@ -51,9 +51,9 @@ inline constexpr uint32_t kLabelDivisor = 1000;
 struct Prediction {
   std::vector<uint32_t> vertices;
   std::vector<bool> bitset;
-  double score = 0.0;   // must be finite
-  int32_t label = 0;    // class-aware mode: a thing label (others are dropped, as the script does);
-                        // class-agnostic mode: ignored
+  double score = 0.0;  // must be finite
+  int32_t label = 0;   // class-aware mode: a thing label (others are dropped, as the script does);
+                       // class-agnostic mode: ignored
 };
 
 // The order in which the matching visits a scene's GT instances (see the header comment).
@@ -65,8 +65,8 @@ const char* gt_order_name(GtOrder order);  // "encoded-id" | "object-id"
 
 // One scene: GT over its mesh vertices and the predictions over the same vertex list.
 struct Scene {
-  std::vector<uint32_t> gt_ids;         // one id per vertex, encoding above
-  std::vector<Prediction> predictions;  // in the model's output order: the matching visits them so
+  std::vector<uint32_t> gt_ids;            // one id per vertex, encoding above
+  std::vector<Prediction> predictions;     // in the model's output order: the matching visits them so
   GtOrder gt_order = GtOrder::encoded_id;  // the GT layout's official order (gt_loader.h sets it)
 };
 
@@ -84,8 +84,8 @@ struct ApOptions {
 // 0.90 (9 values, computed as numpy does, so e.g. the third is 0.6000000000000001) then 0.25.
 // Every match test is strict: IoU > threshold.
 std::vector<double> iou_thresholds();
-inline constexpr size_t kThresholdAp50 = 0;  // index of 0.50
-inline constexpr size_t kThresholdAp25 = 9;  // index of 0.25
+inline constexpr size_t kThresholdAp50 = 0;    // index of 0.50
+inline constexpr size_t kThresholdAp25 = 9;    // index of 0.25
 inline constexpr size_t kNumApThresholds = 9;  // AP averages indices 0..8 (0.50 … 0.90)
 
 // What one (class, threshold) pass counted, pooled over scenes.
@@ -100,10 +100,10 @@ struct ThresholdCounts {
 };
 
 struct ClassAp {
-  int32_t label = 0;               // the thing label; 0 for the single class-agnostic class
-  std::vector<double> ap;          // per threshold, in iou_thresholds() order; NaN if the class has no GT
+  int32_t label = 0;                    // the thing label; 0 for the single class-agnostic class
+  std::vector<double> ap;               // per threshold, in iou_thresholds() order; NaN if the class has no GT
   std::vector<ThresholdCounts> counts;  // same order
-  double ap_mean = 0.0;            // mean of ap[0..8]
+  double ap_mean = 0.0;                 // mean of ap[0..8]
 };
 
 // Over- and under-segmentation diagnostics (not part of the script; computed over all classes, using
@@ -116,8 +116,8 @@ struct ClassAp {
 // * A prediction is a *merge error* when it covers more than half of each of at least two GT
 //   instances: 2·|P∩G| > |G| for >= 2 eligible GT G (any labels).
 struct Diagnostics {
-  uint64_t matched_gt = 0;   // eligible GT matched at IoU > 0.5
-  uint64_t fragments = 0;    // Σ fragments over those GT
+  uint64_t matched_gt = 0;  // eligible GT matched at IoU > 0.5
+  uint64_t fragments = 0;   // Σ fragments over those GT
   double fragmentation = 0.0;
   uint64_t merge_errors = 0;
 };

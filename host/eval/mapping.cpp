@@ -24,8 +24,8 @@ struct FlatCloud {
   }
 };
 
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FlatCloud, double>,
-                                                  FlatCloud, 3, uint32_t>;
+using Tree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, FlatCloud, double>, FlatCloud, 3, uint32_t>;
 
 // A 1-NN result set that breaks exact distance ties towards the lower index. nanoflann only offers
 // points with dist < worstDist() and prunes subtrees whose lower bound exceeds it, so worstDist()
@@ -135,8 +135,8 @@ std::vector<Prediction> map_to_mesh(const std::vector<Prediction>& over_points, 
     out = transfer_masks(over_points, np, nearest_points(points_xyz, vertices_xyz));
   } else {
     require(np == nv, where,
-            "nearest_neighbour off needs predictions over the vertices, but " + std::to_string(np) + " points != " +
-                std::to_string(nv) + " vertices");
+            "nearest_neighbour off needs predictions over the vertices, but " + std::to_string(np) +
+                " points != " + std::to_string(nv) + " vertices");
     out = over_points;
   }
   if (options.segment_smoothing) {

@@ -19,15 +19,20 @@ namespace esam::eval {
 
 const char* mask_class_name(MaskClass c) {
   switch (c) {
-    case MaskClass::whole: return "whole";
-    case MaskClass::part: return "part";
-    case MaskClass::stuff: return "stuff";
-    default: return "mixed";
+    case MaskClass::whole:
+      return "whole";
+    case MaskClass::part:
+      return "part";
+    case MaskClass::stuff:
+      return "stuff";
+    default:
+      return "mixed";
   }
 }
 
 FrameMaskQuality frame_mask_quality(const pipeline::MaskSet& set, const cv::Mat& gt_in, const MaskQualityOptions& o) {
-  require(gt_in.type() == CV_16UC1 || gt_in.type() == CV_8UC1, "mask quality", "ground-truth instance image must be 16- or 8-bit single channel");
+  require(gt_in.type() == CV_16UC1 || gt_in.type() == CV_8UC1, "mask quality",
+          "ground-truth instance image must be 16- or 8-bit single channel");
   cv::Mat gt = gt_in;
   if (gt.type() == CV_8UC1) gt_in.convertTo(gt, CV_16UC1);
   const int W = gt.cols, H = gt.rows;
@@ -45,7 +50,8 @@ FrameMaskQuality frame_mask_quality(const pipeline::MaskSet& set, const cv::Mat&
   for (size_t k = 0; k < set.masks.size(); ++k) {
     const cv::Mat& m = set.masks[k];
     require(m.type() == CV_8UC1 && m.cols == W && m.rows == H, "mask quality",
-            "mask " + std::to_string(k) + " is not CV_8UC1 of the ground truth's size " + std::to_string(W) + "x" + std::to_string(H));
+            "mask " + std::to_string(k) + " is not CV_8UC1 of the ground truth's size " + std::to_string(W) + "x" +
+                std::to_string(H));
     std::fill(inter.begin(), inter.end(), 0);
     int area = 0;
     for (int y = 0; y < H; ++y) {
@@ -63,10 +69,14 @@ FrameMaskQuality frame_mask_quality(const pipeline::MaskSet& set, const cv::Mat&
       top_inside = std::max(top_inside, double(inter[id]) / area);
     }
     MaskClass c = MaskClass::mixed;
-    if (area == 0) c = MaskClass::mixed;
-    else if (top_iou >= o.match_iou) c = MaskClass::whole;
-    else if (top_inside >= o.part_inside) c = MaskClass::part;
-    else if (double(inter[0]) / area > o.stuff_fraction) c = MaskClass::stuff;
+    if (area == 0)
+      c = MaskClass::mixed;
+    else if (top_iou >= o.match_iou)
+      c = MaskClass::whole;
+    else if (top_inside >= o.part_inside)
+      c = MaskClass::part;
+    else if (double(inter[0]) / area > o.stuff_fraction)
+      c = MaskClass::stuff;
     f.mask_classes.push_back(c);
     ++f.classes[int(c)];
   }
@@ -126,7 +136,8 @@ std::vector<std::string> frame_stems(const std::string& dir) {
 cv::Mat read_gt_instance(const fs::path& path) {
   cv::Mat m = io::read_image(path.string(), cv::IMREAD_UNCHANGED);
   if (m.empty()) fail(path.string(), "cannot read the ground-truth instance image");
-  if (m.type() != CV_16UC1 && m.type() != CV_8UC1) fail(path.string(), "ground-truth instance image must be a single-channel 16-bit PNG");
+  if (m.type() != CV_16UC1 && m.type() != CV_8UC1)
+    fail(path.string(), "ground-truth instance image must be a single-channel 16-bit PNG");
   return m;
 }
 
@@ -159,7 +170,8 @@ MaskQuality evaluate_mask_quality(const std::string& mask_spec, const std::strin
       if (it == frames_by_name.end()) fail(scene, "the recording has no frame " + stem + " for its ground truth");
       const io::RgbdImages images = io::read_images(it->second);
       if (images.width != gt.cols || images.height != gt.rows)
-        fail(it->second.depth, "frame size differs from the ground truth " + (fs::path(inst_dir) / (stem + ".png")).string());
+        fail(it->second.depth,
+             "frame size differs from the ground truth " + (fs::path(inst_dir) / (stem + ".png")).string());
       set = pipeline::segment_rgbd(images, depth_scale);
     } else {
       set = pipeline::read_frame_masks(mask_spec, layout, stem, gt.cols, gt.rows);
@@ -176,15 +188,16 @@ MaskQuality evaluate_mask_quality(const std::string& mask_spec, const std::strin
 
 std::string format_mask_quality(const MaskQuality& q) {
   char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "mask quality: %s\n  ground truth     %s (%zu frames, objects of >= %d visible pixels, match IoU >= %.2f)\n"
-                "  masks per frame  %.2f (%d masks)\n"
-                "  objects found    %.3f (%d of %d visible; mean IoU of the found %.3f)\n"
-                "  masks            whole %.3f  part %.3f  stuff %.3f  mixed %.3f\n",
-                q.source.c_str(), q.gt.c_str(), q.frames.size(), q.options.min_visible_pixels, q.options.match_iou,
-                q.masks_per_frame(), q.masks, q.found_fraction(), q.found, q.visible_objects, q.mean_found_iou(),
-                q.class_fraction(MaskClass::whole), q.class_fraction(MaskClass::part), q.class_fraction(MaskClass::stuff),
-                q.class_fraction(MaskClass::mixed));
+  std::snprintf(
+      buf, sizeof buf,
+      "mask quality: %s\n  ground truth     %s (%zu frames, objects of >= %d visible pixels, match IoU >= %.2f)\n"
+      "  masks per frame  %.2f (%d masks)\n"
+      "  objects found    %.3f (%d of %d visible; mean IoU of the found %.3f)\n"
+      "  masks            whole %.3f  part %.3f  stuff %.3f  mixed %.3f\n",
+      q.source.c_str(), q.gt.c_str(), q.frames.size(), q.options.min_visible_pixels, q.options.match_iou,
+      q.masks_per_frame(), q.masks, q.found_fraction(), q.found, q.visible_objects, q.mean_found_iou(),
+      q.class_fraction(MaskClass::whole), q.class_fraction(MaskClass::part), q.class_fraction(MaskClass::stuff),
+      q.class_fraction(MaskClass::mixed));
   return buf;
 }
 
@@ -192,8 +205,10 @@ nlohmann::json mask_quality_json(const MaskQuality& q) {
   nlohmann::json j;
   j["source"] = q.source;
   j["gt"] = q.gt;
-  j["options"] = {{"min_visible_pixels", q.options.min_visible_pixels}, {"match_iou", q.options.match_iou},
-                  {"part_inside", q.options.part_inside}, {"stuff_fraction", q.options.stuff_fraction}};
+  j["options"] = {{"min_visible_pixels", q.options.min_visible_pixels},
+                  {"match_iou", q.options.match_iou},
+                  {"part_inside", q.options.part_inside},
+                  {"stuff_fraction", q.options.stuff_fraction}};
   j["frames"] = q.frames.size();
   j["masks"] = q.masks;
   j["masks_per_frame"] = q.masks_per_frame();
@@ -202,11 +217,18 @@ nlohmann::json mask_quality_json(const MaskQuality& q) {
   j["found_fraction"] = q.found_fraction();
   j["mean_found_iou"] = q.mean_found_iou();
   for (int c = 0; c < 4; ++c)
-    j["classes"][mask_class_name(MaskClass(c))] = {{"count", q.classes[c]}, {"fraction", q.class_fraction(MaskClass(c))}};
+    j["classes"][mask_class_name(MaskClass(c))] = {{"count", q.classes[c]},
+                                                   {"fraction", q.class_fraction(MaskClass(c))}};
   auto& per = j["per_frame"] = nlohmann::json::array();
   for (const auto& f : q.frames)
-    per.push_back({{"frame", f.frame}, {"masks", f.masks}, {"visible_objects", f.visible_objects}, {"found", f.found},
-                   {"whole", f.classes[0]}, {"part", f.classes[1]}, {"stuff", f.classes[2]}, {"mixed", f.classes[3]}});
+    per.push_back({{"frame", f.frame},
+                   {"masks", f.masks},
+                   {"visible_objects", f.visible_objects},
+                   {"found", f.found},
+                   {"whole", f.classes[0]},
+                   {"part", f.classes[1]},
+                   {"stuff", f.classes[2]},
+                   {"mixed", f.classes[3]}});
   return j;
 }
 

@@ -34,8 +34,8 @@ struct FrameMaskQuality {
   std::string frame;
   int masks = 0;
   int visible_objects = 0, found = 0;
-  double found_iou_sum = 0;      // sum over found objects of their best IoU
-  int classes[4] = {0, 0, 0, 0};  // by MaskClass
+  double found_iou_sum = 0;             // sum over found objects of their best IoU
+  int classes[4] = {0, 0, 0, 0};        // by MaskClass
   std::vector<MaskClass> mask_classes;  // per mask, in the set's order
 };
 
@@ -51,9 +51,9 @@ struct MaskQuality {
   int masks = 0, visible_objects = 0, found = 0;
   int classes[4] = {0, 0, 0, 0};
   double masks_per_frame() const;
-  double found_fraction() const;      // 0 when no object is visible
+  double found_fraction() const;             // 0 when no object is visible
   double class_fraction(MaskClass c) const;  // 0 without masks
-  double mean_found_iou() const;      // mean best IoU of the found objects
+  double mean_found_iou() const;             // mean best IoU of the found objects
 };
 
 MaskQuality aggregate_mask_quality(std::vector<FrameMaskQuality> frames, const MaskQualityOptions& options);

@@ -55,7 +55,8 @@ void add_ap_body(Table& t, const ApResult& r, const ClassNames& names, uint64_t 
                  uint32_t min_region, size_t predictions, size_t predictions_empty) {
   const Diagnostics& d = r.diagnostics;
   t.add("\n  %-22s %7s %7s %7s\n", "", "AP", "AP50", "AP25");
-  t.add("  %-22s %7s %7s %7s\n", "all", fmt("%7.4f", r.ap).c_str(), fmt("%7.4f", r.ap50).c_str(), fmt("%7.4f", r.ap25).c_str());
+  t.add("  %-22s %7s %7s %7s\n", "all", fmt("%7.4f", r.ap).c_str(), fmt("%7.4f", r.ap50).c_str(),
+        fmt("%7.4f", r.ap25).c_str());
   if (names.class_aware) {
     for (const ClassAp& c : r.classes) {
       const ThresholdCounts& n = c.counts[kThresholdAp50];
@@ -68,13 +69,16 @@ void add_ap_body(Table& t, const ApResult& r, const ClassNames& names, uint64_t 
   }
   t.add("\n  GT instances        %6llu  (%llu below %u vertices, excluded)\n", (unsigned long long)gt_instances,
         (unsigned long long)gt_small, min_region);
-  t.add("  predicted instances %6zu  (kept %llu; too small %llu; label not a thing class %llu; empty after mapping %zu)\n",
-        predictions, (unsigned long long)r.predictions_kept, (unsigned long long)r.predictions_too_small,
-        (unsigned long long)r.predictions_bad_label, predictions_empty);
+  t.add(
+      "  predicted instances %6zu  (kept %llu; too small %llu; label not a thing class %llu; empty after mapping "
+      "%zu)\n",
+      predictions, (unsigned long long)r.predictions_kept, (unsigned long long)r.predictions_too_small,
+      (unsigned long long)r.predictions_bad_label, predictions_empty);
   t.add("  matched GT at IoU>0.5 %4llu\n", (unsigned long long)d.matched_gt);
   t.add("  fragmentation       %6s  (predictions with > half on a matched GT, per matched GT; 1 = none)\n",
         fmt("%6.3f", d.fragmentation).c_str());
-  t.add("  merge errors        %6llu  (predictions covering > half of each of >= 2 GT)\n", (unsigned long long)d.merge_errors);
+  t.add("  merge errors        %6llu  (predictions covering > half of each of >= 2 GT)\n",
+        (unsigned long long)d.merge_errors);
 
   t.add("\n  IoU threshold ");
   for (double x : r.thresholds) t.add(" %5.2f", x);
@@ -110,8 +114,14 @@ void add_ap_json(nlohmann::json& j, const ApResult& r, const ClassNames& names) 
     nlohmann::json counts = nlohmann::json::array();
     for (size_t t = 0; t < c.counts.size(); ++t) {
       const ThresholdCounts& n = c.counts[t];
-      counts.push_back({{"threshold", r.thresholds[t]}, {"gt", n.gt}, {"predictions", n.predictions}, {"tp", n.tp},
-                        {"fp", n.fp}, {"duplicate_fp", n.duplicate_fp}, {"ignored", n.ignored}, {"hard_fn", n.hard_fn}});
+      counts.push_back({{"threshold", r.thresholds[t]},
+                        {"gt", n.gt},
+                        {"predictions", n.predictions},
+                        {"tp", n.tp},
+                        {"fp", n.fp},
+                        {"duplicate_fp", n.duplicate_fp},
+                        {"ignored", n.ignored},
+                        {"hard_fn", n.hard_fn}});
     }
     cj["counts"] = counts;
     classes.push_back(cj);
@@ -138,14 +148,17 @@ std::string format_report_table(const EvalReport& rep) {
   t.add("esam eval: %s\n  vs %s\n", rep.pred_dir.c_str(), rep.gt_source.c_str());
   t.add("  %s; %s; %s; min region %u vertices\n", rep.class_aware ? "class-aware" : "class-agnostic",
         rep.nearest_neighbour ? ("1-NN mapping " + std::to_string(rep.num_points) + " points -> " +
-                                 std::to_string(rep.num_vertices) + " vertices").c_str()
+                                 std::to_string(rep.num_vertices) + " vertices")
+                                    .c_str()
                               : ("no mapping (" + std::to_string(rep.num_vertices) + " vertices)").c_str(),
         rep.segment_smoothing ? ("segment smoothing over " + std::to_string(rep.num_segments) + " segments").c_str()
                               : "no segment smoothing",
         rep.min_region_size);
-  t.add("  %s\n", order_line(rep.gt_order, rep.model_order ? "in model order"
-                                                           : "in file order (instances.json has no model_order)").c_str());
-  if (rep.class_aware) t.add("  labels read as %s\n", rep.labels == LabelMode::class_id ? "class ids" : "thing-class indices");
+  t.add("  %s\n", order_line(rep.gt_order,
+                             rep.model_order ? "in model order" : "in file order (instances.json has no model_order)")
+                      .c_str());
+  if (rep.class_aware)
+    t.add("  labels read as %s\n", rep.labels == LabelMode::class_id ? "class ids" : "thing-class indices");
   for (const std::string& n : rep.notes) t.add("  note: %s\n", n.c_str());
   add_ap_body(t, rep.ap, ClassNames{rep.class_aware, rep.class_names}, rep.gt_instances, rep.gt_instances_small,
               rep.min_region_size, rep.predictions, rep.predictions_empty);
@@ -180,15 +193,18 @@ std::string format_split_table(const SplitReport& rep) {
   Table t;
   const size_t n = rep.scenes.size();
   t.add("esam eval: %zu scene%s of %s\n", n, n == 1 ? "" : "s", rep.pred_root.c_str());
-  t.add("  vs %s %s%s\n", rep.gt_layout == "processed" ? "ESAM processed layout" : "synthetic scenes in", rep.gt_root.c_str(),
-        rep.label_set.empty() ? "" : (" (" + rep.label_set + " labels)").c_str());
+  t.add("  vs %s %s%s\n", rep.gt_layout == "processed" ? "ESAM processed layout" : "synthetic scenes in",
+        rep.gt_root.c_str(), rep.label_set.empty() ? "" : (" (" + rep.label_set + " labels)").c_str());
   t.add("  %s; %s; segment smoothing on %zu of %zu scenes; min region %u vertices; AP pooled over all scenes\n",
         rep.class_aware ? "class-aware" : "class-agnostic", rep.nearest_neighbour ? "1-NN mapping" : "no mapping",
         rep.scenes_smoothed, n, rep.min_region_size);
-  t.add("  %s\n", order_line(rep.gt_order, rep.scenes_model_order == n ? "in model order"
-                                           : "in model order in " + std::to_string(rep.scenes_model_order) + " of " +
-                                                 std::to_string(n) + " runs, file order in the others").c_str());
-  if (rep.class_aware) t.add("  labels read as %s\n", rep.labels == LabelMode::class_id ? "class ids" : "thing-class indices");
+  t.add("  %s\n", order_line(rep.gt_order, rep.scenes_model_order == n
+                                               ? "in model order"
+                                               : "in model order in " + std::to_string(rep.scenes_model_order) +
+                                                     " of " + std::to_string(n) + " runs, file order in the others")
+                      .c_str());
+  if (rep.class_aware)
+    t.add("  labels read as %s\n", rep.labels == LabelMode::class_id ? "class ids" : "thing-class indices");
   for (const std::string& note : rep.notes) t.add("  note: %s\n", note.c_str());
 
   t.add("\n  %-24s %6s %6s %6s %6s %8s %8s\n", "scene", "GT", "small", "pred", "kept", "match50", "match25");

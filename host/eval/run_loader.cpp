@@ -91,7 +91,8 @@ RunResult load_run(const std::string& dir) {
     const double s = score.get<double>();
     require(std::isfinite(s), kWhere, what + " \"score\" is not finite");
     require(s <= previous_score, kWhere,
-            what + ": score " + std::to_string(s) + " above the previous instance's (instances must be in descending score order)");
+            what + ": score " + std::to_string(s) +
+                " above the previous instance's (instances must be in descending score order)");
     previous_score = s;
     const int32_t label = int32_t(json_integer(key(inst, "label", what), INT32_MIN, INT32_MAX, what + " \"label\""));
     const int64_t count = json_integer(key(inst, "num_points", what), 0, int64_t(np), what + " \"num_points\"");
@@ -111,13 +112,14 @@ RunResult load_run(const std::string& dir) {
     const bool has_order = inst.contains("model_order");
     if (j == 0) run.model_order_given = has_order;
     require(has_order == run.model_order_given, kWhere,
-            what + (has_order ? " has" : " has no") + " \"model_order\" but instance 0 " + (has_order ? "has none" : "has one") +
-                " (all instances or none must carry it)");
+            what + (has_order ? " has" : " has no") + " \"model_order\" but instance 0 " +
+                (has_order ? "has none" : "has one") + " (all instances or none must carry it)");
     uint32_t position = uint32_t(j);
     if (has_order) {
       const int64_t m = json_integer(inst["model_order"], 0, int64_t(list.size()) - 1, what + " \"model_order\"");
       require(holder_of_position[size_t(m)] < 0, kWhere,
-              what + ": model_order " + std::to_string(m) + " repeats instance " + std::to_string(holder_of_position[size_t(m)]) + "'s");
+              what + ": model_order " + std::to_string(m) + " repeats instance " +
+                  std::to_string(holder_of_position[size_t(m)]) + "'s");
       holder_of_position[size_t(m)] = int64_t(j);
       position = uint32_t(m);
     }
@@ -151,7 +153,8 @@ std::vector<Prediction> predictions_in_model_order(const RunResult& run) {
   std::vector<char> filled(out.size(), 0);
   for (size_t j = 0; j < run.predictions.size(); ++j) {
     const uint32_t m = run.model_order[j];
-    require(m < out.size() && !filled[m], "eval::predictions_in_model_order", run.dir + ": model_order is not a permutation");
+    require(m < out.size() && !filled[m], "eval::predictions_in_model_order",
+            run.dir + ": model_order is not a permutation");
     filled[m] = 1;
     out[m] = run.predictions[j];
   }

@@ -19,14 +19,14 @@ namespace esam::eval {
 
 struct RunResult {
   std::string dir;
-  std::vector<float> points_xyz;         // P×3, xyz of points.bin (colour dropped)
-  std::vector<Prediction> predictions;   // masks as point-index lists into points_xyz, JSON order
-  std::vector<int64_t> instance_ids;     // the "id" of each prediction
+  std::vector<float> points_xyz;        // P×3, xyz of points.bin (colour dropped)
+  std::vector<Prediction> predictions;  // masks as point-index lists into points_xyz, JSON order
+  std::vector<int64_t> instance_ids;    // the "id" of each prediction
   // Each prediction's position in the model's output (a permutation of 0..n-1): "model_order", or the
   // JSON position when the file has none (model_order_given false).
   std::vector<uint32_t> model_order;
   bool model_order_given = false;
-  bool partial = false;                  // summary.json says the run was stopped before its last frame
+  bool partial = false;  // summary.json says the run was stopped before its last frame
   size_t num_points() const { return points_xyz.size() / 3; }
 };
 

@@ -64,7 +64,8 @@ std::optional<std::pair<int, int>> image_header_size(const std::string& path) {
   static const unsigned char png[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
   if (!f.read(reinterpret_cast<char*>(h.data() + 2), 22)) return std::nullopt;
   if (std::equal(png, png + 8, h.begin()) && std::equal(h.begin() + 12, h.begin() + 16, "IHDR"))
-    return std::make_pair(int(big_endian(h.data() + 16, 4) & 0x7FFFFFFF), int(big_endian(h.data() + 20, 4) & 0x7FFFFFFF));
+    return std::make_pair(int(big_endian(h.data() + 16, 4) & 0x7FFFFFFF),
+                          int(big_endian(h.data() + 20, 4) & 0x7FFFFFFF));
   return std::nullopt;
 }
 

@@ -26,8 +26,8 @@ std::vector<T> read_array(const std::string& path, size_t per_row, const char* w
   const std::vector<char> bytes = read_bytes(path);
   const size_t record = per_row * sizeof(T);
   if (bytes.size() % record != 0)
-    fail(path, "size " + std::to_string(bytes.size()) + " bytes is not a multiple of " + std::to_string(record) +
-                   " (" + what + ")");
+    fail(path, "size " + std::to_string(bytes.size()) + " bytes is not a multiple of " + std::to_string(record) + " (" +
+                   what + ")");
   std::vector<T> out(bytes.size() / sizeof(T));
   std::memcpy(out.data(), bytes.data(), bytes.size());
   return out;
@@ -63,7 +63,8 @@ ProcessedFrame read_processed_frame(const FrameFiles& f) {
   out.superpoints = read_ids(f.super_points, n, "int64 superpoint id per point");
   for (size_t i = 0; i < n; ++i)
     if (out.superpoints[i] < 0)
-      fail(f.super_points, "negative superpoint id " + std::to_string(out.superpoints[i]) + " at point " + std::to_string(i));
+      fail(f.super_points,
+           "negative superpoint id " + std::to_string(out.superpoints[i]) + " at point " + std::to_string(i));
   if (!f.instance_mask.empty()) out.instance = read_ids(f.instance_mask, n, "int64 instance id per point");
   if (!f.semantic_mask.empty()) out.semantic = read_ids(f.semantic_mask, n, "int64 class id per point");
   return out;

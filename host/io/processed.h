@@ -11,10 +11,10 @@
 namespace esam::io {
 
 struct ProcessedFrame {
-  PointCloud points;                  // N points, rgb 0–255 (no pixel indices)
-  std::vector<int64_t> superpoints;   // N, as stored (not compacted)
-  std::vector<int64_t> instance;      // N GT instance ids, empty when the recording has no instance_mask/
-  std::vector<int64_t> semantic;      // N GT class ids, empty when the recording has no semantic_mask/
+  PointCloud points;                 // N points, rgb 0–255 (no pixel indices)
+  std::vector<int64_t> superpoints;  // N, as stored (not compacted)
+  std::vector<int64_t> instance;     // N GT instance ids, empty when the recording has no instance_mask/
+  std::vector<int64_t> semantic;     // N GT class ids, empty when the recording has no semantic_mask/
 };
 
 // Reads frame `frame` of a processed sequence. Throws esam::Error naming the file on: a missing or

@@ -23,9 +23,12 @@ namespace {
 
 constexpr int64_t kLabelDivisor = 1000;  // ScanNet encoding: 1000·class + instance
 constexpr size_t kVertexBytes = 6 * sizeof(float);
-constexpr const char* kSyntheticGtFiles = "points.bin, instance_mask.bin, semantic_mask.bin, classes.json and segments.json";
+constexpr const char* kSyntheticGtFiles =
+    "points.bin, instance_mask.bin, semantic_mask.bin, classes.json and segments.json";
 
-bool all_digits(const std::string& s) { return std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); }); }
+bool all_digits(const std::string& s) {
+  return std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
+}
 
 void write_bytes(const fs::path& path, const void* data, size_t bytes) {
   std::error_code ec;
@@ -68,7 +71,8 @@ size_t count_vertices(const std::string& path) {
   const uintmax_t bytes = fs::file_size(path, ec);
   if (ec) fail(path, "cannot read: " + ec.message());
   if (bytes == 0 || bytes % kVertexBytes != 0)
-    fail(path, "size " + std::to_string(bytes) + " bytes is not a positive multiple of 24 (float32 x, y, z, r, g, b per vertex)");
+    fail(path, "size " + std::to_string(bytes) +
+                   " bytes is not a positive multiple of 24 (float32 x, y, z, r, g, b per vertex)");
   return size_t(bytes / kVertexBytes);
 }
 
@@ -186,9 +190,11 @@ void write_processed_frame(const FrameFiles& files, const ProcessedFrame& frame)
       rows[6 * i + 3 + c] = frame.points.rgb[3 * i + c];
     }
   write_array(files.super_points, frame.superpoints);
-  for (const auto& [ids, path] : {std::pair{&frame.instance, &files.instance_mask}, std::pair{&frame.semantic, &files.semantic_mask}}) {
+  for (const auto& [ids, path] :
+       {std::pair{&frame.instance, &files.instance_mask}, std::pair{&frame.semantic, &files.semantic_mask}}) {
     if (ids->empty() || path->empty()) continue;
-    require(ids->size() == n, "write_processed_frame", *path + ": " + std::to_string(ids->size()) + " ids for " + std::to_string(n) + " points");
+    require(ids->size() == n, "write_processed_frame",
+            *path + ": " + std::to_string(ids->size()) + " ids for " + std::to_string(n) + " points");
     write_array(*path, *ids);
   }
   write_array(files.points, rows);
@@ -216,7 +222,8 @@ std::vector<StandInClass> stand_in_classes(const std::string& path, const std::v
     out.push_back({id, name_of(id), false, stuff_stand_in(name_of(id))});
   }
   for (size_t k = 0; k < thing.size(); ++k) out.push_back({thing[k], name_of(thing[k]), true, thing_ids[k]});
-  std::sort(out.begin(), out.end(), [](const StandInClass& a, const StandInClass& b) { return a.synthetic_id < b.synthetic_id; });
+  std::sort(out.begin(), out.end(),
+            [](const StandInClass& a, const StandInClass& b) { return a.synthetic_id < b.synthetic_id; });
   return out;
 }
 
@@ -228,7 +235,8 @@ SyntheticGtFiles synthetic_gt_files(const std::string& gt_dir) {
 
 ProcessedSceneGt convert_synthetic_gt(const std::string& gt_dir, const std::vector<int64_t>& thing_ids) {
   const SyntheticGtFiles files = synthetic_gt_files(gt_dir);
-  for (const std::string* f : {&files.points, &files.instance_mask, &files.semantic_mask, &files.classes, &files.segments})
+  for (const std::string* f :
+       {&files.points, &files.instance_mask, &files.semantic_mask, &files.classes, &files.segments})
     if (!fs::is_regular_file(*f))
       fail(*f, std::string("missing (the ground-truth folder of an esam synth scene holds ") + kSyntheticGtFiles + ")");
   ProcessedSceneGt gt;
@@ -249,7 +257,8 @@ ProcessedSceneGt convert_synthetic_gt(const std::string& gt_dir, const std::vect
   gt.instance.resize(gt.num_vertices);
   gt.semantic.resize(gt.num_vertices);
   for (size_t v = 0; v < gt.num_vertices; ++v) {
-    if (cls[v] < 0) fail(files.semantic_mask, "vertex " + std::to_string(v) + " has negative class " + std::to_string(cls[v]));
+    if (cls[v] < 0)
+      fail(files.semantic_mask, "vertex " + std::to_string(v) + " has negative class " + std::to_string(cls[v]));
     const auto it = stand_in.find(cls[v]);
     gt.semantic[v] = it == stand_in.end() ? 0 : it->second;
     gt.instance[v] = object_id(encoded[v], cls[v], things, owner, files, v);

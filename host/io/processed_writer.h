@@ -62,17 +62,18 @@ struct StandInClass {
 // synthetic id → scannet_thing_ids[k] (ascending ScanNet200 thing ids). They are distinct per class but
 // are not the real categories. Throws esam::Error naming the file on a malformed classes.json, a class
 // both stuff and thing, or more thing classes than ids.
-std::vector<StandInClass> stand_in_classes(const std::string& classes_json, const std::vector<int64_t>& scannet_thing_ids);
+std::vector<StandInClass> stand_in_classes(const std::string& classes_json,
+                                           const std::vector<int64_t>& scannet_thing_ids);
 
 // A synthetic scene's ground truth in the processed layout's form.
 struct ProcessedSceneGt {
-  std::string vertices_file;           // gt/points.bin, copied as it is
-  std::string segments_file;           // gt/segments.json, copied as it is
+  std::string vertices_file;  // gt/points.bin, copied as it is
+  std::string segments_file;  // gt/segments.json, copied as it is
   size_t num_vertices = 0;
-  std::vector<int64_t> instance;       // V object ids: encoded % 1000 on thing vertices, else 0
-  std::vector<int64_t> semantic;       // V stand-in ScanNet200 ids
-  std::vector<StandInClass> classes;   // the mapping used
-  size_t num_objects = 0;              // distinct object ids > 0
+  std::vector<int64_t> instance;      // V object ids: encoded % 1000 on thing vertices, else 0
+  std::vector<int64_t> semantic;      // V stand-in ScanNet200 ids
+  std::vector<StandInClass> classes;  // the mapping used
+  size_t num_objects = 0;             // distinct object ids > 0
 };
 
 // The files of an `esam synth` ground-truth folder (gt_dir = SCENE/gt).

@@ -44,7 +44,8 @@ PointCloud backproject(const uint16_t* depth, const uint8_t* rgb, int width, int
       if (d == 0) continue;
       const double z = d * depth_scale, x = (u - K.cx) / K.fx * z, y = (v - K.cy) / K.fy * z;
       if (z > max_depth_m) continue;
-      for (int r = 0; r < 3; ++r) pc.xyz.push_back(float(T[r * 4] * x + T[r * 4 + 1] * y + T[r * 4 + 2] * z + T[r * 4 + 3]));
+      for (int r = 0; r < 3; ++r)
+        pc.xyz.push_back(float(T[r * 4] * x + T[r * 4 + 1] * y + T[r * 4 + 2] * z + T[r * 4 + 3]));
       for (int c = 0; c < 3; ++c) pc.rgb.push_back(rgb ? float(rgb[pixel * 3 + c]) : 0.f);
       pc.pixel.push_back(int32_t(pixel));
     }

@@ -68,10 +68,22 @@ Intrinsics intrinsics_from_matrix(const std::vector<double>& m, const std::strin
 Pose quaternion_pose(double tx, double ty, double tz, double qx, double qy, double qz, double qw) {
   const double n = std::sqrt(qx * qx + qy * qy + qz * qz + qw * qw);
   qx /= n, qy /= n, qz /= n, qw /= n;
-  return {1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw), tx,
-          2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw), ty,
-          2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy), tz,
-          0, 0, 0, 1};
+  return {1 - 2 * (qy * qy + qz * qz),
+          2 * (qx * qy - qz * qw),
+          2 * (qx * qz + qy * qw),
+          tx,
+          2 * (qx * qy + qz * qw),
+          1 - 2 * (qx * qx + qz * qz),
+          2 * (qy * qz - qx * qw),
+          ty,
+          2 * (qx * qz - qy * qw),
+          2 * (qy * qz + qx * qw),
+          1 - 2 * (qx * qx + qy * qy),
+          tz,
+          0,
+          0,
+          0,
+          1};
 }
 
 using TumRows = std::vector<std::pair<double, std::vector<std::string>>>;
@@ -189,7 +201,9 @@ void open_redwood(Sequence& s) {
   if (s.intrinsics_source.empty()) {
     s.K = {525.0, 525.0, 319.5, 239.5};
     s.intrinsics_source = "PrimeSense defaults";
-    s.warnings.push_back(s.dir + ": no camera JSON and no --intrinsics; using the PrimeSense defaults fx = fy = 525, cx = 319.5, cy = 239.5");
+    s.warnings.push_back(
+        s.dir +
+        ": no camera JSON and no --intrinsics; using the PrimeSense defaults fx = fy = 525, cx = 319.5, cy = 239.5");
   }
   size_t i = 0;
   for (const auto& [id, depth] : depths) {
@@ -212,7 +226,9 @@ void open_tum(Sequence& s) {
   if (s.intrinsics_source.empty()) {
     s.K = {525.0, 525.0, 319.5, 239.5};
     s.intrinsics_source = "TUM ROS defaults";
-    s.warnings.push_back(s.dir + ": TUM recordings carry no intrinsics; using fx = fy = 525, cx = 319.5, cy = 239.5 (pass --intrinsics for the freiburg calibrations)");
+    s.warnings.push_back(s.dir +
+                         ": TUM recordings carry no intrinsics; using fx = fy = 525, cx = 319.5, cy = 239.5 (pass "
+                         "--intrinsics for the freiburg calibrations)");
   }
   const TimeIndex rgb_index(rgb), gt_index(gt);
   for (const auto& d : depth) {
@@ -270,8 +286,8 @@ void open_processed(Sequence& s, const ProcessedFolders& dirs) {
     const auto scenes = subfolders(dirs.points);
     if (!scenes.empty())
       fail(dirs.points.string(), "holds per-scene folders (ESAM's data/scannet200-mv layout): a split of " +
-                                     std::to_string(scenes.size()) + " scenes: choose one or more with --scenes (first: " +
-                                     scenes.front() + ")");
+                                     std::to_string(scenes.size()) +
+                                     " scenes: choose one or more with --scenes (first: " + scenes.front() + ")");
   }
   const auto supers = numbered_files(dirs.super_points, {".bin"});
   std::map<long long, std::string> instance, semantic;
@@ -308,8 +324,9 @@ std::string detected_layout(const fs::path& root) {
 std::string detect(const fs::path& root) {
   const std::string layout = detected_layout(root);
   if (layout.empty())
-    fail(root.string(), "unknown recording layout: expected rgb.txt + depth.txt (tum), points/ + super_points/ "
-                        "(processed), pose/ (esam) or trajectory.log (redwood); choose one with --format");
+    fail(root.string(),
+         "unknown recording layout: expected rgb.txt + depth.txt (tum), points/ + super_points/ "
+         "(processed), pose/ (esam) or trajectory.log (redwood); choose one with --format");
   return layout;
 }
 
@@ -336,7 +353,8 @@ std::vector<std::string> recording_scenes(const fs::path& root) {
   return scenes;
 }
 
-[[noreturn]] void no_such_scene(const fs::path& root, const std::string& scene, const std::vector<std::string>& scenes) {
+[[noreturn]] void no_such_scene(const fs::path& root, const std::string& scene,
+                                const std::vector<std::string>& scenes) {
   fail(root.string(), "has no scene '" + scene + "' (a split of " + std::to_string(scenes.size()) +
                           " scenes, first: " + scenes.front() + ")");
 }
@@ -402,8 +420,7 @@ Sequence open_recording_scene(const fs::path& root, const SequenceOptions& o) {
 Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
   if (!fs::is_directory(dir)) fail(dir, "no such folder");
   if (!(o.max_depth > 0)) fail("--max-depth", "must be positive");
-  if (!o.scene.empty())
-    return is_processed_split(dir) ? open_processed_scene(dir, o) : open_recording_scene(dir, o);
+  if (!o.scene.empty()) return is_processed_split(dir) ? open_processed_scene(dir, o) : open_recording_scene(dir, o);
   Sequence s;
   s.max_depth = o.max_depth;
   s.dir = dir;
@@ -415,11 +432,16 @@ Sequence open_sequence(const std::string& dir, const SequenceOptions& o) {
     for (const char* sub : processed ? processed_dirs : image_dirs)
       if (!fs::is_directory(fs::path(dir) / sub)) fail((fs::path(dir) / sub).string(), "missing folder");
   apply_intrinsics_option(s, o);
-  if (s.format == "esam") open_esam(s);
-  else if (s.format == "redwood") open_redwood(s);
-  else if (s.format == "tum") open_tum(s);
-  else if (processed) open_processed(s, single_scene_folders(dir));
-  else fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum, processed)");
+  if (s.format == "esam")
+    open_esam(s);
+  else if (s.format == "redwood")
+    open_redwood(s);
+  else if (s.format == "tum")
+    open_tum(s);
+  else if (processed)
+    open_processed(s, single_scene_folders(dir));
+  else
+    fail("--format", "unknown format '" + s.format + "' (esam, redwood, tum, processed)");
   finish_sequence(s, o);
   return s;
 }
@@ -437,12 +459,12 @@ std::vector<std::string> split_scene_names(const std::string& text, const char* 
 std::vector<std::string> list_scenes(const std::string& root) {
   if (!fs::is_directory(root)) fail(root, "no such folder");
   if (is_processed_split(root)) return processed_split_scenes(root);
-  if (!detected_layout(root).empty())
-    fail(root, "is one recording, not a split of scenes (open it without a scene)");
+  if (!detected_layout(root).empty()) fail(root, "is one recording, not a split of scenes (open it without a scene)");
   std::vector<std::string> scenes = recording_scenes(root);
   if (scenes.empty())
-    fail(root, "no scenes found: expected points/<scene>/ + super_points/<scene>/ (ESAM's processed split) or "
-               "sub-folders that are recordings (esam, redwood, tum or processed layout)");
+    fail(root,
+         "no scenes found: expected points/<scene>/ + super_points/<scene>/ (ESAM's processed split) or "
+         "sub-folders that are recordings (esam, redwood, tum or processed layout)");
   return scenes;
 }
 
@@ -478,11 +500,13 @@ RgbdImages read_images(const FrameFiles& f) {
 
 PointCloud load_frame_points(const Sequence& seq, size_t i) {
   require(i < seq.frames.size(), "load_frame_points", seq.dir + " has no frame " + std::to_string(i));
-  require(seq.format != "processed", "load_frame_points", seq.dir + " is a processed recording (use read_processed_frame)");
+  require(seq.format != "processed", "load_frame_points",
+          seq.dir + " is a processed recording (use read_processed_frame)");
   const FrameFiles& f = seq.frames[i];
   if (!pose_is_finite(f.pose)) fail(f.pose_source, "non-finite pose for frame " + std::to_string(i));
   const RgbdImages img = read_images(f);
-  return backproject(img.depth.data(), img.rgb.data(), img.width, img.height, seq.K, f.pose, seq.depth_scale, seq.max_depth);
+  return backproject(img.depth.data(), img.rgb.data(), img.width, img.height, seq.K, f.pose, seq.depth_scale,
+                     seq.max_depth);
 }
 
 }  // namespace esam::io

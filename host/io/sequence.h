@@ -25,7 +25,7 @@
 namespace esam::io {
 
 struct SequenceOptions {
-  std::string format;                   // "" = detect; esam | redwood | tum | processed
+  std::string format;                    // "" = detect; esam | redwood | tum | processed
   std::optional<Intrinsics> intrinsics;  // overrides the file's
   std::optional<double> depth_scale;     // metres per depth unit; default 1e-3 (esam, redwood), 2e-4 (tum)
   size_t every = 1;                      // keep every n-th frame
@@ -70,12 +70,12 @@ std::vector<std::string> list_scenes(const std::string& root);
 std::vector<std::string> split_scene_names(const std::string& text, const char* option);
 
 struct RgbdImages {
-  int width = 0, height = 0;    // the depth's size, which the colour is brought to
-  std::vector<uint16_t> depth;  // width × height
-  std::vector<uint8_t> rgb;     // width × height × 3
+  int width = 0, height = 0;              // the depth's size, which the colour is brought to
+  std::vector<uint16_t> depth;            // width × height
+  std::vector<uint8_t> rgb;               // width × height × 3
   int color_width = 0, color_height = 0;  // the size of the colour file as read
-  bool color_resized = false;   // the colour file's size differed from the depth's and was resized
-  std::string notice;           // one line for the user when the images were adapted ("" otherwise)
+  bool color_resized = false;             // the colour file's size differed from the depth's and was resized
+  std::string notice;                     // one line for the user when the images were adapted ("" otherwise)
 };
 
 // Reads one frame's images. A colour image of another size than the depth (ScanNet's raw 1296×968 colour

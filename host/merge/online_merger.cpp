@@ -36,7 +36,8 @@ std::vector<FrameObservation> OnlineMerger::observe(const model::FrameInstances&
   const size_t K = fi.size(), N = size_t(fi.num_points);
   const char* where = "OnlineMerger::merge";
   require(point_voxels.size() == N, where,
-          "the frame has " + std::to_string(point_voxels.size()) + " mapped points but masks of width " + std::to_string(N));
+          "the frame has " + std::to_string(point_voxels.size()) + " mapped points but masks of width " +
+              std::to_string(N));
   require(fi.masks.size() == K * N, where, "masks are not K × N");
   require(fi.labels.size() == K && fi.boxes.size() == K * 6, where, "labels or boxes do not match the instance count");
   require(fi.merge_features.size() == K * size_t(fi.merge_dim), where, "merge features are not K × merge_dim");
@@ -113,8 +114,10 @@ void absorb(MergedInstance& m, const FrameObservation& o, uint32_t frame, const 
   const uint32_t n = ++m.count;  // count first, then X ← (X·n + x)/(n+1)
   m.score = running_mean(m.score, o.score, n);
   for (int a = 0; a < 6; ++a) m.box[a] = running_mean(m.box[a], o.box[a], n);
-  for (size_t d = 0; d < m.feature.size() && d < o.feature.size(); ++d) m.feature[d] = running_mean(m.feature[d], o.feature[d], n);
-  for (size_t d = 0; d < m.query.size() && d < o.query.size(); ++d) m.query[d] = running_mean(m.query[d], o.query[d], n);
+  for (size_t d = 0; d < m.feature.size() && d < o.feature.size(); ++d)
+    m.feature[d] = running_mean(m.feature[d], o.feature[d], n);
+  for (size_t d = 0; d < m.query.size() && d < o.query.size(); ++d)
+    m.query[d] = running_mean(m.query[d], o.query[d], n);
   if (frame_voxels) {
     union_with_votes(m, o.voxels, *frame_voxels);
   } else {
@@ -134,8 +137,8 @@ void absorb(MergedInstance& m, const FrameObservation& o, uint32_t frame, const 
 
 }  // namespace
 
-MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vector<uint32_t>& point_voxels, uint32_t frame,
-                               const std::vector<uint64_t>& point_cells) {
+MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vector<uint32_t>& point_voxels,
+                               uint32_t frame, const std::vector<uint64_t>& point_cells) {
   auto obs = observe(fi, point_voxels, point_cells);
   MergeStats stats;
   stats.frame_instances = obs.size();
@@ -151,9 +154,10 @@ MergeStats OnlineMerger::merge(const model::FrameInstances& fi, const std::vecto
     require(state_[0].feature.size() == obs[0].feature.size(), "OnlineMerger::merge",
             "merge feature length changed from " + std::to_string(state_[0].feature.size()) + " to " +
                 std::to_string(obs[0].feature.size()));
-  const std::vector<float> C = options_.rule == MergeRule::learned
-                                   ? learned_similarity(*ctx_, state_, obs, options_.class_aware, options_.use_box, options_.use_feature)
-                                   : geometric_similarity(state_, obs, options_.min_overlap, options_.box_margin);
+  const std::vector<float> C =
+      options_.rule == MergeRule::learned
+          ? learned_similarity(*ctx_, state_, obs, options_.class_aware, options_.use_box, options_.use_feature)
+          : geometric_similarity(state_, obs, options_.min_overlap, options_.box_margin);
   // docs/inference.md §7.4: zero rows up to K_cur when K_prev < K_cur, so every column gets a row.
   const size_t rows = std::max(M, K);
   std::vector<double> W(rows * K, 0.0);
@@ -212,8 +216,8 @@ std::vector<uint32_t> OnlineMerger::mask(const MergedInstance& m) const {
 size_t OnlineMerger::memory_bytes() const {
   size_t bytes = state_.capacity() * sizeof(MergedInstance);
   for (const auto& m : state_)
-    bytes += (m.voxels.capacity() + m.hits.capacity() + m.seen.capacity()) * sizeof(uint32_t) + m.cells.capacity() * sizeof(uint64_t) +
-             (m.feature.capacity() + m.query.capacity()) * sizeof(float);
+    bytes += (m.voxels.capacity() + m.hits.capacity() + m.seen.capacity()) * sizeof(uint32_t) +
+             m.cells.capacity() * sizeof(uint64_t) + (m.feature.capacity() + m.query.capacity()) * sizeof(float);
   return bytes;
 }
 

@@ -21,13 +21,13 @@ enum class MergeRule { learned, geometric };
 
 struct MergerOptions {
   MergeRule rule = MergeRule::learned;
-  bool class_aware = false;     // label gating (learned rule)
-  bool use_box = true;          // learned rule: the box-IoU factor (false: the "no box term" ablation)
-  bool use_feature = true;      // learned rule: the contrastive-feature factor (false: "no contrastive term")
-  size_t view_cap = 100;        // inscat_topk_insts (200 in the stream config)
-  double min_overlap = 0.25;    // geometric rule: cell overlap needed before two masks can merge
-  int overlap_cell = 4;         // geometric rule: coarse cell edge in map voxels (4 × 2 cm = 8 cm)
-  double box_margin = 0.05;     // geometric rule: metres added to every side of both boxes before the IoU
+  bool class_aware = false;   // label gating (learned rule)
+  bool use_box = true;        // learned rule: the box-IoU factor (false: the "no box term" ablation)
+  bool use_feature = true;    // learned rule: the contrastive-feature factor (false: "no contrastive term")
+  size_t view_cap = 100;      // inscat_topk_insts (200 in the stream config)
+  double min_overlap = 0.25;  // geometric rule: cell overlap needed before two masks can merge
+  int overlap_cell = 4;       // geometric rule: coarse cell edge in map voxels (4 × 2 cm = 8 cm)
+  double box_margin = 0.05;   // geometric rule: metres added to every side of both boxes before the IoU
   // ESAM-VK extension, off (0) by default: the reported score of an instance is its running-mean score
   // times n / (n + score_support), n = the observations merged into it, so that an instance seen once
   // ranks below one confirmed over many frames. ESAM itself reports the running mean (docs/inference.md §7.4).
@@ -79,7 +79,8 @@ class OnlineMerger {
   void clear();
 
  private:
-  std::vector<FrameObservation> observe(const model::FrameInstances& instances, const std::vector<uint32_t>& point_voxels,
+  std::vector<FrameObservation> observe(const model::FrameInstances& instances,
+                                        const std::vector<uint32_t>& point_voxels,
                                         const std::vector<uint64_t>& point_cells) const;
 
   MergerOptions options_;

@@ -8,7 +8,8 @@ namespace esam::merge {
 double box_iou(const float* a, const float* b) {
   double overlap = 1, va = 1, vb = 1;
   for (int axis = 0; axis < 3; ++axis) {
-    overlap *= std::max(0.0, std::min(double(a[3 + axis]), double(b[3 + axis])) - std::max(double(a[axis]), double(b[axis])));
+    overlap *=
+        std::max(0.0, std::min(double(a[3 + axis]), double(b[3 + axis])) - std::max(double(a[axis]), double(b[axis])));
     va *= double(a[3 + axis]) - a[axis];
     vb *= double(b[3 + axis]) - b[axis];
   }
@@ -33,11 +34,13 @@ template size_t sorted_intersection_size(const std::vector<uint32_t>&, const std
 template size_t sorted_intersection_size(const std::vector<uint64_t>&, const std::vector<uint64_t>&);
 
 std::vector<float> geometric_similarity(const std::vector<MergedInstance>& prev,
-                                        const std::vector<FrameObservation>& cur, double min_overlap, double box_margin) {
+                                        const std::vector<FrameObservation>& cur, double min_overlap,
+                                        double box_margin) {
   const size_t M = prev.size(), K = cur.size();
   auto grown = [&](const std::array<float, 6>& b) {
     std::array<float, 6> g;
-    for (int a = 0; a < 3; ++a) g[size_t(a)] = float(b[size_t(a)] - box_margin), g[size_t(a) + 3] = float(b[size_t(a) + 3] + box_margin);
+    for (int a = 0; a < 3; ++a)
+      g[size_t(a)] = float(b[size_t(a)] - box_margin), g[size_t(a) + 3] = float(b[size_t(a) + 3] + box_margin);
     return g;
   };
   std::vector<std::array<float, 6>> P(M), Q(K);

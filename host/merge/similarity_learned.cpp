@@ -21,8 +21,9 @@ std::vector<float> learned_similarity(gpu::Context& ctx, const std::vector<Merge
   std::vector<int32_t> L, l;
   F.reserve(M * D), f.reserve(K * D);
   for (const auto& p : prev) {
-    require(p.feature.size() == D, "learned_similarity",
-            "stored merge features have length " + std::to_string(p.feature.size()) + ", the frame's " + std::to_string(D));
+    require(
+        p.feature.size() == D, "learned_similarity",
+        "stored merge features have length " + std::to_string(p.feature.size()) + ", the frame's " + std::to_string(D));
     F.insert(F.end(), p.feature.begin(), p.feature.end());
     B.insert(B.end(), p.box.begin(), p.box.end());
     L.push_back(p.label);

@@ -44,13 +44,14 @@ struct FrameObservation {
 
 // K_prev × K_cur similarity, row-major, for the geometric rule (CPU).
 std::vector<float> geometric_similarity(const std::vector<MergedInstance>& prev,
-                                        const std::vector<FrameObservation>& cur, double min_overlap, double box_margin);
+                                        const std::vector<FrameObservation>& cur, double min_overlap,
+                                        double box_margin);
 
 // K_prev × K_cur similarity for the learned rule on the device (features must all have the same
 // length D ≥ 1; label gating when class_aware). Ablations drop one factor of the product: use_box = false
 // gives every box the same unit cube (IoU 1), use_feature = false every feature the same unit vector (dot 1).
 std::vector<float> learned_similarity(gpu::Context& ctx, const std::vector<MergedInstance>& prev,
-                                      const std::vector<FrameObservation>& cur, bool class_aware,
-                                      bool use_box = true, bool use_feature = true);
+                                      const std::vector<FrameObservation>& cur, bool class_aware, bool use_box = true,
+                                      bool use_feature = true);
 
 }  // namespace esam::merge

@@ -76,7 +76,8 @@ std::vector<uint32_t> VoxelMap::insert(const float* xyz, const float* rgb, size_
       if (!std::isfinite(x)) fail("VoxelMap::insert", "point " + std::to_string(i) + " has a non-finite coordinate");
       const double q = std::floor(double(x * inv_voxel_size_));
       if (!(q >= -double(kLimit) && q < double(kLimit)))
-        fail("VoxelMap::insert", "point " + std::to_string(i) + " lies beyond ±2^20 voxels (" + std::to_string(x) + " m)");
+        fail("VoxelMap::insert",
+             "point " + std::to_string(i) + " lies beyond ±2^20 voxels (" + std::to_string(x) + " m)");
       c[a] = int64_t(q);
     }
     const uint32_t v = find_or_add(pack(c[0], c[1], c[2]));
@@ -113,7 +114,8 @@ uint64_t VoxelMap::cell_key(uint32_t v, int factor) const {
 
 size_t VoxelMap::memory_bytes() const {
   return slot_keys_.capacity() * sizeof(uint64_t) + slot_values_.capacity() * sizeof(uint32_t) +
-         sums_.capacity() * sizeof(double) + counts_.capacity() * sizeof(uint32_t) + coords_.capacity() * sizeof(int32_t);
+         sums_.capacity() * sizeof(double) + counts_.capacity() * sizeof(uint32_t) +
+         coords_.capacity() * sizeof(int32_t);
 }
 
 }  // namespace esam::merge

@@ -27,7 +27,9 @@ class VoxelMap {
   std::array<float, 3> color(uint32_t v) const;
   uint32_t count(uint32_t v) const { return counts_[v]; }
   // Integer grid coordinate of voxel v.
-  std::array<int32_t, 3> coord(uint32_t v) const { return {coords_[3 * size_t(v)], coords_[3 * size_t(v) + 1], coords_[3 * size_t(v) + 2]}; }
+  std::array<int32_t, 3> coord(uint32_t v) const {
+    return {coords_[3 * size_t(v)], coords_[3 * size_t(v) + 1], coords_[3 * size_t(v) + 2]};
+  }
   // Key of the coarse cell (factor × factor × factor voxels) containing voxel v; equal keys ⇔ same cell.
   uint64_t cell_key(uint32_t v, int factor) const;
 

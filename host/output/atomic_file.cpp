@@ -20,8 +20,8 @@ std::string write_temporary(const std::string& path, std::string_view bytes) {
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) fail(path, std::string("cannot create the file: ") + std::strerror(errno));
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 &&
-                  ::fsync(::fileno(f)) == 0;
+  const bool ok =
+      std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size() && std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
   const int err = errno;
   std::fclose(f);
   if (!ok) {
@@ -41,13 +41,17 @@ void replace_with(const std::string& tmp, const std::string& path) {
 
 }  // namespace
 
-void write_file_atomic(const std::string& path, std::string_view bytes) { replace_with(write_temporary(path, bytes), path); }
+void write_file_atomic(const std::string& path, std::string_view bytes) {
+  replace_with(write_temporary(path, bytes), path);
+}
 
 FileBatch::~FileBatch() {
   for (auto& [tmp, target] : staged_) std::remove(tmp.c_str());
 }
 
-void FileBatch::stage(const std::string& path, std::string_view bytes) { staged_.emplace_back(write_temporary(path, bytes), path); }
+void FileBatch::stage(const std::string& path, std::string_view bytes) {
+  staged_.emplace_back(write_temporary(path, bytes), path);
+}
 
 void FileBatch::commit() {
   auto staged = std::move(staged_);
@@ -96,7 +100,8 @@ size_t remove_stale_temporaries(const std::vector<std::string>& targets) {
 void ensure_directory(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (!std::filesystem::is_directory(dir)) fail(dir, "cannot create the output folder" + (ec ? ": " + ec.message() : ""));
+  if (!std::filesystem::is_directory(dir))
+    fail(dir, "cannot create the output folder" + (ec ? ": " + ec.message() : ""));
 }
 
 }  // namespace esam::output

@@ -20,11 +20,13 @@ std::array<uint8_t, 3> display_color(const Scene& scene, size_t p, int32_t owner
 std::string ply_bytes(const Scene& scene) {
   const size_t P = scene.num_points();
   const auto owner = point_owner(scene);
-  std::string out = "ply\nformat binary_little_endian 1.0\ncomment esam-vk instances (instance -1 = none)\n"
-                    "element vertex " + std::to_string(P) +
-                    "\nproperty float x\nproperty float y\nproperty float z\n"
-                    "property uchar red\nproperty uchar green\nproperty uchar blue\n"
-                    "property int instance\nend_header\n";
+  std::string out =
+      "ply\nformat binary_little_endian 1.0\ncomment esam-vk instances (instance -1 = none)\n"
+      "element vertex " +
+      std::to_string(P) +
+      "\nproperty float x\nproperty float y\nproperty float z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "property int instance\nend_header\n";
   const size_t header = out.size(), record = 3 * 4 + 3 + 4;
   out.resize(header + P * record);
   char* w = out.data() + header;

@@ -87,12 +87,14 @@ cv::Mat render_top_down(const Scene& scene, const std::vector<int32_t>& owner, c
   return img;
 }
 
-cv::Mat render_from_camera(const Scene& scene, const std::vector<int32_t>& owner, const Camera& cam, const RenderOptions& o) {
+cv::Mat render_from_camera(const Scene& scene, const std::vector<int32_t>& owner, const Camera& cam,
+                           const RenderOptions& o) {
   cv::Mat img(o.panel_height, o.panel_width, CV_8UC3, cv::Scalar(kBackground[0], kBackground[1], kBackground[2]));
   require(cam.width > 0 && cam.height > 0, "render_from_camera", "camera image size unknown");
   const double s = std::min(double(o.panel_width) / cam.width, double(o.panel_height) / cam.height);
   const double fx = cam.K.fx * s, fy = cam.K.fy * s;
-  const double cx = cam.K.cx * s + (o.panel_width - cam.width * s) / 2, cy = cam.K.cy * s + (o.panel_height - cam.height * s) / 2;
+  const double cx = cam.K.cx * s + (o.panel_width - cam.width * s) / 2,
+               cy = cam.K.cy * s + (o.panel_height - cam.height * s) / 2;
   const auto& T = cam.pose;  // camera-to-world: p_cam = Rᵀ (p − t)
   cv::Mat depth(img.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
   for (size_t p = 0; p < scene.num_points(); ++p) {
@@ -115,11 +117,14 @@ cv::Mat render_scene(const Scene& scene, const RenderOptions& o) {
   if (scene.last_camera) panels.push_back(render_from_camera(scene, owner, *scene.last_camera, o));
   const char* titles[] = {"top-down", "last camera"};
   for (size_t i = 0; i < panels.size(); ++i)
-    cv::putText(panels[i], titles[i], {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+    cv::putText(panels[i], titles[i], {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(230, 230, 230), 1,
+                cv::LINE_AA);
   cv::Mat out;
   cv::hconcat(panels, out);
-  const std::string caption = std::to_string(scene.instances.size()) + " instances, " + std::to_string(scene.num_points()) + " map points";
-  cv::putText(out, caption, {10, out.rows - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+  const std::string caption =
+      std::to_string(scene.instances.size()) + " instances, " + std::to_string(scene.num_points()) + " map points";
+  cv::putText(out, caption, {10, out.rows - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(230, 230, 230), 1,
+              cv::LINE_AA);
   return out;
 }
 

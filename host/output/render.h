@@ -19,7 +19,8 @@ struct RenderOptions {
 };
 
 cv::Mat render_top_down(const Scene& scene, const std::vector<int32_t>& owner, const RenderOptions& o);
-cv::Mat render_from_camera(const Scene& scene, const std::vector<int32_t>& owner, const Camera& cam, const RenderOptions& o);
+cv::Mat render_from_camera(const Scene& scene, const std::vector<int32_t>& owner, const Camera& cam,
+                           const RenderOptions& o);
 // Both panels side by side (BGR, 8-bit).
 cv::Mat render_scene(const Scene& scene, const RenderOptions& o = {});
 std::vector<uint8_t> render_png(const Scene& scene, const RenderOptions& o = {});

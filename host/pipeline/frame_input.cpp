@@ -34,8 +34,9 @@ std::vector<int64_t> pixel_ground_truth(const io::Sequence& seq, const std::stri
   const cv::Mat img = io::read_image(path, cv::IMREAD_UNCHANGED);
   require(!img.empty(), "prepare_sequence_frame", path + ": unreadable ground-truth image");
   require((img.type() == CV_16UC1 || img.type() == CV_8UC1) && img.cols == f.width && img.rows == f.height,
-          "prepare_sequence_frame", path + ": ground truth must be an 8- or 16-bit single-channel " +
-              std::to_string(f.width) + "x" + std::to_string(f.height) + " image");
+          "prepare_sequence_frame",
+          path + ": ground truth must be an 8- or 16-bit single-channel " + std::to_string(f.width) + "x" +
+              std::to_string(f.height) + " image");
   cv::Mat ids;
   img.convertTo(ids, CV_32S);
   std::vector<int64_t> out(f.pixels.size());
@@ -49,8 +50,8 @@ uint64_t frame_seed(uint64_t seed, size_t index) { return splitmix64(splitmix64(
 uint64_t kmeans_seed(uint64_t seed, size_t index) { return splitmix64(frame_seed(seed, index) ^ 0x6b6d65616e73ull); }
 
 PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics& K, const io::Pose& pose,
-                                 double depth_scale, double max_depth, const MaskSet& masks_in,
-                                 const FrameOptions& o, size_t index) {
+                                 double depth_scale, double max_depth, const MaskSet& masks_in, const FrameOptions& o,
+                                 size_t index) {
   require(o.num_points > 0, "prepare_rgbd_frame", "num_points must be positive");
   require(img.width > 0 && img.height > 0 && img.depth.size() == size_t(img.width) * img.height &&
               img.rgb.size() == img.depth.size() * 3,
@@ -70,8 +71,8 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics
               std::to_string(img.width) + "x" + std::to_string(img.height));
   out.num_masks = masks.masks.size();
 
-  const io::PointCloud cloud = io::backproject(img.depth.data(), img.rgb.data(), img.width, img.height, K, pose,
-                                               depth_scale, max_depth);
+  const io::PointCloud cloud =
+      io::backproject(img.depth.data(), img.rgb.data(), img.width, img.height, K, pose, depth_scale, max_depth);
   out.valid_pixels = cloud.size();
   if (cloud.size() < o.min_valid_pixels) {
     out.skipped = true;
@@ -79,7 +80,8 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics
                       std::to_string(o.min_valid_pixels);
     return out;
   }
-  const io::PointCloud points = io::select_points(cloud, io::sample_indices(cloud.size(), o.num_points, frame_seed(o.seed, index)));
+  const io::PointCloud points =
+      io::select_points(cloud, io::sample_indices(cloud.size(), o.num_points, frame_seed(o.seed, index)));
   SuperpointOptions sp = o.superpoints;
   sp.seed = kmeans_seed(o.seed, index);
   std::vector<int32_t> superpoints;
@@ -90,15 +92,15 @@ PreparedFrame prepare_rgbd_frame(const io::RgbdImages& img, const io::Intrinsics
   return out;
 }
 
-PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, MaskSource& source,
-                                     const FrameOptions& o, const io::RgbdImages* decoded) {
+PreparedFrame prepare_sequence_frame(const io::Sequence& seq, size_t index, MaskSource& source, const FrameOptions& o,
+                                     const io::RgbdImages* decoded) {
   require(index < seq.frames.size(), "prepare_sequence_frame", seq.dir + " has no frame " + std::to_string(index));
   require(seq.format != "processed", "prepare_sequence_frame", seq.dir + " is processed (use prepare_processed_frame)");
   const io::FrameFiles& f = seq.frames[index];
   PreparedFrame out;
   if (!io::pose_is_finite(f.pose)) {
     out.index = index;
-  out.input.frame_index = index;
+    out.input.frame_index = index;
     out.skipped = true;
     out.skip_reason = f.pose_source + ": non-finite pose";
   } else {

@@ -15,25 +15,25 @@
 namespace esam::pipeline {
 
 struct FrameOptions {
-  size_t num_points = 20000;        // N, ESAM's fixed per-frame point count
-  size_t min_valid_pixels = 100;    // fewer back-projected pixels → frame skipped (< npoint_thr: no instance possible)
-  uint64_t seed = 0;                // run seed; each frame derives its own sampling and k-means seeds from it
-  SuperpointOptions superpoints;    // its seed is replaced by the frame's
+  size_t num_points = 20000;      // N, ESAM's fixed per-frame point count
+  size_t min_valid_pixels = 100;  // fewer back-projected pixels → frame skipped (< npoint_thr: no instance possible)
+  uint64_t seed = 0;              // run seed; each frame derives its own sampling and k-means seeds from it
+  SuperpointOptions superpoints;  // its seed is replaced by the frame's
   bool pixel_ground_truth = false;  // read per-pixel GT images when the sequence has them (only dumps use them)
 };
 
 struct PreparedFrame {
-  size_t index = 0;                 // position in the sequence
-  std::string name;                 // FrameFiles::name
+  size_t index = 0;  // position in the sequence
+  std::string name;  // FrameFiles::name
   bool skipped = false;
-  std::string skip_reason;          // set when skipped (names the file / pose source)
-  model::FrameInput input;          // empty when skipped
-  std::vector<float> rgb255;        // N×3 colours 0–255 of the same points (for the outputs)
-  std::vector<int32_t> pixels;      // N: v · width + u of each point's pixel (RGB-D frames; empty otherwise)
-  int32_t width = 0, height = 0;    // image size of `pixels`
-  size_t valid_pixels = 0;          // back-projected pixels before sampling (RGB-D frames)
-  size_t num_masks = 0;             // 2D masks the source gave (RGB-D frames)
-  std::string notice;               // io::RgbdImages::notice of the frame (e.g. colour resized), "" otherwise
+  std::string skip_reason;        // set when skipped (names the file / pose source)
+  model::FrameInput input;        // empty when skipped
+  std::vector<float> rgb255;      // N×3 colours 0–255 of the same points (for the outputs)
+  std::vector<int32_t> pixels;    // N: v · width + u of each point's pixel (RGB-D frames; empty otherwise)
+  int32_t width = 0, height = 0;  // image size of `pixels`
+  size_t valid_pixels = 0;        // back-projected pixels before sampling (RGB-D frames)
+  size_t num_masks = 0;           // 2D masks the source gave (RGB-D frames)
+  std::string notice;             // io::RgbdImages::notice of the frame (e.g. colour resized), "" otherwise
   // Per-point GT: processed frames with GT folders, or (with FrameOptions::pixel_ground_truth) RGB-D frames
   // whose sequence has per-pixel GT images (esam synth's gt/frames/{instance,semantic}/NAME.png, 8 or 16
   // bits); else empty.

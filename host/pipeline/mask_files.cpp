@@ -29,8 +29,10 @@ cv::Mat to_frame_size(const fs::path& path, const cv::Mat& m, const MaskSize& si
   if (m.cols == size.width && m.rows == size.height) return m;
   const bool at_color_size = size.color_width > 0 && m.cols == size.color_width && m.rows == size.color_height;
   if (!at_color_size) {
-    std::string what = "mask is " + io::size_text(m.size()) + " but the frame is " + io::size_text({size.width, size.height});
-    if (size.color_width > 0) what += " (its colour " + io::size_text({size.color_width, size.color_height}) + " before resizing)";
+    std::string what =
+        "mask is " + io::size_text(m.size()) + " but the frame is " + io::size_text({size.width, size.height});
+    if (size.color_width > 0)
+      what += " (its colour " + io::size_text({size.color_width, size.color_height}) + " before resizing)";
     fail(path.string(), what);
   }
   cv::Mat resized;
@@ -96,16 +98,18 @@ MaskFileLayout detect_mask_layout(const std::string& dir) {
   if (!fs::is_directory(dir)) fail(dir, "no such mask folder");
   bool folders = false, pngs = false;
   for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.is_directory()) folders = true;
-    else if (e.path().extension() == ".png") pngs = true;
+    if (e.is_directory())
+      folders = true;
+    else if (e.path().extension() == ".png")
+      pngs = true;
   }
   if (folders && pngs) fail(dir, "holds both per-frame folders and .png files: cannot tell the mask layout");
   if (!folders && !pngs) fail(dir, "empty mask folder: expected <frame>.png label images or <frame>/<k>.png folders");
   return folders ? MaskFileLayout::binary : MaskFileLayout::label;
 }
 
-MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
-                         int height, int color_width, int color_height) {
+MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width, int height,
+                         int color_width, int color_height) {
   require(width > 0 && height > 0, "read_frame_masks", "frame size must be positive");
   const MaskSize size{width, height, color_width, color_height};
   if (layout == MaskFileLayout::label) return label_masks(fs::path(dir) / (stem + ".png"), size);
@@ -125,7 +129,8 @@ MaskSet MaskFileSource::masks_for(const io::Sequence& seq, size_t index, const i
   require(index < seq.frames.size(), "MaskFileSource", seq.dir + " has no frame " + std::to_string(index));
   const int color_width = images.color_resized ? images.color_width : 0;
   const int color_height = images.color_resized ? images.color_height : 0;
-  return read_frame_masks(dir_, layout_, seq.frames[index].name, images.width, images.height, color_width, color_height);
+  return read_frame_masks(dir_, layout_, seq.frames[index].name, images.width, images.height, color_width,
+                          color_height);
 }
 
 }  // namespace esam::pipeline

@@ -21,8 +21,8 @@ MaskFileLayout detect_mask_layout(const std::string& dir);
 // frame's colour (color_width × color_height, its file's size; 0 = not resized), masks drawn on the colour
 // at that size are resized to width × height with nearest neighbour. Throws esam::Error naming the file
 // on a missing file or folder, an unreadable PNG, a wrong pixel type or any other size.
-MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width,
-                         int height, int color_width = 0, int color_height = 0);
+MaskSet read_frame_masks(const std::string& dir, MaskFileLayout layout, const std::string& stem, int width, int height,
+                         int color_width = 0, int color_height = 0);
 
 // One mask per distinct label > 0 of a CV_32SC1 label image (labels ≥ 0), in ascending label order; each
 // mask CV_8UC1, 255 inside. Shared by label PNGs and label images handed to the library.

@@ -43,8 +43,8 @@ MaskSet segment_rgbd(const io::RgbdImages& img, double depth_scale, const Segmen
   const double scale = o.max_width > 0 && w > o.max_width ? double(o.max_width) / w : 1.0;
   cv::Mat work = rgb;
   if (scale < 1.0)
-    cv::resize(rgb, work, cv::Size(std::max(1, int(std::lround(w * scale))), std::max(1, int(std::lround(h * scale)))), 0,
-               0, cv::INTER_AREA);
+    cv::resize(rgb, work, cv::Size(std::max(1, int(std::lround(w * scale))), std::max(1, int(std::lround(h * scale)))),
+               0, 0, cv::INTER_AREA);
   const int min_size = std::max(1, int(std::lround(o.min_size * scale * scale)));
   auto graph = cv::ximgproc::segmentation::createGraphSegmentation(o.sigma, o.k, min_size);
   cv::Mat labels;

@@ -12,13 +12,13 @@
 namespace esam::pipeline {
 
 struct SegmenterOptions {
-  int max_width = 320;          // colour segmentation resolution cap; 0 = full resolution
-  double sigma = 0.5;           // Gaussian pre-smoothing of the working colour image (pixels)
-  float k = 600.f;              // graph-segmentation scale: larger → larger segments
-  int min_size = 100;           // graph-segmentation minimum component size (full-resolution pixels)
-  double depth_jump_m = 0.05;   // absolute depth step that cuts (metres)
-  double depth_jump_rel = 0.03; // relative depth step that cuts (fraction of the nearer depth)
-  int min_pixels = 0;           // smallest kept mask; 0 = max(64, width · height / 2000)
+  int max_width = 320;           // colour segmentation resolution cap; 0 = full resolution
+  double sigma = 0.5;            // Gaussian pre-smoothing of the working colour image (pixels)
+  float k = 600.f;               // graph-segmentation scale: larger → larger segments
+  int min_size = 100;            // graph-segmentation minimum component size (full-resolution pixels)
+  double depth_jump_m = 0.05;    // absolute depth step that cuts (metres)
+  double depth_jump_rel = 0.03;  // relative depth step that cuts (fraction of the nearer depth)
+  int min_pixels = 0;            // smallest kept mask; 0 = max(64, width · height / 2000)
 };
 
 // The masks of one frame (depth in raw units, converted with depth_scale metres per unit). Masks are

@@ -47,8 +47,8 @@ int32_t compact_ids(const std::vector<int64_t>& ids, std::vector<int32_t>& out) 
   return int32_t(distinct.size());
 }
 
-std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vector<float>& rgb, int k,
-                                   int attempts, uint64_t seed) {
+std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vector<float>& rgb, int k, int attempts,
+                                   uint64_t seed) {
   require(xyz.size() == rgb.size() && xyz.size() % 3 == 0, "kmeans_labels", "xyz and rgb must both be N×3");
   require(k > 0 && attempts > 0, "kmeans_labels", "k and attempts must be positive");
   const int n = int(xyz.size() / 3);

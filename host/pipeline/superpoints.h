@@ -12,10 +12,10 @@
 namespace esam::pipeline {
 
 struct SuperpointOptions {
-  int kmeans_clusters = 20;       // 20 for ESAM-E (FastSAM masks), 8 for ESAM (SAM masks)
-  bool small_count_rule = true;   // ESAM-E: fewer than kmeans_clusters unmasked points → one single id
-  int kmeans_attempts = 10;       // scikit-learn's n_init
-  uint64_t seed = 0;              // cv::theRNG().state before k-means
+  int kmeans_clusters = 20;      // 20 for ESAM-E (FastSAM masks), 8 for ESAM (SAM masks)
+  bool small_count_rule = true;  // ESAM-E: fewer than kmeans_clusters unmasked points → one single id
+  int kmeans_attempts = 10;      // scikit-learn's n_init
+  uint64_t seed = 0;             // cv::theRNG().state before k-means
 };
 
 // ESAM (SAM) settings: 8 clusters, no small-count rule.
@@ -34,8 +34,8 @@ int32_t compact_ids(const std::vector<int64_t>& ids, std::vector<int32_t>& out);
 // scikit-learn's stopping rule (centre shift² ≤ 1e-4 · mean feature variance, ≤ 300 iterations). The
 // result does not depend on OpenCV's thread count. Returns a cluster id in
 // [0, k) per point; k is clamped to n (ESAM's SAM variant would fail with fewer points than clusters).
-std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vector<float>& rgb, int k,
-                                   int attempts, uint64_t seed);
+std::vector<int32_t> kmeans_labels(const std::vector<float>& xyz, const std::vector<float>& rgb, int k, int attempts,
+                                   uint64_t seed);
 
 // Superpoints of the sampled points: `groups` holds a group id per point (−1 = unmasked); unmasked points
 // get k-means clusters numbered after the largest group id (or one single id under the small-count rule),

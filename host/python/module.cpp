@@ -114,8 +114,10 @@ std::string device_repr(const esam::DeviceInfo& d) {
 void bind_devices(py::module_& m) {
   py::class_<esam::DeviceInfo>(m, "DeviceInfo",
                                "A Vulkan device ESAM-VK can run on (see list_devices()). All attributes are read-only.")
-      .def_readonly("index", &esam::DeviceInfo::index, "Position in the Vulkan loader's list (what Device(device=...) takes).")
-      .def_readonly("name", &esam::DeviceInfo::name, "Device name, e.g. 'NVIDIA H100' or 'llvmpipe (LLVM 15.0.6, 256 bits)'.")
+      .def_readonly("index", &esam::DeviceInfo::index,
+                    "Position in the Vulkan loader's list (what Device(device=...) takes).")
+      .def_readonly("name", &esam::DeviceInfo::name,
+                    "Device name, e.g. 'NVIDIA H100' or 'llvmpipe (LLVM 15.0.6, 256 bits)'.")
       .def_readonly("type", &esam::DeviceInfo::type, "'discrete', 'integrated', 'virtual', 'cpu' or 'other'.")
       .def_readonly("driver", &esam::DeviceInfo::driver, "Driver name and version.")
       .def_readonly("subgroup_size", &esam::DeviceInfo::subgroup_size, "Subgroup (warp / wave) size.")
@@ -143,23 +145,23 @@ Raises:
 Sessions given the same Device share its Vulkan instance, device and queue. A Device and the sessions
 on it are used by one thread at a time: calls from several Python threads are serialised by a lock
 that the Device and its sessions share. Separate Devices (even of the same GPU) run in parallel.)doc")
-      .def(py::init([](const py::object& device, bool validation) {
-             esam::DeviceOptions opt;
-             if (py::isinstance<py::bool_>(device))
-               throw py::type_error("device must be a str (name substring) or an int (index), got bool");
-             if (py::isinstance<py::int_>(device))
-               opt.device = std::to_string(device.cast<long long>());
-             else if (py::isinstance<py::str>(device))
-               opt.device = device.cast<std::string>();
-             else if (!device.is_none())
-               throw py::type_error("device must be a str (name substring) or an int (index), got " +
-                                    type_name(device));
-             opt.validation = validation;
-             py::gil_scoped_release release;
-             return std::make_shared<PyDevice>(PyDevice{esam::Device(opt)});
-           }),
-           py::arg("device") = "", py::arg("validation") = false,
-           R"doc(Device(device: str | int = "", validation: bool = False)
+      .def(
+          py::init([](const py::object& device, bool validation) {
+            esam::DeviceOptions opt;
+            if (py::isinstance<py::bool_>(device))
+              throw py::type_error("device must be a str (name substring) or an int (index), got bool");
+            if (py::isinstance<py::int_>(device))
+              opt.device = std::to_string(device.cast<long long>());
+            else if (py::isinstance<py::str>(device))
+              opt.device = device.cast<std::string>();
+            else if (!device.is_none())
+              throw py::type_error("device must be a str (name substring) or an int (index), got " + type_name(device));
+            opt.validation = validation;
+            py::gil_scoped_release release;
+            return std::make_shared<PyDevice>(PyDevice{esam::Device(opt)});
+          }),
+          py::arg("device") = "", py::arg("validation") = false,
+          R"doc(Device(device: str | int = "", validation: bool = False)
 
 Opens a device.
 

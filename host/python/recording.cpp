@@ -9,7 +9,8 @@ namespace {
 
 std::optional<std::string> optional_str(py::handle h, const char* arg) {
   if (h.is_none()) return std::nullopt;
-  if (!py::isinstance<py::str>(h)) throw py::type_error(std::string(arg) + " must be a str or None, got " + type_name(h));
+  if (!py::isinstance<py::str>(h))
+    throw py::type_error(std::string(arg) + " must be a str or None, got " + type_name(h));
   return h.cast<std::string>();
 }
 
@@ -122,31 +123,32 @@ Layouts (detected unless format= says):
 
 len(rec) is the number of frames kept; rec[i] (negative i from the end) and rec.frame(i) read frame i
 as a RecordedFrame; iterating yields every frame in order.)doc")
-      .def(py::init([](const py::object& path, const py::object& scene, const py::object& masks,
-                       const py::object& format, py::ssize_t every, py::ssize_t max_frames,
-                       std::optional<double> depth_scale, std::optional<double> max_depth,
-                       const py::object& intrinsics) {
-             const std::string p = fspath(path, "path");
-             esam::RecordingOptions opt;
-             opt.scene = optional_str(scene, "scene").value_or("");
-             opt.masks = optional_path(masks, "masks");
-             opt.format = optional_str(format, "format").value_or("");
-             opt.every = non_negative(every, "every", true);
-             opt.max_frames = non_negative(max_frames, "max_frames", false);
-             opt.depth_scale = depth_scale;
-             opt.max_depth = max_depth;
-             if (!intrinsics.is_none()) opt.intrinsics = to_intrinsics(intrinsics, "intrinsics");
-             auto r = std::make_unique<PyRecording>();
-             {
-               py::gil_scoped_release release;
-               r->rec = std::make_unique<esam::Recording>(p, opt);
-             }
-             return r;
-           }),
-           py::arg("path"), py::arg("scene") = py::none(), py::arg("masks") = py::none(), py::arg("format") = py::none(),
-           py::arg("every") = 1, py::arg("max_frames") = 0, py::arg("depth_scale") = py::none(),
-           py::arg("max_depth") = py::none(), py::arg("intrinsics") = py::none(),
-           R"doc(Recording(path, scene=None, masks=None, format=None, every=1, max_frames=0, depth_scale=None, max_depth=None, intrinsics=None)
+      .def(
+          py::init([](const py::object& path, const py::object& scene, const py::object& masks,
+                      const py::object& format, py::ssize_t every, py::ssize_t max_frames,
+                      std::optional<double> depth_scale, std::optional<double> max_depth,
+                      const py::object& intrinsics) {
+            const std::string p = fspath(path, "path");
+            esam::RecordingOptions opt;
+            opt.scene = optional_str(scene, "scene").value_or("");
+            opt.masks = optional_path(masks, "masks");
+            opt.format = optional_str(format, "format").value_or("");
+            opt.every = non_negative(every, "every", true);
+            opt.max_frames = non_negative(max_frames, "max_frames", false);
+            opt.depth_scale = depth_scale;
+            opt.max_depth = max_depth;
+            if (!intrinsics.is_none()) opt.intrinsics = to_intrinsics(intrinsics, "intrinsics");
+            auto r = std::make_unique<PyRecording>();
+            {
+              py::gil_scoped_release release;
+              r->rec = std::make_unique<esam::Recording>(p, opt);
+            }
+            return r;
+          }),
+          py::arg("path"), py::arg("scene") = py::none(), py::arg("masks") = py::none(), py::arg("format") = py::none(),
+          py::arg("every") = 1, py::arg("max_frames") = 0, py::arg("depth_scale") = py::none(),
+          py::arg("max_depth") = py::none(), py::arg("intrinsics") = py::none(),
+          R"doc(Recording(path, scene=None, masks=None, format=None, every=1, max_frames=0, depth_scale=None, max_depth=None, intrinsics=None)
 
 Opens the recording at `path` (or scene `scene` of the split at `path`).
 
@@ -195,13 +197,20 @@ Raises:
     esam_vk.Error: unreadable or inconsistent images (naming the file), or a processed recording
         (it has no images: use Session.push_recording).)doc")
       .def(
-          "__iter__", [](const py::object& self) { return RecordingIterator{self, 0}; },
+          "__iter__",
+          [](const py::object& self) {
+            return RecordingIterator{self, 0};
+          },
           "Iterates over the frames in order (each read when reached).")
       .def(
-          "frame_name", [](const PyRecording& r, py::ssize_t i) { return r.rec->frame_name(sequence_index(i, r.rec->size(), "Recording")); },
+          "frame_name",
+          [](const PyRecording& r, py::ssize_t i) {
+            return r.rec->frame_name(sequence_index(i, r.rec->size(), "Recording"));
+          },
           py::arg("i"), "frame_name(i) -> str\n\nThe name of frame i, without reading the frame.")
       .def_property_readonly(
-          "format", [](const PyRecording& r) { return r.rec->format(); }, "The layout read: esam, redwood, tum or processed.")
+          "format", [](const PyRecording& r) { return r.rec->format(); },
+          "The layout read: esam, redwood, tum or processed.")
       .def_property_readonly(
           "scene", [](const PyRecording& r) { return r.rec->scene(); },
           "The scene name (the folder's name for one recording).")

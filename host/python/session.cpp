@@ -24,7 +24,8 @@ py::array_t<T, py::array::c_style> image_array(py::handle h, const char* arg, co
   const char kind = a.dtype().kind();
   if (!py::isinstance<py::array>(h) && kind != 'b' && kind != 'u' && kind != 'i' && kind != 'f')
     throw py::type_error(std::string(arg) + " must be " + expected + ", got " + type_name(h));  // not array-like
-  if (!py::isinstance<py::array_t<T>>(a)) throw py::type_error(std::string(arg) + " must be " + expected + ", got " + describe(a));
+  if (!py::isinstance<py::array_t<T>>(a))
+    throw py::type_error(std::string(arg) + " must be " + expected + ", got " + describe(a));
   auto c = py::array_t<T, py::array::c_style>::ensure(a);  // same dtype: a view, or a copy when not contiguous
   if (!c) throw py::error_already_set();
   return c;
@@ -101,17 +102,18 @@ py::dict scene_dict(esam::SceneMap&& map) {
   return d;
 }
 
-
 uint64_t to_seed(const py::object& h) {
   if (!py::isinstance<py::int_>(h) || py::isinstance<py::bool_>(h))
     throw py::type_error("seed must be an int, got " + type_name(h));
-  if (h.cast<py::int_>() < py::int_(0)) throw py::value_error("seed must be >= 0, got " + py::str(h).cast<std::string>());
+  if (h.cast<py::int_>() < py::int_(0))
+    throw py::value_error("seed must be >= 0, got " + py::str(h).cast<std::string>());
   return h.cast<uint64_t>();
 }
 
 std::optional<std::string> merge_rule(const py::object& h) {
   if (h.is_none()) return std::nullopt;
-  if (!py::isinstance<py::str>(h)) throw py::type_error("merge must be 'learned', 'geometric' or None, got " + type_name(h));
+  if (!py::isinstance<py::str>(h))
+    throw py::type_error("merge must be 'learned', 'geometric' or None, got " + type_name(h));
   return h.cast<std::string>();
 }
 
@@ -166,8 +168,8 @@ esam::Frame make_frame(FrameArrays& keep, const py::object& rgb, const py::objec
       }
       if (!a) throw py::error_already_set();
       if (a.shape(1) != f.height || a.shape(2) != f.width)
-        throw py::value_error("masks must be at the depth's size " + depth_hw + ": expected (K, " + std::to_string(f.height) +
-                              ", " + std::to_string(f.width) + "), got " + describe(a));
+        throw py::value_error("masks must be at the depth's size " + depth_hw + ": expected (K, " +
+                              std::to_string(f.height) + ", " + std::to_string(f.width) + "), got " + describe(a));
       f.masks = static_cast<const uint8_t*>(a.data());
       f.num_masks = extent(a.shape(0), "masks");
     } else if (a.ndim() == 2) {
@@ -227,29 +229,30 @@ the scene's instances on a 2 cm voxel map. The same frames, seed and device give
 Calls that do work (construction, push, push_recording, write, load_weights, ...) release the GIL.
 A session is used by one thread at a time: concurrent calls on one session, or on sessions sharing
 a Device, wait for each other.)doc")
-      .def(py::init([](const py::object& weights, const std::string& masks, const py::object& sam_weights,
-                       const py::object& merge, py::ssize_t points, const py::object& seed,
-                       std::optional<double> max_depth, const PyDevice* device) {
-             esam::SessionConfig cfg;
-             cfg.weights = optional_path(weights, "weights");
-             cfg.masks = masks;
-             cfg.sam_weights = optional_path(sam_weights, "sam_weights");
-             cfg.merge = merge_rule(merge).value_or("");
-             if (points < 1) throw py::value_error("points must be >= 1, got " + std::to_string(points));
-             cfg.points = static_cast<size_t>(points);
-             cfg.seed = to_seed(seed);
-             cfg.max_depth = max_depth;
-             std::optional<esam::Device> dev;
-             if (device) dev = device->device;
-             auto s = std::make_unique<PySession>();
-             s->lock = device ? device->lock : std::make_shared<std::mutex>();
-             without_gil(*s->lock, [&] { s->session = std::make_unique<esam::Session>(cfg, dev); });
-             return s;
-           }),
-           py::arg("weights") = py::none(), py::arg("masks") = "segmenter", py::arg("sam_weights") = py::none(),
-           py::arg("merge") = py::none(), py::arg("points") = 20000, py::arg("seed") = 0,
-           py::arg("max_depth") = py::none(), py::arg("device") = py::none(),
-           R"doc(Session(weights=None, masks="segmenter", sam_weights=None, merge=None, points=20000, seed=0, max_depth=None, device=None)
+      .def(
+          py::init([](const py::object& weights, const std::string& masks, const py::object& sam_weights,
+                      const py::object& merge, py::ssize_t points, const py::object& seed,
+                      std::optional<double> max_depth, const PyDevice* device) {
+            esam::SessionConfig cfg;
+            cfg.weights = optional_path(weights, "weights");
+            cfg.masks = masks;
+            cfg.sam_weights = optional_path(sam_weights, "sam_weights");
+            cfg.merge = merge_rule(merge).value_or("");
+            if (points < 1) throw py::value_error("points must be >= 1, got " + std::to_string(points));
+            cfg.points = static_cast<size_t>(points);
+            cfg.seed = to_seed(seed);
+            cfg.max_depth = max_depth;
+            std::optional<esam::Device> dev;
+            if (device) dev = device->device;
+            auto s = std::make_unique<PySession>();
+            s->lock = device ? device->lock : std::make_shared<std::mutex>();
+            without_gil(*s->lock, [&] { s->session = std::make_unique<esam::Session>(cfg, dev); });
+            return s;
+          }),
+          py::arg("weights") = py::none(), py::arg("masks") = "segmenter", py::arg("sam_weights") = py::none(),
+          py::arg("merge") = py::none(), py::arg("points") = 20000, py::arg("seed") = 0,
+          py::arg("max_depth") = py::none(), py::arg("device") = py::none(),
+          R"doc(Session(weights=None, masks="segmenter", sam_weights=None, merge=None, points=20000, seed=0, max_depth=None, device=None)
 
 Loads and checks the weights and opens what the configuration needs.
 
@@ -326,7 +329,8 @@ Raises:
     IndexError: i out of range.
     esam_vk.Error: unreadable files (naming the file), buffers the library refuses.)doc")
       .def(
-          "instances", [](const PySession& s) { return instances_dict(locked(s, [&] { return s.session->instances(); })); },
+          "instances",
+          [](const PySession& s) { return instances_dict(locked(s, [&] { return s.session->instances(); })); },
           R"doc(instances() -> dict
 
 The current instances, in descending score (ties: smaller id first), as numpy arrays over n instances:

@@ -75,7 +75,8 @@ std::vector<int> containment_nms(const std::vector<cv::Mat>& masks, const std::v
     for (int k : kept) {
       // Pixels can only be shared inside both boxes.
       const Box &a = boxes[i], &b = boxes[k];
-      const int x0 = std::max(a.x0, b.x0), y0 = std::max(a.y0, b.y0), x1 = std::min(a.x1, b.x1), y1 = std::min(a.y1, b.y1);
+      const int x0 = std::max(a.x0, b.x0), y0 = std::max(a.y0, b.y0), x1 = std::min(a.x1, b.x1),
+                y1 = std::min(a.y1, b.y1);
       if (x0 > x1 || y0 > y1) continue;
       const cv::Rect roi(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
       const int inter = cv::countNonZero(masks[i](roi) & masks[k](roi));

@@ -87,8 +87,8 @@ GeneratorResult generate_masks(const DecoderOutputs& in, const ModelFrame& frame
   const int P = in.prompts, L = in.low_res;
   require(P >= 0 && L >= 1, "sam::generate_masks", "prompts must be ≥ 0 and low_res ≥ 1");
   require(in.logits.size() == size_t(P) * 3 * L * L, "sam::generate_masks",
-          "logits hold " + std::to_string(in.logits.size()) + " floats, expected P·3·L·L = " +
-              std::to_string(size_t(P) * 3 * L * L));
+          "logits hold " + std::to_string(in.logits.size()) +
+              " floats, expected P·3·L·L = " + std::to_string(size_t(P) * 3 * L * L));
   require(in.iou.size() == size_t(P) * 3, "sam::generate_masks", "iou must hold P·3 values");
   require(in.points.size() == size_t(P), "sam::generate_masks", "points must hold P points");
   if (o.depth_cut)
@@ -114,9 +114,11 @@ GeneratorResult generate_masks(const DecoderOutputs& in, const ModelFrame& frame
       if (o.stability_at_full_resolution) {
         c.full_logits = up.logits(logits_of(p, k));
         const float* f = c.full_logits.ptr<float>();
-        c.stability = stability_score(f, frame.width, frame.height, frame.width, o.mask_threshold, o.stability_score_offset);
+        c.stability =
+            stability_score(f, frame.width, frame.height, frame.width, o.mask_threshold, o.stability_score_offset);
       } else {
-        c.stability = stability_score(logits_of(p, k), L, valid_rows, valid_cols, o.mask_threshold, o.stability_score_offset);
+        c.stability =
+            stability_score(logits_of(p, k), L, valid_rows, valid_cols, o.mask_threshold, o.stability_score_offset);
       }
       if (o.stability_score_thresh > 0 && !(c.stability >= o.stability_score_thresh)) continue;
       ++st.passed_stability;

@@ -38,13 +38,13 @@ const char* mask_policy_name(MaskPolicy policy);
 
 struct GeneratorOptions {
   MaskPolicy policy = MaskPolicy::sam;
-  int points_per_side = 32;            // for grid prompts (sam/prompt_points.h), as SAM's default
-  float pred_iou_thresh = 0.88f;       // keep predicted IoU > this
+  int points_per_side = 32;              // for grid prompts (sam/prompt_points.h), as SAM's default
+  float pred_iou_thresh = 0.88f;         // keep predicted IoU > this
   float stability_score_thresh = 0.95f;  // keep stability ≥ this
   float stability_score_offset = 1.0f;
-  float mask_threshold = 0.0f;         // logit > this is inside
-  double box_nms_thresh = 0.7;         // IoU > this suppresses (torchvision's rule); mask IoU for `whole`
-  double contain_thresh = 0.8;         // `whole`: intersection / own area ≥ this with a kept larger mask drops it
+  float mask_threshold = 0.0f;  // logit > this is inside
+  double box_nms_thresh = 0.7;  // IoU > this suppresses (torchvision's rule); mask IoU for `whole`
+  double contain_thresh = 0.8;  // `whole`: intersection / own area ≥ this with a kept larger mask drops it
   // `whole`: outputs covering more than this fraction of the image are not candidates. SAM's largest
   // output for a click is often the whole frame (or all of the background), and as a container it would
   // suppress every object inside it.
@@ -54,16 +54,16 @@ struct GeneratorOptions {
   // evaluation counts (ESAM drops instances under 100 points).
   int min_mask_region_area = 100;
   bool stability_at_full_resolution = false;  // SAM's order (see above), for measurements
-  bool depth_cut = false;              // cut kept masks at depth edges (needs the depth image)
+  bool depth_cut = false;                     // cut kept masks at depth edges (needs the depth image)
   DepthCutOptions depth_cut_options;
 };
 
 // The decoder's outputs for P single-point prompts (one image).
 struct DecoderOutputs {
-  int prompts = 0;              // P
-  int low_res = 0;              // L (256 for the real model)
-  std::vector<float> logits;    // [P, 3, L, L] the three multimask outputs' low-res logits
-  std::vector<float> iou;       // [P, 3] predicted IoUs
+  int prompts = 0;                  // P
+  int low_res = 0;                  // L (256 for the real model)
+  std::vector<float> logits;        // [P, 3, L, L] the three multimask outputs' low-res logits
+  std::vector<float> iou;           // [P, 3] predicted IoUs
   std::vector<cv::Point2f> points;  // [P] the prompt points in original pixels
 };
 
@@ -73,22 +73,22 @@ DecoderOutputs multimask_outputs(int prompts, int low_res, const std::vector<flo
                                  const std::vector<float>& iou_all, std::vector<cv::Point2f> points);
 
 struct GeneratedMask {
-  cv::Mat mask;              // CV_8UC1, height × width, 255 inside
+  cv::Mat mask;                  // CV_8UC1, height × width, 255 inside
   int prompt = -1, output = -1;  // index into the prompts, multimask output 0..2
   float predicted_iou = 0, stability = 0;
-  int area = 0;              // pixels
-  Box box;                   // inclusive pixel bounds
+  int area = 0;  // pixels
+  Box box;       // inclusive pixel bounds
 };
 
 struct GeneratorStats {
-  int candidates = 0;          // P · 3
-  int passed_iou = 0;          // predicted IoU > pred_iou_thresh
-  int passed_stability = 0;    // ... and stability ≥ stability_score_thresh
-  int selected = 0;            // after the per-prompt choice (`whole`; = passed_stability for `sam`)
-  int after_nms = 0;           // after the first NMS
-  int depth_cut_changed = 0;   // masks the depth cut changed
+  int candidates = 0;            // P · 3
+  int passed_iou = 0;            // predicted IoU > pred_iou_thresh
+  int passed_stability = 0;      // ... and stability ≥ stability_score_thresh
+  int selected = 0;              // after the per-prompt choice (`whole`; = passed_stability for `sam`)
+  int after_nms = 0;             // after the first NMS
+  int depth_cut_changed = 0;     // masks the depth cut changed
   int small_region_changed = 0;  // masks the small-region removal changed
-  int kept = 0;                // final
+  int kept = 0;                  // final
 };
 
 struct GeneratorResult {
@@ -100,8 +100,8 @@ struct GeneratorResult {
 
 // Throws esam::Error on inconsistent sizes (logits, iou or points not matching prompts and low_res) or,
 // with options.depth_cut, a depth image that is not CV_16UC1 of the frame's size.
-GeneratorResult generate_masks(const DecoderOutputs& outputs, const ModelFrame& frame, const GeneratorOptions& options = {},
-                               const cv::Mat& depth_mm = {});
+GeneratorResult generate_masks(const DecoderOutputs& outputs, const ModelFrame& frame,
+                               const GeneratorOptions& options = {}, const cv::Mat& depth_mm = {});
 
 // "sam: 256 candidates, 251 iou, 79 stable, 79 selected, 10 after NMS, 0 depth-cut, 2 cleaned, 10 kept".
 std::string format_stats(const GeneratorStats& stats, MaskPolicy policy);

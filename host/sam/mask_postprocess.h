@@ -15,7 +15,7 @@ enum class RegionMode { holes, islands };
 bool remove_small_regions(cv::Mat& mask, int area_threshold, RegionMode mode);
 
 struct DepthCutOptions {
-  double abs_mm = 50;    // a depth step larger than max(abs_mm, rel · nearer depth) between 4-neighbours cuts
+  double abs_mm = 50;  // a depth step larger than max(abs_mm, rel · nearer depth) between 4-neighbours cuts
   double rel = 0.03;
 };
 

@@ -4,8 +4,8 @@
 namespace esam::sam {
 
 struct ModelFrame {
-  int width = 0, height = 0;  // the original image
-  int size = 1024;            // S
+  int width = 0, height = 0;                  // the original image
+  int size = 1024;                            // S
   int resized_width = 0, resized_height = 0;  // floor(W·S/max(H,W) + 0.5), likewise for H: the un-padded part
 
   // Throws esam::Error on a non-positive size.

@@ -44,7 +44,8 @@ std::vector<SegmentPrompt> segment_prompts(const pipeline::MaskSet& segments, co
     }
     out.push_back({cv::Point2f(float(at.x), float(at.y)), int(s), area});
   }
-  std::stable_sort(out.begin(), out.end(), [](const SegmentPrompt& a, const SegmentPrompt& b) { return a.area > b.area; });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const SegmentPrompt& a, const SegmentPrompt& b) { return a.area > b.area; });
   if (out.size() > size_t(std::max(0, o.max_prompts))) out.resize(size_t(std::max(0, o.max_prompts)));
   return out;
 }

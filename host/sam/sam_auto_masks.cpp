@@ -36,7 +36,7 @@ std::string default_sam_weights() {
   if (n > 0) {
     exe[n] = 0;
     const fs::path dir = fs::path(exe).parent_path();
-    candidates.push_back(dir / "../models/sam/minisam.safetensors");     // build/esam in the source tree
+    candidates.push_back(dir / "../models/sam/minisam.safetensors");      // build/esam in the source tree
     candidates.push_back(dir / "../share/esam/sam/minisam.safetensors");  // an installed tree
   }
   for (const auto& c : candidates)

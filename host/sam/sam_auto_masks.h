@@ -34,10 +34,11 @@ inline GeneratorOptions default_generator_options() {
 struct SamAutoOptions {
   PromptMode prompts = PromptMode::segments;
   GeneratorOptions generator = default_generator_options();  // policy, thresholds, points_per_side (grid)
-  SegmentPromptOptions segment_prompts{200, 32};  // segments: minimum area (pixels) and cap
-  pipeline::SegmenterOptions segmenter;  // segments: the classical segmenter that places them
+  SegmentPromptOptions segment_prompts{200, 32};             // segments: minimum area (pixels) and cap
+  pipeline::SegmenterOptions segmenter;                      // segments: the classical segmenter that places them
   int decoder_batch = 16;
-  std::string dump_dir;  // non-empty: write input.npy, image_embedding.npy, prompts.npy, low_res_logits.npy, iou_predictions.npy
+  std::string dump_dir;  // non-empty: write input.npy, image_embedding.npy, prompts.npy, low_res_logits.npy,
+                         // iou_predictions.npy
 };
 
 struct SamAutoResult {
@@ -52,7 +53,7 @@ struct SamAutoResult {
 struct SamDecoded {
   DecoderOutputs outputs;
   int width = 0, height = 0, size = 0;
-  cv::Mat depth_mm;  // CV_16UC1 millimetres, empty without depth
+  cv::Mat depth_mm;     // CV_16UC1 millimetres, empty without depth
   SamAutoResult times;  // prompts and the times up to the decoder
 };
 

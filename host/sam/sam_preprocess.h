@@ -7,10 +7,10 @@
 namespace esam::sam {
 
 struct SamInput {
-  int width = 0, height = 0;          // the original image
-  int resized_w = 0, resized_h = 0;   // inside the img_size × img_size input
-  int size = 0;                       // img_size
-  std::vector<float> chw;             // [3, size, size]
+  int width = 0, height = 0;         // the original image
+  int resized_w = 0, resized_h = 0;  // inside the img_size × img_size input
+  int size = 0;                      // img_size
+  std::vector<float> chw;            // [3, size, size]
   // Scale factors from original pixels to the model frame, per axis (SAM's apply_coords).
   float sx() const { return float(resized_w) / float(width); }
   float sy() const { return float(resized_h) / float(height); }

@@ -31,7 +31,7 @@ LogitUpsampler::Taps LogitUpsampler::compose(int low_res, int size, int crop, in
   Taps t;
   t.first.resize(out), t.count.resize(out), t.weights.assign(size_t(out) * 4, 0.0);
   for (int o = 0; o < out; ++o) {
-    std::map<int, double> w;  // input index → weight
+    std::map<int, double> w;                      // input index → weight
     const Tap2 a = half_pixel_tap(o, crop, out);  // into the cropped S-frame
     for (const auto& [ai, aw] : {std::pair{a.i0, a.w0}, std::pair{a.i1, a.w1}}) {
       const Tap2 b = half_pixel_tap(ai, low_res, size);  // S-frame index into L

@@ -20,7 +20,8 @@ void dump_frame(const std::string& dir, const pipeline::PreparedFrame& frame, co
   if (!frame.skipped) {
     const int64_t N = int64_t(frame.input.num_points()), K = int64_t(inst.size());
     std::vector<uint8_t> colors(size_t(3 * N));
-    for (size_t i = 0; i < colors.size(); ++i) colors[i] = uint8_t(std::min(255.f, std::max(0.f, frame.rgb255[i] + 0.5f)));
+    for (size_t i = 0; i < colors.size(); ++i)
+      colors[i] = uint8_t(std::min(255.f, std::max(0.f, frame.rgb255[i] + 0.5f)));
     model::write_frame_input(d, frame.input);
     model::write_npy(d + "/colors.npy", colors.data(), {N, 3});
     if (frame.pixels.size() == size_t(N)) {  // lets tools join per-pixel ground truth (tools/train)
@@ -28,7 +29,8 @@ void dump_frame(const std::string& dir, const pipeline::PreparedFrame& frame, co
       meta["width"] = frame.width, meta["height"] = frame.height;
     }
     // Per-point ground truth when the recording has it (training data for tools/train).
-    for (const auto& [name, gt] : {std::pair{"gt_instance", &frame.gt_instance}, std::pair{"gt_semantic", &frame.gt_semantic}})
+    for (const auto& [name, gt] :
+         {std::pair{"gt_instance", &frame.gt_instance}, std::pair{"gt_semantic", &frame.gt_semantic}})
       if (gt->size() == size_t(N)) {
         std::vector<int32_t> v(gt->begin(), gt->end());
         model::write_npy(d + "/" + name + ".npy", v.data(), {N});
@@ -37,7 +39,8 @@ void dump_frame(const std::string& dir, const pipeline::PreparedFrame& frame, co
     model::write_npy(d + "/inst_scores.npy", inst.scores.data(), {K});
     model::write_npy(d + "/inst_labels.npy", inst.labels.data(), {K});
     model::write_npy(d + "/inst_boxes.npy", inst.boxes.data(), {K, 6});
-    if (inst.merge_dim > 0) model::write_npy(d + "/inst_merge_feats.npy", inst.merge_features.data(), {K, inst.merge_dim});
+    if (inst.merge_dim > 0)
+      model::write_npy(d + "/inst_merge_feats.npy", inst.merge_features.data(), {K, inst.merge_dim});
   }
   output::write_file_atomic(d + "/meta.json", meta.dump(1) + "\n");
 }

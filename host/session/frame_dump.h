@@ -6,8 +6,9 @@
 // colors (u8 N×3, 0–255), inst_masks (u8 K×N), inst_scores (f32 K), inst_labels (i32 K), inst_boxes
 // (f32 K×6 corners), inst_merge_feats (f32 K×D, when the segmenter has merge features), pixels (i32 N,
 // v · width + u of each point's pixel, RGB-D frames only), gt_instance / gt_semantic (i32 N, when the
-// recording has per-point ground truth: processed GT folders or esam synth's per-pixel images) and meta.json (frame name, skipped or not, and
-// width / height with pixels). With --weights the network adds its stage dumps to the same folders.
+// recording has per-point ground truth: processed GT folders or esam synth's per-pixel images) and meta.json (frame
+// name, skipped or not, and width / height with pixels). With --weights the network adds its stage dumps to the same
+// folders.
 #include <string>
 
 #include "esam/model/frame_io.h"

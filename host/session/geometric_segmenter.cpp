@@ -16,8 +16,8 @@ model::FrameInstances GeometricSegmenter::segment(const model::FrameInput& frame
   for (size_t i = 0; i < N; ++i) {
     const int32_t s = frame.superpoints[i];
     if (s < 0 || s >= M)
-      fail("GeometricSegmenter",
-           "superpoint id " + std::to_string(s) + " of point " + std::to_string(i) + " outside [0, " + std::to_string(M) + ")");
+      fail("GeometricSegmenter", "superpoint id " + std::to_string(s) + " of point " + std::to_string(i) +
+                                     " outside [0, " + std::to_string(M) + ")");
     ++sizes[size_t(s)];
   }
   // Superpoints become instances in id order; instance_of[s] = -1 for the ones too small.

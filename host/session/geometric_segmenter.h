@@ -8,8 +8,8 @@
 namespace esam::session {
 
 struct GeometricSegmenterOptions {
-  size_t min_points = 100;     // ESAM's npoint_thr: masks need more than 100 points
-  double score_scale = 1000;   // a superpoint of score_scale points scores 0.5
+  size_t min_points = 100;    // ESAM's npoint_thr: masks need more than 100 points
+  double score_scale = 1000;  // a superpoint of score_scale points scores 0.5
 };
 
 class GeometricSegmenter : public FrameSegmenter {

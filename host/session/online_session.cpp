@@ -43,14 +43,16 @@ class StageClock {
 
 }  // namespace
 
-OnlineSession::OnlineSession(gpu::Context* ctx, const SessionOptions& options, std::unique_ptr<FrameSegmenter> segmenter)
+OnlineSession::OnlineSession(gpu::Context* ctx, const SessionOptions& options,
+                             std::unique_ptr<FrameSegmenter> segmenter)
     : ctx_(ctx),
       options_(options),
       segmenter_(std::move(segmenter)),
       map_(options.voxel_size),
       merger_(merger_options(options), ctx) {
   require(segmenter_ != nullptr, "Session", "no frame segmenter given");
-  if (ctx_) pipelines_seen_ = ctx_->pipeline_count();  // what a warm-up built before the session is not the first frame's
+  if (ctx_)
+    pipelines_seen_ = ctx_->pipeline_count();  // what a warm-up built before the session is not the first frame's
 }
 
 OnlineSession::~OnlineSession() = default;
@@ -131,7 +133,9 @@ FrameResult OnlineSession::push(const pipeline::PreparedFrame& frame, std::vecto
   r.map_points = map_.size();
   if (camera) {
     last_camera_ = camera;
-    for (int a = 0; a < 3; ++a) up_sum_[size_t(a)] -= camera->pose[size_t(4 * a + 1)], position_sum_[size_t(a)] += camera->pose[size_t(4 * a + 3)];
+    for (int a = 0; a < 3; ++a)
+      up_sum_[size_t(a)] -= camera->pose[size_t(4 * a + 1)],
+          position_sum_[size_t(a)] += camera->pose[size_t(4 * a + 3)];
     ++cameras_;
   }
   for (auto& s : r.stages) r.total_ms += s.ms;
@@ -169,7 +173,9 @@ std::vector<output::SceneInstance> OnlineSession::instances() const {
     s.aabb = {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY};
     for (uint32_t v : s.points) {
       const auto p = map_.position(v);
-      for (int a = 0; a < 3; ++a) s.aabb[size_t(a)] = std::min(s.aabb[size_t(a)], p[size_t(a)]), s.aabb[size_t(a) + 3] = std::max(s.aabb[size_t(a) + 3], p[size_t(a)]);
+      for (int a = 0; a < 3; ++a)
+        s.aabb[size_t(a)] = std::min(s.aabb[size_t(a)], p[size_t(a)]),
+        s.aabb[size_t(a) + 3] = std::max(s.aabb[size_t(a) + 3], p[size_t(a)]);
     }
     if (s.points.empty()) s.aabb = m.box;
     out.push_back(std::move(s));
@@ -194,7 +200,8 @@ output::Scene OnlineSession::scene() const {
   if (cameras_ > 0 && n > 1e-9 * double(cameras_)) {
     s.up = std::array<double, 3>{up_sum_[0] / n, up_sum_[1] / n, up_sum_[2] / n};
     const auto& u = *s.up;
-    const double height = (position_sum_[0] * u[0] + position_sum_[1] * u[1] + position_sum_[2] * u[2]) / double(cameras_);
+    const double height =
+        (position_sum_[0] * u[0] + position_sum_[1] * u[1] + position_sum_[2] * u[2]) / double(cameras_);
     s.top_cut = height + 0.5;  // above the mean camera height + 0.5 m: the ceiling, left out of the top view
   }
   return s;

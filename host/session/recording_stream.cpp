@@ -15,8 +15,9 @@ merge::MergeRule choose_rule(const RunOptions& o) {
     require(!o.weights.empty(), "--merge learned", "needs the network's --weights FILE (or use --merge geometric)");
   const merge::MergeRule rule = choose_merge_rule(o.merge, !o.weights.empty());
   if (o.weights.empty() && o.merge.empty())
-    std::fprintf(stderr, "esam run: no weights given: running the training-free geometric baseline (--merge geometric: "
-                         "superpoints as instances, merged by voxel overlap and box IoU)\n");
+    std::fprintf(stderr,
+                 "esam run: no weights given: running the training-free geometric baseline (--merge geometric: "
+                 "superpoints as instances, merged by voxel overlap and box IoU)\n");
   return rule;
 }
 

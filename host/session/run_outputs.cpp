@@ -11,7 +11,8 @@ namespace esam::session {
 
 std::vector<std::string> run_output_paths(const std::string& out_dir) {
   std::vector<std::string> paths;
-  for (const char* f : {"points.bin", "instance_points.bin", "instances.ply", "render.png", "summary.json", "instances.json"})
+  for (const char* f :
+       {"points.bin", "instance_points.bin", "instances.ply", "render.png", "summary.json", "instances.json"})
     paths.push_back(out_dir + "/" + f);
   return paths;
 }

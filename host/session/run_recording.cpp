@@ -53,9 +53,10 @@ std::string frame_line(const FrameResult& r) {
     std::snprintf(buf, sizeof buf, "%s: skipped (%s)", r.name.c_str(), r.skip_reason.c_str());
     return buf;
   }
-  std::snprintf(buf, sizeof buf, "%s: %zu points, %zu masks, %zu superpoints, %zu instances (%zu matched, %zu new), %zu stored, %.0f ms",
-                r.name.c_str(), r.points, r.masks, r.superpoints, r.merge.frame_instances, r.merge.matched, r.merge.added,
-                r.merge.total, r.total_ms);
+  std::snprintf(buf, sizeof buf,
+                "%s: %zu points, %zu masks, %zu superpoints, %zu instances (%zu matched, %zu new), %zu stored, %.0f ms",
+                r.name.c_str(), r.points, r.masks, r.superpoints, r.merge.frame_instances, r.merge.matched,
+                r.merge.added, r.merge.total, r.total_ms);
   return buf;
 }
 
@@ -64,7 +65,8 @@ std::string frame_line(const FrameResult& r) {
 int run_recording(const RunOptions& o, size_t* frames_run) {
   const auto t0 = std::chrono::steady_clock::now();
   require(!o.out_dir.empty(), "esam run", "--out DIR is required");
-  require(std::isfinite(o.max_state_gib) && o.max_state_gib >= 0, "--max-state-gib", "must be a positive number of GiB");
+  require(std::isfinite(o.max_state_gib) && o.max_state_gib >= 0, "--max-state-gib",
+          "must be a positive number of GiB");
   const double max_state_gib = o.max_state_gib > 0 ? o.max_state_gib : default_max_state_gib();
   InterruptGuard interrupt;
   RecordingStream stream(o);
@@ -72,12 +74,15 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   const SequenceFeeder& feeder = stream.feeder();
   OnlineSession& session = stream.session();
   const double warm_up_ms = stream.warm_up_ms();
-  if (warm_up_ms > 0) std::fprintf(stderr, "esam run: network warmed up in %.0f ms (pipelines built before the first frame)\n", warm_up_ms);
+  if (warm_up_ms > 0)
+    std::fprintf(stderr, "esam run: network warmed up in %.0f ms (pipelines built before the first frame)\n",
+                 warm_up_ms);
   output::ensure_directory(o.out_dir);
   output::remove_stale_temporaries(run_output_paths(o.out_dir));
   if (!o.dump_dir.empty()) output::ensure_directory(o.dump_dir);
   std::fprintf(stderr, "esam run: %s (%s layout, %zu frames), masks: %s, segmenter: %s\n", seq.dir.c_str(),
-               seq.format.c_str(), feeder.size(), feeder.mask_source_name().c_str(), session.segmenter().name().c_str());
+               seq.format.c_str(), feeder.size(), feeder.mask_source_name().c_str(),
+               session.segmenter().name().c_str());
 
   std::vector<FrameResult> results;
   Progress progress(feeder.size());
@@ -96,21 +101,26 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
     const double state_gib = double(session.memory_bytes()) / double(1ull << 30);
     if (state_gib > max_state_gib && i + 1 < feeder.size()) {
       char buf[320];
-      std::snprintf(buf, sizeof buf, "the scene's state (map and instances) reached %.3g GiB after frame %zu of %zu, more "
-                    "than --max-state-gib %.3g; the frames so far are written as a partial result. Run the recording in "
-                    "parts (--max-frames, or a split) or raise --max-state-gib", state_gib, i + 1, feeder.size(), max_state_gib);
+      std::snprintf(
+          buf, sizeof buf,
+          "the scene's state (map and instances) reached %.3g GiB after frame %zu of %zu, more "
+          "than --max-state-gib %.3g; the frames so far are written as a partial result. Run the recording in "
+          "parts (--max-frames, or a split) or raise --max-state-gib",
+          state_gib, i + 1, feeder.size(), max_state_gib);
       stopped = buf;
     }
   }
   progress.finish();
   const bool partial = results.size() < feeder.size();
   if (partial && session.frames_merged() == 0 && stopped.empty()) {
-    std::fprintf(stderr, "esam run: interrupted before any frame was merged: nothing written to %s\n", o.out_dir.c_str());
+    std::fprintf(stderr, "esam run: interrupted before any frame was merged: nothing written to %s\n",
+                 o.out_dir.c_str());
     return InterruptGuard::exit_code();
   }
   if (session.frames_merged() == 0)
-    fail(seq.dir, "no frame could be processed: all " + std::to_string(results.size()) + " frames were skipped (first: " +
-                      (results.empty() ? std::string("none") : results[0].skip_reason) + ")");
+    fail(seq.dir,
+         "no frame could be processed: all " + std::to_string(results.size()) +
+             " frames were skipped (first: " + (results.empty() ? std::string("none") : results[0].skip_reason) + ")");
 
   RunInfo info = stream.info();
   info.partial = partial;
@@ -121,15 +131,20 @@ int run_recording(const RunOptions& o, size_t* frames_run) {
   std::fprintf(stderr, "\n%s", stage_table(results).c_str());
   std::fprintf(stderr, "%s", latency_line(latency_stats(results)).c_str());
   std::fprintf(stderr, "writing outputs  %.1f ms\n", write_ms);
-  std::fprintf(stderr, "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote %s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
-               session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),
-               session.map().size(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
+  std::fprintf(
+      stderr,
+      "esam run: %zu of %zu frames merged, %zu instances stored, %zu returned, %zu map points, state %.1f MiB; wrote "
+      "%s/{points.bin, instance_points.bin, instances.json, instances.ply, render.png, summary.json}\n",
+      session.frames_merged(), results.size(), session.merger().instances().size(), session.merger().view().size(),
+      session.map().size(), double(session.memory_bytes()) / (1 << 20), o.out_dir.c_str());
   if (!stopped.empty()) fail(o.out_dir, stopped);
   if (InterruptGuard::requested()) {
-    std::fprintf(stderr, "esam run: interrupted: %s\n",
-                 partial ? ("stopped after frame " + std::to_string(results.size()) + " of " + std::to_string(feeder.size()) +
-                            "; the result in " + o.out_dir + " is partial (summary.json \"partial\": true)").c_str()
-                         : "the run had finished; its result is complete");
+    std::fprintf(
+        stderr, "esam run: interrupted: %s\n",
+        partial ? ("stopped after frame " + std::to_string(results.size()) + " of " + std::to_string(feeder.size()) +
+                   "; the result in " + o.out_dir + " is partial (summary.json \"partial\": true)")
+                      .c_str()
+                : "the run had finished; its result is complete");
     return InterruptGuard::exit_code();
   }
   return 0;

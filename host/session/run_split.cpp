@@ -25,9 +25,9 @@ Shard parse_shard(const std::string& text) {
   if (slash == std::string::npos) fail("--shard", "'" + text + "' is not K/N (two whole numbers, e.g. 0/4)");
   Shard s{number(text.substr(0, slash)), number(text.substr(slash + 1))};
   require(s.count >= 1, "--shard", "'" + text + "': N, the number of shards, must be at least 1");
-  require(s.index < s.count, "--shard", "'" + text + "': K counts from 0 and must be below N (" +
-                                            std::to_string(s.count) + " shards: 0/" + std::to_string(s.count) +
-                                            " … " + std::to_string(s.count - 1) + "/" + std::to_string(s.count) + ")");
+  require(s.index < s.count, "--shard",
+          "'" + text + "': K counts from 0 and must be below N (" + std::to_string(s.count) + " shards: 0/" +
+              std::to_string(s.count) + " … " + std::to_string(s.count - 1) + "/" + std::to_string(s.count) + ")");
   return s;
 }
 
@@ -84,8 +84,10 @@ int run_split(const RunOptions& o, const SplitOptions& split) {
       const int code = run_recording(one, &n);
       frames += n;
       if (code != 0 && InterruptGuard::requested()) {
-        std::fprintf(stderr, "esam run: interrupted in scene %zu of %zu (%s); %zu scenes not started; rerun the same "
-                     "command to finish the split\n", k + 1, scenes.size(), scenes[k].c_str(), scenes.size() - k - 1);
+        std::fprintf(stderr,
+                     "esam run: interrupted in scene %zu of %zu (%s); %zu scenes not started; rerun the same "
+                     "command to finish the split\n",
+                     k + 1, scenes.size(), scenes[k].c_str(), scenes.size() - k - 1);
         return code;
       }
     } catch (const Error& e) {
@@ -95,8 +97,10 @@ int run_split(const RunOptions& o, const SplitOptions& split) {
     ++ran;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const size_t left = scenes.size() - k - 1;
-    std::fprintf(stderr, "esam run: %zu of %zu scenes done (%zu skipped as complete), %zu frames in %.0f s (%.2f frames/s), "
-                 "about %.0f s left\n", k + 1, scenes.size(), skipped, frames, s, s > 0 ? double(frames) / s : 0.0,
+    std::fprintf(stderr,
+                 "esam run: %zu of %zu scenes done (%zu skipped as complete), %zu frames in %.0f s (%.2f frames/s), "
+                 "about %.0f s left\n",
+                 k + 1, scenes.size(), skipped, frames, s, s > 0 ? double(frames) / s : 0.0,
                  s / double(ran) * double(left));
   }
   if (failed.empty()) return 0;

@@ -9,8 +9,8 @@ namespace esam::session {
 namespace {
 
 nlohmann::json latency_json(const LatencyStats& st) {
-  return {{"frames", st.frames}, {"first", st.first_ms}, {"p50", st.p50_ms}, {"p95", st.p95_ms}, {"p99", st.p99_ms},
-          {"max", st.max_ms},    {"max_frame", st.max_index}, {"mean", st.mean_ms}};
+  return {{"frames", st.frames}, {"first", st.first_ms}, {"p50", st.p50_ms},          {"p95", st.p95_ms},
+          {"p99", st.p99_ms},    {"max", st.max_ms},     {"max_frame", st.max_index}, {"mean", st.mean_ms}};
 }
 
 }  // namespace
@@ -50,7 +50,8 @@ LatencyStats latency_stats(const std::vector<FrameResult>& frames) {
 
 std::string latency_line(const LatencyStats& st) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "latency over %zu frames: first %.1f ms, p50 %.1f, p95 %.1f, p99 %.1f, max %.1f ms (frame %zu)\n",
+  std::snprintf(buf, sizeof buf,
+                "latency over %zu frames: first %.1f ms, p50 %.1f, p95 %.1f, p99 %.1f, max %.1f ms (frame %zu)\n",
                 st.frames, st.first_ms, st.p50_ms, st.p95_ms, st.p99_ms, st.max_ms, st.max_index);
   return buf;
 }
@@ -60,8 +61,12 @@ nlohmann::json memory_samples(const std::vector<FrameResult>& frames) {
   for (size_t i = 0; i < frames.size(); ++i) {
     if (i % 100 != 0 && i + 1 != frames.size()) continue;
     const auto& f = frames[i];
-    out.push_back({{"frame", f.index}, {"host_rss_bytes", f.host_rss_bytes}, {"device_bytes", f.device_bytes},
-                   {"state_bytes", f.state_bytes}, {"map_points", f.map_points}, {"stored", f.merge.total}});
+    out.push_back({{"frame", f.index},
+                   {"host_rss_bytes", f.host_rss_bytes},
+                   {"device_bytes", f.device_bytes},
+                   {"state_bytes", f.state_bytes},
+                   {"map_points", f.map_points},
+                   {"stored", f.merge.total}});
   }
   return out;
 }
@@ -95,35 +100,38 @@ nlohmann::json summary_json(const RunInfo& info, const std::vector<FrameResult>&
   auto totals_json = [&](bool ahead) {
     nlohmann::json stages = nlohmann::json::array();
     for (const auto& t : stage_totals(frames, ahead))
-      stages.push_back({{"stage", t.stage}, {"calls", t.calls}, {"total_ms", t.total_ms},
+      stages.push_back({{"stage", t.stage},
+                        {"calls", t.calls},
+                        {"total_ms", t.total_ms},
                         {"mean_ms", t.calls ? t.total_ms / double(t.calls) : 0.0}});
     return stages;
   };
   const size_t processed = frames.size() - skipped;
-  return {{"format", "esam-vk-run-summary"},
-          {"version", 1},
-          {"input", info.input},
-          {"layout", info.layout},
-          {"mask_source", info.mask_source},
-          {"segmenter", info.segmenter},
-          {"merge", info.merge},
-          {"device", info.device},
-          {"seed", info.seed},
-          {"points_per_frame", session.options().frame.num_points},
-          {"partial", info.partial},
-          {"frames", {{"sequence", info.sequence_frames}, {"processed", processed}, {"skipped", skipped}}},
-          {"instances", {{"stored", session.merger().instances().size()}, {"returned", session.merger().view().size()}}},
-          {"map_points", session.map().size()},
-          {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
-          {"memory_per_100_frames", memory_samples(frames)},
-          {"wall_s", info.wall_s},
-          {"warm_up_ms", info.warm_up_ms},
-          {"overlap", info.overlap},
-          {"frames_per_s", info.wall_s > 0 ? double(frames.size()) / info.wall_s : 0.0},
-          {"latency_ms", latency_json(latency_stats(frames))},
-          {"stages", totals_json(false)},
-          {"stages_ahead", totals_json(true)},
-          {"per_frame", per_frame}};
+  return {
+      {"format", "esam-vk-run-summary"},
+      {"version", 1},
+      {"input", info.input},
+      {"layout", info.layout},
+      {"mask_source", info.mask_source},
+      {"segmenter", info.segmenter},
+      {"merge", info.merge},
+      {"device", info.device},
+      {"seed", info.seed},
+      {"points_per_frame", session.options().frame.num_points},
+      {"partial", info.partial},
+      {"frames", {{"sequence", info.sequence_frames}, {"processed", processed}, {"skipped", skipped}}},
+      {"instances", {{"stored", session.merger().instances().size()}, {"returned", session.merger().view().size()}}},
+      {"map_points", session.map().size()},
+      {"memory_bytes", {{"map", session.map().memory_bytes()}, {"merger", session.merger().memory_bytes()}}},
+      {"memory_per_100_frames", memory_samples(frames)},
+      {"wall_s", info.wall_s},
+      {"warm_up_ms", info.warm_up_ms},
+      {"overlap", info.overlap},
+      {"frames_per_s", info.wall_s > 0 ? double(frames.size()) / info.wall_s : 0.0},
+      {"latency_ms", latency_json(latency_stats(frames))},
+      {"stages", totals_json(false)},
+      {"stages_ahead", totals_json(true)},
+      {"per_frame", per_frame}};
 }
 
 std::string stage_table(const std::vector<FrameResult>& frames) {

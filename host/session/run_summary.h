@@ -15,9 +15,9 @@ struct RunInfo {
   uint64_t seed = 0;
   size_t sequence_frames = 0;  // frames of the recording after --every / --max-frames
   double wall_s = 0;
-  double warm_up_ms = 0;       // the network's warm-up before the first frame (0: none)
-  bool overlap = false;        // frame t+1 prepared on a background thread while frame t was pushed
-  bool partial = false;        // stopped on request (Ctrl-C) before the last frame
+  double warm_up_ms = 0;  // the network's warm-up before the first frame (0: none)
+  bool overlap = false;   // frame t+1 prepared on a background thread while frame t was pushed
+  bool partial = false;   // stopped on request (Ctrl-C) before the last frame
 };
 
 struct StageTotal {

@@ -46,7 +46,8 @@ std::string SequenceFeeder::mask_source_name() const {
 }
 
 pipeline::PreparedFrame SequenceFeeder::prepare_now(size_t i, const pipeline::FrameOptions& options,
-                                                    const io::RgbdImages* decoded, std::vector<StageTime>& stages) const {
+                                                    const io::RgbdImages* decoded,
+                                                    std::vector<StageTime>& stages) const {
   const auto t0 = Clock::now();
   if (seq_.format == "processed") {
     pipeline::PreparedFrame f = pipeline::prepare_processed_frame(seq_, i);

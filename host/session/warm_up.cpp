@@ -17,10 +17,17 @@ model::FrameInput synthetic_room_frame(size_t num_points, uint64_t seed, float s
   for (size_t i = 0; i < num_points; ++i) {
     float x = 4 * u(rng), y = 4 * u(rng), z = 0;
     switch (i % 6) {
-      case 0: case 1: case 2: break;                        // floor
-      case 3: y = 0, z = 2.5f * u(rng); break;              // wall y = 0
-      case 4: x = 0, z = 2.5f * u(rng); break;              // wall x = 0
-      default: {                                            // the top of one of four 0.6 m boxes
+      case 0:
+      case 1:
+      case 2:
+        break;  // floor
+      case 3:
+        y = 0, z = 2.5f * u(rng);
+        break;  // wall y = 0
+      case 4:
+        x = 0, z = 2.5f * u(rng);
+        break;    // wall x = 0
+      default: {  // the top of one of four 0.6 m boxes
         const float cx = 1 + 2 * float(i / 6 % 2), cy = 1 + 2 * float(i / 12 % 2);
         x = cx + 0.6f * (u(rng) - 0.5f), y = cy + 0.6f * (u(rng) - 0.5f), z = 0.6f;
       }

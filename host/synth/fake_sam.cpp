@@ -59,7 +59,8 @@ class Emitter {
     if (rng_.chance(p_.p_bleed)) bleed(m);
     if (p_.blob_factor > 1) {
       cv::Mat small;
-      cv::resize(m, small, {std::max(1, m.cols / p_.blob_factor), std::max(1, m.rows / p_.blob_factor)}, 0, 0, cv::INTER_AREA);
+      cv::resize(m, small, {std::max(1, m.cols / p_.blob_factor), std::max(1, m.rows / p_.blob_factor)}, 0, 0,
+                 cv::INTER_AREA);
       cv::resize(small, m, m.size(), 0, 0, cv::INTER_LINEAR);
       cv::threshold(m, m, 127, 255, cv::THRESH_BINARY);
     }
@@ -102,8 +103,10 @@ std::vector<cv::Mat> fake_sam_masks(const GtFrame& gt, const MaskPreset& p, uint
   std::set<uint8_t> stuff_classes;
   std::set<uint16_t> stuff_parts;
   for (size_t i = 0; i < gt.instance.size(); ++i) {
-    if (gt.instance[i]) parts_of[gt.instance[i]].insert(gt.part[i]);
-    else if (gt.part[i]) stuff_classes.insert(gt.semantic[i]), stuff_parts.insert(gt.part[i]);
+    if (gt.instance[i])
+      parts_of[gt.instance[i]].insert(gt.part[i]);
+    else if (gt.part[i])
+      stuff_classes.insert(gt.semantic[i]), stuff_parts.insert(gt.part[i]);
   }
   std::vector<cv::Mat> masks;
   if (p.oracle) {

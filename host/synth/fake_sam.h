@@ -19,17 +19,17 @@ namespace esam::synth {
 struct MaskPreset {
   std::string name;
   bool oracle = false;
-  double p_miss = 0;          // drop an instance's masks at random
-  double min_area = 0;        // fraction of the image: smaller masks are dropped
-  double p_part = 0;          // emit part masks instead of the whole (objects with ≥ 2 visible parts)
-  double p_nest = 0;          // ... and also the whole
-  double p_merge = 0;         // one mask over an instance and its touching neighbour
-  int boundary_px = 0;        // erode or dilate by a uniform radius in [−boundary_px, boundary_px]
-  double p_bleed = 0;         // grow across depth edges onto the background by bleed_px
+  double p_miss = 0;    // drop an instance's masks at random
+  double min_area = 0;  // fraction of the image: smaller masks are dropped
+  double p_part = 0;    // emit part masks instead of the whole (objects with ≥ 2 visible parts)
+  double p_nest = 0;    // ... and also the whole
+  double p_merge = 0;   // one mask over an instance and its touching neighbour
+  int boundary_px = 0;  // erode or dilate by a uniform radius in [−boundary_px, boundary_px]
+  double p_bleed = 0;   // grow across depth edges onto the background by bleed_px
   int bleed_px = 0;
-  int blob_factor = 1;        // > 1: downsample and upsample by this factor (blobby boundaries)
-  double p_stuff = 0;         // emit a stuff surface (a wall, the floor, the ceiling)
-  double p_false_alarm = 0;   // per frame: one blob on a stuff surface
+  int blob_factor = 1;       // > 1: downsample and upsample by this factor (blobby boundaries)
+  double p_stuff = 0;        // emit a stuff surface (a wall, the floor, the ceiling)
+  double p_false_alarm = 0;  // per frame: one blob on a stuff surface
 };
 
 // "oracle", "sam-like", "fastsam-like"; throws esam::Error on another name.

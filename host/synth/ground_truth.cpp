@@ -36,7 +36,8 @@ MeshVertices sample_mesh_vertices(const Scene& scene, double spacing, double pat
       bool hidden = probe.x < 0 || probe.y < 0 || probe.z < 0 || probe.x > scene.room.x || probe.y > scene.room.y ||
                     probe.z > scene.room.z;
       for (size_t q = 0; q < scene.parts.size() && !hidden; ++q)
-        hidden = q != pi && boxes[q].contains(probe) && inside(scene.parts[q].prim, probe, 1e-6);  // margin: coincident faces must not depend on rounding
+        hidden = q != pi && boxes[q].contains(probe) &&
+                 inside(scene.parts[q].prim, probe, 1e-6);  // margin: coincident faces must not depend on rounding
       if (hidden) continue;
       const Vec3 c = shade(scene, part, s.position, s.normal);
       for (double v : {s.position.x, s.position.y, s.position.z}) m.xyzrgb.push_back(float(v));
@@ -64,7 +65,8 @@ void mark_observed(const MeshVertices& mesh, const CameraPose& cam, const io::In
     const Vec3 d = p - cam.centre;
     const double z = dot(d, cam.forward);
     if (z <= 1e-3) continue;
-    const long u = std::lround(K.fx * dot(d, cam.right) / z + K.cx), w = std::lround(K.fy * dot(d, cam.down) / z + K.cy);
+    const long u = std::lround(K.fx * dot(d, cam.right) / z + K.cx),
+               w = std::lround(K.fy * dot(d, cam.down) / z + K.cy);
     if (u < 0 || w < 0 || u >= width || w >= height) continue;
     const size_t i = size_t(w) * size_t(width) + size_t(u);
     if (depth_mm[i] == 0) continue;

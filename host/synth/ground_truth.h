@@ -19,11 +19,11 @@ struct GtFrame {
 GtFrame ground_truth_frame(const Scene& scene, const RenderedFrame& frame);
 
 struct MeshVertices {
-  std::vector<float> xyzrgb;         // V × 6: x, y, z (m), r, g, b (0–255)
-  std::vector<int64_t> instance;     // 1000·class + instance for things, 0 for stuff
-  std::vector<int64_t> semantic;     // class id
-  std::vector<int> segment;          // over-segmentation: planar patches of ~patch size, never across parts
-  std::vector<int> part;             // index into Scene::parts
+  std::vector<float> xyzrgb;      // V × 6: x, y, z (m), r, g, b (0–255)
+  std::vector<int64_t> instance;  // 1000·class + instance for things, 0 for stuff
+  std::vector<int64_t> semantic;  // class id
+  std::vector<int> segment;       // over-segmentation: planar patches of ~patch size, never across parts
+  std::vector<int> part;          // index into Scene::parts
   size_t size() const { return instance.size(); }
 };
 

@@ -44,8 +44,9 @@ SynthOptions resolve_options(const std::string& preset, const SynthOverrides& o)
   if (o.size) std::tie(s.width, s.height) = parse_size(*o.size);
   if (o.laps) {
     require(*o.laps >= 1 && *o.laps <= 1000, "esam synth --laps", "must be 1..1000, got " + std::to_string(*o.laps));
-    require(*o.laps <= s.frames, "esam synth --laps", "needs at least one frame per lap (" + std::to_string(s.frames) +
-                                                          " frames, " + std::to_string(*o.laps) + " laps)");
+    require(*o.laps <= s.frames, "esam synth --laps",
+            "needs at least one frame per lap (" + std::to_string(s.frames) + " frames, " + std::to_string(*o.laps) +
+                " laps)");
     s.laps = *o.laps;
   }
   if (o.pose_noise) {

@@ -17,12 +17,12 @@ struct SynthOptions {
   std::string preset = "default";
   int frames = 60;
   int width = 640, height = 480;
-  double pose_noise = 0;      // metres of input-pose drift (0: input poses = true poses)
-  bool fast = false;          // jerky trajectory and motion-blur-like depth dropout
-  int laps = 1;               // times the trajectory walks its path, back and forth (long revisiting streams)
-  bool force = false;         // overwrite a non-empty --out
-  double mesh_spacing = 0.02; // metres between mesh vertices
-  double segment_size = 0.25; // metres: size of the planar segments of gt/segments.json
+  double pose_noise = 0;       // metres of input-pose drift (0: input poses = true poses)
+  bool fast = false;           // jerky trajectory and motion-blur-like depth dropout
+  int laps = 1;                // times the trajectory walks its path, back and forth (long revisiting streams)
+  bool force = false;          // overwrite a non-empty --out
+  double mesh_spacing = 0.02;  // metres between mesh vertices
+  double segment_size = 0.25;  // metres: size of the planar segments of gt/segments.json
   SensorModel sensor;
 };
 

@@ -40,9 +40,12 @@ bool intersect_box(const Primitive& p, Vec3 o, Vec3 d, double t_min, double t_ma
   if (t0 > t1) return false;
   double t;
   int axis;
-  if (t0 > t_min && t0 < t_max) t = t0, axis = axis0;
-  else if (t1 > t_min && t1 < t_max) t = t1, axis = axis1;  // origin inside the box
-  else return false;
+  if (t0 > t_min && t0 < t_max)
+    t = t0, axis = axis0;
+  else if (t1 > t_min && t1 < t_max)
+    t = t1, axis = axis1;  // origin inside the box
+  else
+    return false;
   if (axis < 0) return false;
   Vec3 n{0, 0, 0};
   n[axis] = (lo[axis] + t * ld[axis]) > 0 ? 1 : -1;
@@ -132,12 +135,13 @@ double signed_distance(const Primitive& p, Vec3 x) {
       const double ox = std::max(dr, 0.0), oz = std::max(dz, 0.0);
       return std::sqrt(ox * ox + oz * oz) + std::min(std::max(dr, dz), 0.0);
     }
-    case Shape::sphere: return length(x - p.centre) - p.half.x;
+    case Shape::sphere:
+      return length(x - p.centre) - p.half.x;
     case Shape::quad: {
       double s = 0;
       for (int b = 0; b < 3; ++b) {
-        const double e = b == p.quad_axis ? std::abs(x[b] - p.centre[b])
-                                          : std::max(std::abs(x[b] - p.centre[b]) - p.half[b], 0.0);
+        const double e =
+            b == p.quad_axis ? std::abs(x[b] - p.centre[b]) : std::max(std::abs(x[b] - p.centre[b]) - p.half[b], 0.0);
         s += e * e;
       }
       return std::sqrt(s);
@@ -150,7 +154,8 @@ double signed_distance(const Primitive& p, Vec3 x) {
 void sample_rect(Vec3 c, Vec3 u, Vec3 v, double hu, double hv, Vec3 n, double spacing, double patch_size, int face,
                  std::vector<SurfaceSample>& out) {
   const int nu = std::max(1, int(std::lround(2 * hu / spacing))), nv = std::max(1, int(std::lround(2 * hv / spacing)));
-  const int pu = std::max(1, int(std::lround(2 * hu / patch_size))), pv = std::max(1, int(std::lround(2 * hv / patch_size)));
+  const int pu = std::max(1, int(std::lround(2 * hu / patch_size))),
+            pv = std::max(1, int(std::lround(2 * hv / patch_size)));
   for (int j = 0; j < nv; ++j)
     for (int i = 0; i < nu; ++i) {
       const double a = (i + 0.5) / nu, b = (j + 0.5) / nv;
@@ -185,10 +190,14 @@ Primitive make_quad(Vec3 centre, Vec3 size, int axis, int sign) {
 
 bool intersect(const Primitive& p, Vec3 o, Vec3 d, double t_min, double t_max, Hit& hit) {
   switch (p.shape) {
-    case Shape::box: return intersect_box(p, o, d, t_min, t_max, hit);
-    case Shape::cylinder: return intersect_cylinder(p, o, d, t_min, t_max, hit);
-    case Shape::sphere: return intersect_sphere(p, o, d, t_min, t_max, hit);
-    case Shape::quad: return intersect_quad(p, o, d, t_min, t_max, hit);
+    case Shape::box:
+      return intersect_box(p, o, d, t_min, t_max, hit);
+    case Shape::cylinder:
+      return intersect_cylinder(p, o, d, t_min, t_max, hit);
+    case Shape::sphere:
+      return intersect_sphere(p, o, d, t_min, t_max, hit);
+    case Shape::quad:
+      return intersect_quad(p, o, d, t_min, t_max, hit);
   }
   return false;
 }
@@ -229,8 +238,10 @@ void sample_surface(const Primitive& p, double spacing, double patch_size, std::
     }
     case Shape::cylinder: {
       const double r = p.half.x, hh = p.half.z;
-      const int nu = std::max(3, int(std::lround(2 * kPi * r / spacing))), nz = std::max(1, int(std::lround(2 * hh / spacing)));
-      const int pu = std::max(1, int(std::lround(2 * kPi * r / patch_size))), pz = std::max(1, int(std::lround(2 * hh / patch_size)));
+      const int nu = std::max(3, int(std::lround(2 * kPi * r / spacing))),
+                nz = std::max(1, int(std::lround(2 * hh / spacing)));
+      const int pu = std::max(1, int(std::lround(2 * kPi * r / patch_size))),
+                pz = std::max(1, int(std::lround(2 * hh / patch_size)));
       for (int j = 0; j < nz; ++j)
         for (int i = 0; i < nu; ++i) {
           const double a = (i + 0.5) / nu, phi = 2 * kPi * a, b = (j + 0.5) / nz;
@@ -245,9 +256,11 @@ void sample_surface(const Primitive& p, double spacing, double patch_size, std::
         for (int j = 0; j < nr; ++j)
           for (int i = 0; i < nr; ++i) {
             const double x = ((i + 0.5) / nr * 2 - 1) * r, y = ((j + 0.5) / nr * 2 - 1) * r;
-            if (x * x + y * y <= r * r) out.push_back({p.centre + Vec3{x, y, s * hh}, {0, 0, double(s)}, s > 0 ? 2000000 : 1000000});
+            if (x * x + y * y <= r * r)
+              out.push_back({p.centre + Vec3{x, y, s * hh}, {0, 0, double(s)}, s > 0 ? 2000000 : 1000000});
           }
-        if (out.size() == first) out.push_back({p.centre + Vec3{0, 0, s * hh}, {0, 0, double(s)}, s > 0 ? 2000000 : 1000000});
+        if (out.size() == first)
+          out.push_back({p.centre + Vec3{0, 0, s * hh}, {0, 0, double(s)}, s > 0 ? 2000000 : 1000000});
       }
       break;
     }

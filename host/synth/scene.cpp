@@ -8,9 +8,9 @@ namespace esam::synth {
 
 const std::map<int, std::string>& class_names() {
   static const std::map<int, std::string> names = {
-      {kWall, "wall"},   {kFloor, "floor"},     {kCeiling, "ceiling"}, {kChair, "chair"}, {kTable, "table"},
-      {kShelf, "shelf"}, {kBox, "box"},         {kBottle, "bottle"},   {kBook, "book"},   {kDesk, "desk"},
-      {kMonitor, "monitor"}, {kPicture, "picture"}, {kBall, "ball"}, {kSofa, "sofa"},   {kLamp, "lamp"}};
+      {kWall, "wall"},       {kFloor, "floor"},     {kCeiling, "ceiling"}, {kChair, "chair"}, {kTable, "table"},
+      {kShelf, "shelf"},     {kBox, "box"},         {kBottle, "bottle"},   {kBook, "book"},   {kDesk, "desk"},
+      {kMonitor, "monitor"}, {kPicture, "picture"}, {kBall, "ball"},       {kSofa, "sofa"},   {kLamp, "lamp"}};
   return names;
 }
 
@@ -75,7 +75,8 @@ void chair(Builder& b, Vec3 at, double yaw, const Material& m, const std::string
   const int o = b.begin(kChair, "chair", role);
   const double seat = 0.46, h = 0.45, leg = 0.035;
   b.part(o, "seat", make_box({at.x, at.y, h - 0.025}, {seat, seat, 0.05}, yaw), m);
-  b.part(o, "back", make_box(place(at, yaw, -seat / 2 + 0.025, 0, h + 0.2), {0.05, seat, 0.5}, yaw), m);  // overlaps the seat edge
+  b.part(o, "back", make_box(place(at, yaw, -seat / 2 + 0.025, 0, h + 0.2), {0.05, seat, 0.5}, yaw),
+         m);  // overlaps the seat edge
   for (int i = 0; i < 4; ++i) {
     const double dx = (i & 1 ? 1 : -1) * (seat / 2 - 0.04), dy = (i & 2 ? 1 : -1) * (seat / 2 - 0.04);
     b.part(o, "leg", make_box(place(at, yaw, dx, dy, (h - 0.05) / 2), {leg, leg, h - 0.05}, yaw), m);
@@ -151,10 +152,14 @@ Scene build_scene(uint64_t seed) {
     const double tw = 1.2, td = 0.8, th = 0.75;
     b.part(o, "top", make_box({table_at.x, table_at.y, th - 0.02}, {tw, td, 0.04}), m);
     for (int i = 0; i < 4; ++i)
-      b.part(o, "leg", make_box({table_at.x + (i & 1 ? 1 : -1) * (tw / 2 - 0.06), table_at.y + (i & 2 ? 1 : -1) * (td / 2 - 0.06),
-                                 (th - 0.04) / 2}, {0.05, 0.05, th - 0.04}), m);
+      b.part(o, "leg",
+             make_box({table_at.x + (i & 1 ? 1 : -1) * (tw / 2 - 0.06), table_at.y + (i & 2 ? 1 : -1) * (td / 2 - 0.06),
+                       (th - 0.04) / 2},
+                      {0.05, 0.05, th - 0.04}),
+             m);
     const int box = b.begin(kBox, "box", "contact");
-    b.part(box, "box", make_box({table_at.x + 0.25, table_at.y - 0.1, th + 0.09}, {0.3, 0.22, 0.18}, rng.uniform(-0.4, 0.4)),
+    b.part(box, "box",
+           make_box({table_at.x + 0.25, table_at.y - 0.1, th + 0.09}, {0.3, 0.22, 0.18}, rng.uniform(-0.4, 0.4)),
            b.palette());
     const Material cm = b.palette();
     chair(b, {table_at.x - 0.85, table_at.y + rng.uniform(-0.15, 0.15), 0}, 0.0, cm, "identical");
@@ -162,7 +167,8 @@ Scene build_scene(uint64_t seed) {
     s.focus_points.push_back({table_at.x, table_at.y, 0.6});
 
     const int ball = b.begin(kBall, "ball", "tiny");
-    b.part(ball, "ball", make_sphere({table_at.x + rng.uniform(-0.3, 0.3), table_at.y - 0.75, 0.04}, 0.04), b.palette(0.0));
+    b.part(ball, "ball", make_sphere({table_at.x + rng.uniform(-0.3, 0.3), table_at.y - 0.75, 0.04}, 0.04),
+           b.palette(0.0));
 
     const int lamp = b.begin(kLamp, "lamp", "occluder");
     const Material lm = plain(kPalette[5], 0.02);
@@ -208,7 +214,8 @@ Vec3 albedo_at(const Part& part, Vec3 x) {
   const Material& m = part.material;
   Vec3 c = m.albedo;
   if (m.checker > 0) {
-    const long k = long(std::floor(x.x / m.checker)) + long(std::floor(x.y / m.checker)) + long(std::floor(x.z / m.checker));
+    const long k =
+        long(std::floor(x.x / m.checker)) + long(std::floor(x.y / m.checker)) + long(std::floor(x.z / m.checker));
     if (k & 1) c = m.albedo2;
   }
   if (m.noise > 0) {

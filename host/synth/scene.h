@@ -13,7 +13,21 @@ namespace esam::synth {
 
 // Class ids of gt/classes.json: 0 void, 1–3 stuff, ≥ 4 things.
 enum ClassId : int {
-  kWall = 1, kFloor, kCeiling, kChair, kTable, kShelf, kBox, kBottle, kBook, kDesk, kMonitor, kPicture, kBall, kSofa, kLamp,
+  kWall = 1,
+  kFloor,
+  kCeiling,
+  kChair,
+  kTable,
+  kShelf,
+  kBox,
+  kBottle,
+  kBook,
+  kDesk,
+  kMonitor,
+  kPicture,
+  kBall,
+  kSofa,
+  kLamp,
   kNumClasses
 };
 const std::map<int, std::string>& class_names();

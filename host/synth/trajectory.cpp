@@ -84,10 +84,12 @@ std::vector<CameraPose> make_trajectory(const Scene& scene, int frames, bool fas
       const auto at = [&](int i) { return wp[std::clamp(i, 0, int(wp.size()) - 1)]; };
       const double t = double(k) / dense;
       const Vec3 eye = catmull_rom(at(s - 1).eye, at(s).eye, at(s + 1).eye, at(s + 2).eye, t);
-      path.push_back({keep_clear(scene, eye), catmull_rom(at(s - 1).target, at(s).target, at(s + 1).target, at(s + 2).target, t)});
+      path.push_back(
+          {keep_clear(scene, eye), catmull_rom(at(s - 1).target, at(s).target, at(s + 1).target, at(s + 2).target, t)});
       if (path.size() < 2) continue;
       const Waypoint &a = path[path.size() - 2], &b = path.back();
-      const double turn = std::acos(std::clamp(dot(normalize(a.target - a.eye), normalize(b.target - b.eye)), -1.0, 1.0));
+      const double turn =
+          std::acos(std::clamp(dot(normalize(a.target - a.eye), normalize(b.target - b.eye)), -1.0, 1.0));
       arc.push_back(arc.back() + length(b.eye - a.eye) + turn);
     }
   Rng rng(hash_combine(seed, 0x7A7EC7));

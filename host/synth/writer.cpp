@@ -33,7 +33,8 @@ void prepare_out(const SynthOptions& o) {
       for (const char* e : kOwnEntries) fs::remove_all(root / e);
     }
   }
-  for (const char* d : {"color", "depth", "pose", "gt/frames/instance", "gt/frames/part", "gt/frames/semantic", "gt/pose"})
+  for (const char* d :
+       {"color", "depth", "pose", "gt/frames/instance", "gt/frames/part", "gt/frames/semantic", "gt/pose"})
     fs::create_directories(root / d);
   for (const auto& p : mask_preset_names()) fs::create_directories(root / "masks" / p);
 }
@@ -91,8 +92,14 @@ void write_scene_gt(const fs::path& gt, const Scene& scene, const SynthOptions& 
     const Object& ob = scene.objects[k];
     nlohmann::json parts = nlohmann::json::array();
     for (int pi : ob.parts) parts.push_back({{"id", scene.parts[pi].id}, {"name", scene.parts[pi].name}});
-    objects.push_back({{"id", ob.encoded_id()}, {"instance", ob.instance}, {"name", ob.name}, {"class_id", ob.class_id},
-                       {"role", ob.role}, {"parts", parts}, {"aabb", aabb_json(ob.aabb)}, {"num_vertices", vertices[k]}});
+    objects.push_back({{"id", ob.encoded_id()},
+                       {"instance", ob.instance},
+                       {"name", ob.name},
+                       {"class_id", ob.class_id},
+                       {"role", ob.role},
+                       {"parts", parts},
+                       {"aabb", aabb_json(ob.aabb)},
+                       {"num_vertices", vertices[k]}});
   }
   write_text(gt / "objects.json", dump({{"objects", objects}}));
 
@@ -102,22 +109,44 @@ void write_scene_gt(const fs::path& gt, const Scene& scene, const SynthOptions& 
   nlohmann::json presets = nlohmann::json::object();
   for (const auto& name : mask_preset_names()) {
     const MaskPreset m = mask_preset(name);
-    presets[name] = {{"p_miss", m.p_miss}, {"min_area", m.min_area}, {"p_part", m.p_part}, {"p_nest", m.p_nest},
-                     {"p_merge", m.p_merge}, {"boundary_px", m.boundary_px}, {"p_bleed", m.p_bleed},
-                     {"bleed_px", m.bleed_px}, {"blob_factor", m.blob_factor}, {"p_stuff", m.p_stuff},
-                     {"p_false_alarm", m.p_false_alarm}, {"oracle", m.oracle}};
+    presets[name] = {{"p_miss", m.p_miss},
+                     {"min_area", m.min_area},
+                     {"p_part", m.p_part},
+                     {"p_nest", m.p_nest},
+                     {"p_merge", m.p_merge},
+                     {"boundary_px", m.boundary_px},
+                     {"p_bleed", m.p_bleed},
+                     {"bleed_px", m.bleed_px},
+                     {"blob_factor", m.blob_factor},
+                     {"p_stuff", m.p_stuff},
+                     {"p_false_alarm", m.p_false_alarm},
+                     {"oracle", m.oracle}};
   }
   const SensorModel& s = o.sensor;
-  nlohmann::json meta = {{"generator", "esam-synth"}, {"version", kGeneratorVersion}, {"seed", o.seed}, {"preset", o.preset},
-                   {"frames", o.frames}, {"size", {o.width, o.height}}, {"fast_trajectory", o.fast},
-                   {"intrinsics", {{"fx", K.fx}, {"fy", K.fy}, {"cx", K.cx}, {"cy", K.cy}}},
-                   {"pose_noise_m", o.pose_noise}, {"room", {scene.room.x, scene.room.y, scene.room.z}},
-                   {"mesh_spacing_m", o.mesh_spacing}, {"segment_size_m", o.segment_size},
-                   {"sensor", {{"min_range_m", s.min_range}, {"max_range_m", s.max_range}, {"grazing_deg", s.grazing_deg},
-                               {"edge_jump_m", s.edge_jump}, {"edge_rim_px", s.edge_rim}, {"dropout", s.dropout},
-                               {"noise_scale", s.noise_scale}, {"color_sigma", s.color_sigma},
-                               {"exposure_sigma", s.exposure_sigma}}},
-                   {"stuff_parts", stuff_parts}, {"mask_presets", presets}};
+  nlohmann::json meta = {{"generator", "esam-synth"},
+                         {"version", kGeneratorVersion},
+                         {"seed", o.seed},
+                         {"preset", o.preset},
+                         {"frames", o.frames},
+                         {"size", {o.width, o.height}},
+                         {"fast_trajectory", o.fast},
+                         {"intrinsics", {{"fx", K.fx}, {"fy", K.fy}, {"cx", K.cx}, {"cy", K.cy}}},
+                         {"pose_noise_m", o.pose_noise},
+                         {"room", {scene.room.x, scene.room.y, scene.room.z}},
+                         {"mesh_spacing_m", o.mesh_spacing},
+                         {"segment_size_m", o.segment_size},
+                         {"sensor",
+                          {{"min_range_m", s.min_range},
+                           {"max_range_m", s.max_range},
+                           {"grazing_deg", s.grazing_deg},
+                           {"edge_jump_m", s.edge_jump},
+                           {"edge_rim_px", s.edge_rim},
+                           {"dropout", s.dropout},
+                           {"noise_scale", s.noise_scale},
+                           {"color_sigma", s.color_sigma},
+                           {"exposure_sigma", s.exposure_sigma}}},
+                         {"stuff_parts", stuff_parts},
+                         {"mask_presets", presets}};
   if (o.laps > 1) meta["laps"] = o.laps;  // only then: single-pass scenes keep their bytes
   write_text(gt / "scene.json", dump(meta));
 }
@@ -132,7 +161,7 @@ struct FrameContext {
 };
 
 struct FrameResult {
-  std::string visibility;  // this frame's rows of gt/visibility.csv
+  std::string visibility;         // this frame's rows of gt/visibility.csv
   std::vector<uint8_t> observed;  // mesh vertices this frame's depth measured
   size_t masks[3] = {0, 0, 0};
 };
@@ -155,9 +184,12 @@ FrameResult write_frame(const FrameContext& c, int f, const CameraPose& camera, 
   write_png(root / "depth" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, s.depth_mm.data()));
   write_text(root / "pose" / (i + ".txt"), pose_text(input_pose));
   write_text(gt / "pose" / (i + ".txt"), pose_text(true_pose));
-  write_png(gt / "frames" / "instance" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.instance.data())));
-  write_png(gt / "frames" / "part" / (i + ".png"), cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.part.data())));
-  write_png(gt / "frames" / "semantic" / (i + ".png"), cv::Mat(o.height, o.width, CV_8UC1, const_cast<uint8_t*>(g.semantic.data())));
+  write_png(gt / "frames" / "instance" / (i + ".png"),
+            cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.instance.data())));
+  write_png(gt / "frames" / "part" / (i + ".png"),
+            cv::Mat(o.height, o.width, CV_16UC1, const_cast<uint16_t*>(g.part.data())));
+  write_png(gt / "frames" / "semantic" / (i + ".png"),
+            cv::Mat(o.height, o.width, CV_8UC1, const_cast<uint8_t*>(g.semantic.data())));
 
   FrameResult res;
   mark_observed(c.mesh, camera, c.K, o.width, o.height, r.depth, s.depth_mm, res.observed);
@@ -218,7 +250,9 @@ SynthSummary write_scene(const SynthOptions& o, const std::function<void(const s
 #pragma omp critical(synth_progress)
     {
       ++done;
-      if (progress) progress("esam synth: frame " + std::to_string(f) + " written (" + std::to_string(done) + "/" + std::to_string(o.frames) + ")");
+      if (progress)
+        progress("esam synth: frame " + std::to_string(f) + " written (" + std::to_string(done) + "/" +
+                 std::to_string(o.frames) + ")");
     }
   }
   if (!error.empty()) throw Error(error);

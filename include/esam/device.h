@@ -13,10 +13,10 @@ namespace esam {
 
 /// One Vulkan device as list_devices() reports it.
 struct DeviceInfo {
-  uint32_t index = 0;         ///< position in the Vulkan loader's list (what DeviceOptions::device takes)
-  std::string name;           ///< e.g. "NVIDIA H100", "llvmpipe (LLVM 15.0.6, 256 bits)"
-  std::string type;           ///< discrete, integrated, virtual, cpu, other
-  std::string driver;         ///< driver name and version
+  uint32_t index = 0;  ///< position in the Vulkan loader's list (what DeviceOptions::device takes)
+  std::string name;    ///< e.g. "NVIDIA H100", "llvmpipe (LLVM 15.0.6, 256 bits)"
+  std::string type;    ///< discrete, integrated, virtual, cpu, other
+  std::string driver;  ///< driver name and version
   uint32_t subgroup_size = 0;
   uint64_t memory_bytes = 0;  ///< device-local heap
   bool selected = false;      ///< the device Device() opens when none is asked for

@@ -20,11 +20,11 @@ namespace esam {
 
 /// How to open a recording.
 struct RecordingOptions {
-  std::string format;                    ///< "" = detect; esam | redwood | tum | processed
-  std::string scene;                     ///< "" = the path is one recording; else a scene of the split at the path
-  std::string masks;                     ///< "" = none; a folder of per-frame mask files (label PNGs or folders of binary PNGs)
-  size_t every = 1;                      ///< keep every n-th frame
-  size_t max_frames = 0;                 ///< 0 = all
+  std::string format;     ///< "" = detect; esam | redwood | tum | processed
+  std::string scene;      ///< "" = the path is one recording; else a scene of the split at the path
+  std::string masks;      ///< "" = none; a folder of per-frame mask files (label PNGs or folders of binary PNGs)
+  size_t every = 1;       ///< keep every n-th frame
+  size_t max_frames = 0;  ///< 0 = all
   std::optional<double> depth_scale;     ///< metres per depth unit; default 1e-3 (tum: 2e-4)
   std::optional<double> max_depth;       ///< metres; deeper pixels are dropped
   std::optional<Intrinsics> intrinsics;  ///< overrides the recording's
@@ -33,9 +33,9 @@ struct RecordingOptions {
 /// An RGB-D frame read from a recording, owning its images (view() refers to them).
 struct ESAM_API RecordedFrame {
   std::string name;
-  int width = 0, height = 0;   ///< depth size; the colour has been resized to it when it differed
-  std::vector<uint8_t> color;  ///< height × width × 3
-  std::vector<uint16_t> depth; ///< height × width
+  int width = 0, height = 0;    ///< depth size; the colour has been resized to it when it differed
+  std::vector<uint8_t> color;   ///< height × width × 3
+  std::vector<uint16_t> depth;  ///< height × width
   double depth_scale = 1e-3;
   Intrinsics K;
   Pose pose{};
@@ -61,13 +61,13 @@ class ESAM_API Recording {
   /// @throws esam::Error when root is missing, is itself one recording, or holds no scene
   static std::vector<std::string> scenes(const std::string& root);
 
-  size_t size() const;                   ///< frames kept (after every / max_frames)
-  std::string format() const;            ///< the layout read
-  std::string scene() const;             ///< the scene name (the folder's name for one recording)
-  std::string path() const;              ///< the recording's folder
+  size_t size() const;         ///< frames kept (after every / max_frames)
+  std::string format() const;  ///< the layout read
+  std::string scene() const;   ///< the scene name (the folder's name for one recording)
+  std::string path() const;    ///< the recording's folder
   std::string frame_name(size_t i) const;
-  bool has_images() const;               ///< false for the processed layout
-  Intrinsics intrinsics() const;         ///< RGB-D layouts
+  bool has_images() const;                    ///< false for the processed layout
+  Intrinsics intrinsics() const;              ///< RGB-D layouts
   std::vector<std::string> warnings() const;  ///< e.g. default intrinsics were used
   /// Frame i's images, camera, pose, and masks when a mask folder was given.
   /// @throws esam::Error naming the file on unreadable or inconsistent images, and for the processed

@@ -31,11 +31,11 @@ struct SessionConfig {
   /// encoder and SAM's decoder — on the device; needs sam_weights or the installed ones), or "auto" (SAM
   /// when its weights are installed, else the segmenter).
   std::string masks = "segmenter";
-  std::string sam_weights;           ///< "" = the installed SAM weights (ESAM_SAM_WEIGHTS, models/sam/)
-  std::string merge;                 ///< "" = learned with weights, geometric without; or "learned" / "geometric"
-  size_t points = 20000;             ///< points sampled per frame (ESAM's N)
-  uint64_t seed = 0;                 ///< run seed: the same input, seed and device give bit-identical output
-  std::optional<double> max_depth;   ///< metres; deeper pixels are dropped
+  std::string sam_weights;          ///< "" = the installed SAM weights (ESAM_SAM_WEIGHTS, models/sam/)
+  std::string merge;                ///< "" = learned with weights, geometric without; or "learned" / "geometric"
+  size_t points = 20000;            ///< points sampled per frame (ESAM's N)
+  uint64_t seed = 0;                ///< run seed: the same input, seed and device give bit-identical output
+  std::optional<double> max_depth;  ///< metres; deeper pixels are dropped
 };
 
 /// The online session. Not thread-safe: one thread at a time per session and per Device (esam/device.h).
@@ -83,11 +83,11 @@ class ESAM_API Session {
   /// @throws esam::Error as the constructor does; the session is then unchanged
   void load_weights(const std::string& path);
 
-  size_t frames_pushed() const;      ///< frames pushed since the start or the last reset, skipped ones included
-  size_t frames_merged() const;      ///< of those, the frames merged into the scene
-  std::string segmenter() const;     ///< "learned (esam-e, PATH)" or "geometric (superpoints as instances)"
-  std::string mask_source() const;   ///< the source used for frames pushed without masks
-  std::string device_name() const;   ///< "" when no device was needed
+  size_t frames_pushed() const;     ///< frames pushed since the start or the last reset, skipped ones included
+  size_t frames_merged() const;     ///< of those, the frames merged into the scene
+  std::string segmenter() const;    ///< "learned (esam-e, PATH)" or "geometric (superpoints as instances)"
+  std::string mask_source() const;  ///< the source used for frames pushed without masks
+  std::string device_name() const;  ///< "" when no device was needed
 
  private:
   struct Impl;

@@ -46,11 +46,11 @@ struct Frame {
 
 /// One object instance of the scene, as the session returns it after the latest frame.
 struct Instance {
-  uint32_t id = 0;                ///< stable across frames: the instance's registration index
-  float score = 0;                ///< the model's confidence (running mean over the frames that saw it)
-  int32_t label = 0;              ///< class label (class-aware models; 0 otherwise)
-  std::vector<uint32_t> points;   ///< indices into SceneMap points, ascending, unique
-  std::array<float, 6> box{};     ///< x1, y1, z1, x2, y2, z2: axis-aligned box of its map points (metres)
+  uint32_t id = 0;                           ///< stable across frames: the instance's registration index
+  float score = 0;                           ///< the model's confidence (running mean over the frames that saw it)
+  int32_t label = 0;                         ///< class label (class-aware models; 0 otherwise)
+  std::vector<uint32_t> points;              ///< indices into SceneMap points, ascending, unique
+  std::array<float, 6> box{};                ///< x1, y1, z1, x2, y2, z2: axis-aligned box of its map points (metres)
   uint32_t first_frame = 0, last_frame = 0;  ///< merged-frame counters of its first and latest observation
   /// Position in the model's own output order (the merger's returned view: registration order up to
   /// ESAM's cap of returned instances, by score above it), which ScanNet's evaluator visits predictions in.
@@ -60,8 +60,8 @@ struct Instance {
 /// The scene's map: one point per occupied 2 cm voxel (voxel centre's mean position and colour), and for
 /// each point the instance that shows it.
 struct SceneMap {
-  std::vector<float> xyz;         ///< P × 3, metres, world frame
-  std::vector<uint8_t> rgb;       ///< P × 3
+  std::vector<float> xyz;    ///< P × 3, metres, world frame
+  std::vector<uint8_t> rgb;  ///< P × 3
   /// P: id of the best-scoring instance containing the point (Instance::id), −1 for none.
   std::vector<int64_t> instance;
   size_t size() const { return xyz.size() / 3; }
@@ -69,16 +69,16 @@ struct SceneMap {
 
 /// What one push did.
 struct FrameReport {
-  size_t index = 0;               ///< position in the stream
+  size_t index = 0;  ///< position in the stream
   std::string name;
-  bool skipped = false;           ///< a frame ESAM cannot use (non-finite pose, too little depth): nothing changed
+  bool skipped = false;  ///< a frame ESAM cannot use (non-finite pose, too little depth): nothing changed
   std::string skip_reason;
-  size_t points = 0;              ///< points the network saw
+  size_t points = 0;  ///< points the network saw
   size_t masks = 0, superpoints = 0;
-  size_t frame_instances = 0;     ///< instances the frame produced
-  size_t matched = 0, added = 0;  ///< of those: merged into existing instances / new
-  size_t instances = 0;           ///< instances stored after the frame
-  size_t map_points = 0;          ///< occupied voxels after the frame
+  size_t frame_instances = 0;                          ///< instances the frame produced
+  size_t matched = 0, added = 0;                       ///< of those: merged into existing instances / new
+  size_t instances = 0;                                ///< instances stored after the frame
+  size_t map_points = 0;                               ///< occupied voxels after the frame
   std::vector<std::pair<std::string, double>> stages;  ///< wall milliseconds per stage
   double total_ms = 0;
   std::vector<std::string> notices;  ///< e.g. the colour image was resized to the depth's size

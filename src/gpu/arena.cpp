@@ -38,14 +38,16 @@ void Arena::destroy_block(Block& b) {
 Block& Arena::new_block(VkDeviceSize bytes) {
   const DeviceCaps& c = ctx_.caps();
   if (c.max_allocation_size && bytes > c.max_allocation_size)
-    fail("arena '" + name_ + "'", "a single allocation of " + std::to_string(bytes >> 20) + " MiB exceeds the device's " +
-                                      "maxMemoryAllocationSize of " + std::to_string(c.max_allocation_size >> 20) +
+    fail("arena '" + name_ + "'", "a single allocation of " + std::to_string(bytes >> 20) +
+                                      " MiB exceeds the device's " + "maxMemoryAllocationSize of " +
+                                      std::to_string(c.max_allocation_size >> 20) +
                                       " MiB; the scene or model is too large for " + c.name);
   if (const uint64_t limit = ctx_.device_memory_limit(); limit && ctx_.device_bytes_allocated() + bytes > limit)
-    fail("arena '" + name_ + "'", "allocating " + std::to_string(bytes >> 20) + " MiB more would bring the device " +
-                                      "memory in use to " + std::to_string((ctx_.device_bytes_allocated() + bytes) >> 20) +
-                                      " MiB, over the " + std::to_string(limit >> 20) + " MiB " + c.name +
-                                      " can hold for ESAM-VK; the frame or model is too large for it (use fewer --points)");
+    fail("arena '" + name_ + "'",
+         "allocating " + std::to_string(bytes >> 20) + " MiB more would bring the device " + "memory in use to " +
+             std::to_string((ctx_.device_bytes_allocated() + bytes) >> 20) + " MiB, over the " +
+             std::to_string(limit >> 20) + " MiB " + c.name +
+             " can hold for ESAM-VK; the frame or model is too large for it (use fewer --points)");
   auto b = std::make_unique<Block>();
   VkBufferCreateInfo bi{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   bi.size = bytes;
@@ -93,8 +95,7 @@ BufferView Arena::allocate(VkDeviceSize bytes) {
 }
 
 Tensor Arena::tensor(DType dtype, Shape shape) {
-  for (int64_t d : shape)
-    require(d >= 0, "Arena::tensor", "negative dimension in shape " + shape_str(shape));
+  for (int64_t d : shape) require(d >= 0, "Arena::tensor", "negative dimension in shape " + shape_str(shape));
   Tensor t;
   t.dtype = dtype;
   t.shape = std::move(shape);

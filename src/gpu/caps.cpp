@@ -42,8 +42,9 @@ InstanceSetup create_instance(bool validation) {
   std::vector<const char*> layers, exts;
   if (validation) {
     if (!has_layer("VK_LAYER_KHRONOS_validation"))
-      fail("Vulkan", "validation requested (ESAM_VALIDATION=1) but VK_LAYER_KHRONOS_validation is not installed "
-                     "(Debian: apt-get install vulkan-validationlayers)");
+      fail("Vulkan",
+           "validation requested (ESAM_VALIDATION=1) but VK_LAYER_KHRONOS_validation is not installed "
+           "(Debian: apt-get install vulkan-validationlayers)");
     layers.push_back("VK_LAYER_KHRONOS_validation");
   }
   if (has_instance_extension(VK_EXT_DEBUG_UTILS_EXTENSION_NAME)) {
@@ -66,11 +67,16 @@ InstanceSetup create_instance(bool validation) {
 
 static std::string type_name(VkPhysicalDeviceType t) {
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
-    default: return "other";
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return "discrete";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return "integrated";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return "virtual";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return "cpu";
+    default:
+      return "other";
   }
 }
 
@@ -82,11 +88,14 @@ DeviceCaps query_caps(VkPhysicalDevice pd, uint32_t index) {
   std::vector<VkExtensionProperties> ext(n);
   ESAM_VK_CHECK(vkEnumerateDeviceExtensionProperties(pd, nullptr, &n, ext.data()));
   for (auto& e : ext) c.extensions.emplace_back(e.extensionName);
-  auto has = [&](const char* name) { return std::find(c.extensions.begin(), c.extensions.end(), name) != c.extensions.end(); };
+  auto has = [&](const char* name) {
+    return std::find(c.extensions.begin(), c.extensions.end(), name) != c.extensions.end();
+  };
 
   VkPhysicalDeviceDriverProperties driver{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES};
   VkPhysicalDeviceSubgroupProperties sub{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
-  VkPhysicalDeviceSubgroupSizeControlPropertiesEXT ssc{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_PROPERTIES_EXT};
+  VkPhysicalDeviceSubgroupSizeControlPropertiesEXT ssc{
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_SIZE_CONTROL_PROPERTIES_EXT};
   sub.pNext = &driver;
   bool have_ssc = has(VK_EXT_SUBGROUP_SIZE_CONTROL_EXTENSION_NAME);
   if (have_ssc) driver.pNext = &ssc;
@@ -212,11 +221,16 @@ std::vector<DeviceCaps> enumerate_devices() {
 
 static int type_rank(VkPhysicalDeviceType t) {
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
-    default: return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return 3;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return 1;
+    default:
+      return 0;
   }
 }
 
@@ -227,11 +241,13 @@ static std::string lower(std::string s) {
 
 uint32_t pick_device(const std::vector<DeviceCaps>& devices, const std::string& request) {
   if (devices.empty())
-    fail("Vulkan", "no Vulkan device found (for a CPU device install Mesa lavapipe: apt-get install mesa-vulkan-drivers)");
+    fail("Vulkan",
+         "no Vulkan device found (for a CPU device install Mesa lavapipe: apt-get install mesa-vulkan-drivers)");
   std::string list;
   for (auto& d : devices) list += "\n  " + std::to_string(d.index) + ": " + d.name + " (" + d.type + ")";
   if (!request.empty()) {
-    bool numeric = std::all_of(request.begin(), request.end(), [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); });
+    bool numeric = std::all_of(request.begin(), request.end(),
+                               [](char ch) { return std::isdigit(static_cast<unsigned char>(ch)); });
     if (numeric) {
       unsigned long i = std::stoul(request);
       if (i >= devices.size()) fail("ESAM_DEVICE", "device index " + request + " out of range; devices:" + list);
@@ -250,34 +266,57 @@ uint32_t pick_device(const std::vector<DeviceCaps>& devices, const std::string& 
 std::string caps_to_json(const DeviceCaps& c, bool selected) {
   using nlohmann::json;
   json j = {
-      {"index", c.index}, {"name", c.name}, {"type", c.type}, {"selected", selected},
-      {"driver", c.driver_name}, {"driver_info", c.driver_info},
+      {"index", c.index},
+      {"name", c.name},
+      {"type", c.type},
+      {"selected", selected},
+      {"driver", c.driver_name},
+      {"driver_info", c.driver_info},
       {"api_version", std::to_string(VK_API_VERSION_MAJOR(c.api_version)) + "." +
                           std::to_string(VK_API_VERSION_MINOR(c.api_version)) + "." +
                           std::to_string(VK_API_VERSION_PATCH(c.api_version))},
-      {"vendor_id", c.vendor_id}, {"device_id", c.device_id},
-      {"subgroup", {{"size", c.subgroup_size}, {"min", c.min_subgroup_size}, {"max", c.max_subgroup_size},
-                    {"size_control", c.subgroup_size_control}, {"basic", c.subgroup_basic}, {"vote", c.subgroup_vote},
-                    {"arithmetic", c.subgroup_arithmetic}, {"ballot", c.subgroup_ballot},
-                    {"shuffle", c.subgroup_shuffle}, {"shuffle_relative", c.subgroup_shuffle_relative},
-                    {"clustered", c.subgroup_clustered}, {"quad", c.subgroup_quad}}},
-      {"limits", {{"max_shared_memory", c.max_shared_memory},
-                  {"max_workgroup_invocations", c.max_workgroup_invocations},
-                  {"max_workgroup_size", c.max_workgroup_size}, {"max_workgroup_count", c.max_workgroup_count},
-                  {"max_storage_buffer_range", c.max_storage_buffer_range},
-                  {"max_texel_buffer_elements", c.max_texel_buffer_elements},
-                  {"max_push_constants", c.max_push_constants},
-                  {"min_storage_offset_alignment", c.min_storage_offset_alignment},
-                  {"min_texel_offset_alignment", c.min_texel_offset_alignment},
-                  {"max_allocation_size", c.max_allocation_size},
-                  {"device_local_heap_bytes", c.device_local_heap_bytes},
-                  {"max_loop_iterations", c.max_loop_iterations}, {"loop_budget", c.loop_budget}}},
-      {"features", {{"fp16", c.fp16}, {"int8", c.int8}, {"int64", c.int64}, {"fp64", c.fp64},
-                    {"storage_16bit", c.storage_16bit}, {"storage_8bit", c.storage_8bit},
-                    {"float_atomic_add", c.float_atomic_add}, {"push_descriptors", c.push_descriptors},
-                    {"timestamps", c.timestamps}, {"timestamp_period_ns", c.timestamp_period_ns},
-                    {"device_local_host_visible", c.device_local_host_visible},
-                    {"one_subgroup_workgroups", c.one_subgroup_workgroups}}},
+      {"vendor_id", c.vendor_id},
+      {"device_id", c.device_id},
+      {"subgroup",
+       {{"size", c.subgroup_size},
+        {"min", c.min_subgroup_size},
+        {"max", c.max_subgroup_size},
+        {"size_control", c.subgroup_size_control},
+        {"basic", c.subgroup_basic},
+        {"vote", c.subgroup_vote},
+        {"arithmetic", c.subgroup_arithmetic},
+        {"ballot", c.subgroup_ballot},
+        {"shuffle", c.subgroup_shuffle},
+        {"shuffle_relative", c.subgroup_shuffle_relative},
+        {"clustered", c.subgroup_clustered},
+        {"quad", c.subgroup_quad}}},
+      {"limits",
+       {{"max_shared_memory", c.max_shared_memory},
+        {"max_workgroup_invocations", c.max_workgroup_invocations},
+        {"max_workgroup_size", c.max_workgroup_size},
+        {"max_workgroup_count", c.max_workgroup_count},
+        {"max_storage_buffer_range", c.max_storage_buffer_range},
+        {"max_texel_buffer_elements", c.max_texel_buffer_elements},
+        {"max_push_constants", c.max_push_constants},
+        {"min_storage_offset_alignment", c.min_storage_offset_alignment},
+        {"min_texel_offset_alignment", c.min_texel_offset_alignment},
+        {"max_allocation_size", c.max_allocation_size},
+        {"device_local_heap_bytes", c.device_local_heap_bytes},
+        {"max_loop_iterations", c.max_loop_iterations},
+        {"loop_budget", c.loop_budget}}},
+      {"features",
+       {{"fp16", c.fp16},
+        {"int8", c.int8},
+        {"int64", c.int64},
+        {"fp64", c.fp64},
+        {"storage_16bit", c.storage_16bit},
+        {"storage_8bit", c.storage_8bit},
+        {"float_atomic_add", c.float_atomic_add},
+        {"push_descriptors", c.push_descriptors},
+        {"timestamps", c.timestamps},
+        {"timestamp_period_ns", c.timestamp_period_ns},
+        {"device_local_host_visible", c.device_local_host_visible},
+        {"one_subgroup_workgroups", c.one_subgroup_workgroups}}},
   };
   return j.dump();
 }

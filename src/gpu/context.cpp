@@ -12,8 +12,8 @@
 namespace esam::gpu {
 
 VkBool32 VKAPI_CALL Context::messenger_cb(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                           VkDebugUtilsMessageTypeFlagsEXT, const VkDebugUtilsMessengerCallbackDataEXT* data,
-                                           void* user) {
+                                          VkDebugUtilsMessageTypeFlagsEXT,
+                                          const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
   auto* self = static_cast<Context*>(user);
   const char* msg = data && data->pMessage ? data->pMessage : "(no message)";
   if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
@@ -35,7 +35,8 @@ Context::Context(const ContextOptions& options) : options_(options) {
       auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
           vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
       VkDebugUtilsMessengerCreateInfoEXT mi{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
-      mi.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
+      mi.messageSeverity =
+          VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
       mi.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT;
       mi.pfnUserCallback = &Context::messenger_cb;
       mi.pUserData = this;
@@ -104,8 +105,8 @@ Context::Context(const ContextOptions& options) : options_(options) {
         if (!std::binary_search(threads_before.begin(), threads_before.end(), tid)) driver_created.push_back(tid);
     vkGetDeviceQueue(device_, caps_.compute_queue_family, 0, &queue_);
     if (push_descriptors_)
-      vkCmdPushDescriptorSetKHR = reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(
-          vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
+      vkCmdPushDescriptorSetKHR =
+          reinterpret_cast<PFN_vkCmdPushDescriptorSetKHR>(vkGetDeviceProcAddr(device_, "vkCmdPushDescriptorSetKHR"));
     if (push_descriptors_ && !vkCmdPushDescriptorSetKHR) push_descriptors_ = false;
 
     VkCommandPoolCreateInfo pi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
@@ -119,7 +120,8 @@ Context::Context(const ContextOptions& options) : options_(options) {
     profiler_.trace_path = options_.profile_trace;
     if (profiler_.enabled && !caps_.timestamps && !options_.quiet)
       std::cerr << "esam: ESAM_PROFILE requested but " << caps_.name << " has no compute timestamps\n";
-    if (!caps_.device_local_host_visible) staging_ = std::make_unique<Arena>(*this, "staging", MemoryKind::staging, 64ull << 20);
+    if (!caps_.device_local_host_visible)
+      staging_ = std::make_unique<Arena>(*this, "staging", MemoryKind::staging, 64ull << 20);
     if (pin_workers) driver_threads_ = pin_cpu_driver_workers(*this, driver_created);
   } catch (...) {
     release();
@@ -178,7 +180,8 @@ uint32_t Context::memory_type(uint32_t type_bits, MemoryKind kind, bool* host_vi
       t = find(VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT | VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT);
     if (t < 0) t = find(VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
   } else {
-    t = find(VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT | VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
+    t = find(VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT |
+             VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
     if (t < 0) t = find(VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
   }
   if (t < 0) t = find(0);
@@ -216,7 +219,8 @@ void Context::end_one_shot(VkCommandBuffer cb) {
 static void check_copy(const Tensor& t, size_t bytes, const char* what) {
   require(t.view.valid(), what, "tensor " + t.describe() + " has no memory");
   require(bytes <= t.view.size, what,
-          std::to_string(bytes) + " bytes do not fit tensor " + t.describe() + " (" + std::to_string(t.view.size) + " bytes)");
+          std::to_string(bytes) + " bytes do not fit tensor " + t.describe() + " (" + std::to_string(t.view.size) +
+              " bytes)");
 }
 
 void Context::upload(const Tensor& dst, const void* src, size_t bytes) {
@@ -255,8 +259,10 @@ void Context::download(const Tensor& src, void* dst, size_t bytes) {
   one_shot([&](VkCommandBuffer cb) {
     VkBufferCopy c{src.view.offset, s.offset, bytes};
     vkCmdCopyBuffer(cb, src.view.buffer(), s.buffer(), 1, &c);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_TRANSFER_WRITE_BIT, VK_ACCESS_HOST_READ_BIT};
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER, nullptr, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_ACCESS_HOST_READ_BIT};
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
+                         nullptr);
   });
   std::memcpy(dst, s.mapped(), bytes);
 }

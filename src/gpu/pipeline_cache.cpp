@@ -19,9 +19,12 @@ static const ShaderModuleWords& find_shader(const std::string& name) {
 
 static VkDescriptorType descriptor_type(ResourceKind k) {
   switch (k) {
-    case ResourceKind::storage_buffer: return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    case ResourceKind::uniform_texel_buffer: return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-    case ResourceKind::storage_texel_buffer: return VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
+    case ResourceKind::storage_buffer:
+      return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    case ResourceKind::uniform_texel_buffer:
+      return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    case ResourceKind::storage_texel_buffer:
+      return VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
   }
   return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
@@ -49,8 +52,8 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
     if (c == known.end()) {
       std::string names;
       for (const auto& [name, id] : known) names += (names.empty() ? "" : ", ") + name;
-      fail("pipeline", shader + " has no specialization constant named '" + spec[i].first + "' (known: " +
-                           (names.empty() ? "none" : names) + ")");
+      fail("pipeline", shader + " has no specialization constant named '" + spec[i].first +
+                           "' (known: " + (names.empty() ? "none" : names) + ")");
     }
     by_id.emplace_back(c->second, spec[i].second);
   }
@@ -71,7 +74,8 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
   if (push_descriptors_) sl.flags = VK_DESCRIPTOR_SET_LAYOUT_CREATE_PUSH_DESCRIPTOR_BIT_KHR;
   sl.bindingCount = uint32_t(bindings.size());
   sl.pBindings = bindings.data();
-  ESAM_VK_CHECK_CTX(vkCreateDescriptorSetLayout(device_, &sl, nullptr, &p->set_layout), "creating the layout of " + shader);
+  ESAM_VK_CHECK_CTX(vkCreateDescriptorSetLayout(device_, &sl, nullptr, &p->set_layout),
+                    "creating the layout of " + shader);
 
   VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, (p->reflection.push_bytes + 3u) & ~3u};
   VkPipelineLayoutCreateInfo pl{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
@@ -79,7 +83,8 @@ Pipeline& Context::pipeline(const std::string& shader, const SpecConstants& spec
   pl.pSetLayouts = &p->set_layout;
   pl.pushConstantRangeCount = range.size ? 1 : 0;
   pl.pPushConstantRanges = &range;
-  ESAM_VK_CHECK_CTX(vkCreatePipelineLayout(device_, &pl, nullptr, &p->layout), "creating the pipeline layout of " + shader);
+  ESAM_VK_CHECK_CTX(vkCreatePipelineLayout(device_, &pl, nullptr, &p->layout),
+                    "creating the pipeline layout of " + shader);
 
   VkShaderModuleCreateInfo mi{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   mi.codeSize = words.count * 4;

@@ -47,7 +47,13 @@ std::string Profiler::table() const {
 void Profiler::write_trace(const std::string& path) const {
   nlohmann::json ev = nlohmann::json::array();
   for (const auto& e : events_)
-    ev.push_back({{"name", e.label}, {"ph", "X"}, {"ts", e.start_us}, {"dur", e.dur_us}, {"pid", 1}, {"tid", 1}, {"cat", "gpu"}});
+    ev.push_back({{"name", e.label},
+                  {"ph", "X"},
+                  {"ts", e.start_us},
+                  {"dur", e.dur_us},
+                  {"pid", 1},
+                  {"tid", 1},
+                  {"cat", "gpu"}});
   std::ofstream f(path);
   if (!f) fail("ESAM_PROFILE_TRACE", "cannot write " + path);
   f << nlohmann::json{{"traceEvents", ev}, {"displayTimeUnit", "ms"}}.dump(1) << "\n";

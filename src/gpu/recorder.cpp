@@ -119,17 +119,15 @@ static VkFormat texel_format(SampledType st, DType dt, uint32_t comps, const std
   const size_t es = dtype_size(dt);
   const int c = comps == 1 ? 0 : comps == 2 ? 1 : 2;
   if (es == 4) {
-    static const VkFormat f[3][3] = {
-        {VK_FORMAT_R32_SFLOAT, VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT},
-        {VK_FORMAT_R32_SINT, VK_FORMAT_R32G32_SINT, VK_FORMAT_R32G32B32A32_SINT},
-        {VK_FORMAT_R32_UINT, VK_FORMAT_R32G32_UINT, VK_FORMAT_R32G32B32A32_UINT}};
+    static const VkFormat f[3][3] = {{VK_FORMAT_R32_SFLOAT, VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT},
+                                     {VK_FORMAT_R32_SINT, VK_FORMAT_R32G32_SINT, VK_FORMAT_R32G32B32A32_SINT},
+                                     {VK_FORMAT_R32_UINT, VK_FORMAT_R32G32_UINT, VK_FORMAT_R32G32B32A32_UINT}};
     return f[st == SampledType::f32 ? 0 : st == SampledType::i32 ? 1 : 2][c];
   }
   if (es == 2) {
-    static const VkFormat f[3][3] = {
-        {VK_FORMAT_R16_SFLOAT, VK_FORMAT_R16G16_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT},
-        {VK_FORMAT_R16_SINT, VK_FORMAT_R16G16_SINT, VK_FORMAT_R16G16B16A16_SINT},
-        {VK_FORMAT_R16_UINT, VK_FORMAT_R16G16_UINT, VK_FORMAT_R16G16B16A16_UINT}};
+    static const VkFormat f[3][3] = {{VK_FORMAT_R16_SFLOAT, VK_FORMAT_R16G16_SFLOAT, VK_FORMAT_R16G16B16A16_SFLOAT},
+                                     {VK_FORMAT_R16_SINT, VK_FORMAT_R16G16_SINT, VK_FORMAT_R16G16B16A16_SINT},
+                                     {VK_FORMAT_R16_UINT, VK_FORMAT_R16G16_UINT, VK_FORMAT_R16G16B16A16_UINT}};
     return f[st == SampledType::f32 ? 0 : st == SampledType::i32 ? 1 : 2][c];
   }
   static const VkFormat f[3][3] = {{VK_FORMAT_R8_UNORM, VK_FORMAT_R8G8_UNORM, VK_FORMAT_R8G8B8A8_UNORM},
@@ -149,8 +147,9 @@ void Recorder::dispatch(Pipeline& p, std::initializer_list<Arg> args, const void
               std::to_string(p.reflection.push_bytes));
   const DeviceCaps& caps = ctx_.caps();
   require(gx <= caps.max_workgroup_count[0] && gy <= caps.max_workgroup_count[1] && gz <= caps.max_workgroup_count[2],
-          where.c_str(), "workgroup count " + std::to_string(gx) + "x" + std::to_string(gy) + "x" + std::to_string(gz) +
-                             " exceeds the device limit; the input is too large for one dispatch");
+          where.c_str(),
+          "workgroup count " + std::to_string(gx) + "x" + std::to_string(gy) + "x" + std::to_string(gz) +
+              " exceeds the device limit; the input is too large for one dispatch");
   if (gx == 0 || gy == 0 || gz == 0) return;  // empty input: nothing to do
   begin_if_needed();
 
@@ -168,7 +167,8 @@ void Recorder::dispatch(Pipeline& p, std::initializer_list<Arg> args, const void
     w.dstBinding = r.binding;
     w.descriptorCount = 1;
     if (r.kind == ResourceKind::storage_buffer) {
-      require(!(r.readonly && a.access != Access::read), where.c_str(), binding + " is read-only in the shader but passed as an output");
+      require(!(r.readonly && a.access != Access::read), where.c_str(),
+              binding + " is read-only in the shader but passed as an output");
       const VkDeviceSize range = std::max<VkDeviceSize>(16, (t.view.size + 15) & ~VkDeviceSize(15));
       require(range <= caps.max_storage_buffer_range, where.c_str(),
               binding + ": " + t.describe() + " is " + std::to_string(range >> 20) +
@@ -198,7 +198,8 @@ void Recorder::dispatch(Pipeline& p, std::initializer_list<Arg> args, const void
   vkCmdBindPipeline(cb_, VK_PIPELINE_BIND_POINT_COMPUTE, p.pipeline);
   if (!writes.empty()) {
     if (ctx_.uses_push_descriptors()) {
-      ctx_.vkCmdPushDescriptorSetKHR(cb_, VK_PIPELINE_BIND_POINT_COMPUTE, p.layout, 0, uint32_t(writes.size()), writes.data());
+      ctx_.vkCmdPushDescriptorSetKHR(cb_, VK_PIPELINE_BIND_POINT_COMPUTE, p.layout, 0, uint32_t(writes.size()),
+                                     writes.data());
     } else {
       if (descriptor_sets_left_ == 0) {
         if (descriptor_pool_) full_pools_.push_back(descriptor_pool_);
@@ -285,7 +286,8 @@ void Recorder::submit() {
   VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cb_;
-  ESAM_VK_CHECK_CTX(vkQueueSubmit(ctx_.queue(), 1, &si, fence_), "submitting " + std::to_string(stats_.dispatches) + " dispatches");
+  ESAM_VK_CHECK_CTX(vkQueueSubmit(ctx_.queue(), 1, &si, fence_),
+                    "submitting " + std::to_string(stats_.dispatches) + " dispatches");
   submitted_ = true;
 }
 

@@ -13,12 +13,31 @@ namespace esam::gpu {
 
 namespace {
 enum : uint32_t {
-  OpName = 5, OpTypeInt = 21, OpTypeFloat = 22, OpTypeVector = 23, OpTypeMatrix = 24, OpTypeImage = 25,
-  OpTypeSampledImage = 27, OpTypeArray = 28, OpTypeRuntimeArray = 29, OpTypeStruct = 30, OpTypePointer = 32,
-  OpConstant = 43, OpSpecConstantComposite = 51, OpVariable = 59, OpDecorate = 71, OpMemberDecorate = 72
+  OpName = 5,
+  OpTypeInt = 21,
+  OpTypeFloat = 22,
+  OpTypeVector = 23,
+  OpTypeMatrix = 24,
+  OpTypeImage = 25,
+  OpTypeSampledImage = 27,
+  OpTypeArray = 28,
+  OpTypeRuntimeArray = 29,
+  OpTypeStruct = 30,
+  OpTypePointer = 32,
+  OpConstant = 43,
+  OpSpecConstantComposite = 51,
+  OpVariable = 59,
+  OpDecorate = 71,
+  OpMemberDecorate = 72
 };
 enum : uint32_t {
-  DecSpecId = 1, DecBlock = 2, DecBufferBlock = 3, DecBuiltIn = 11, DecNonWritable = 24, DecBinding = 33, DecSet = 34,
+  DecSpecId = 1,
+  DecBlock = 2,
+  DecBufferBlock = 3,
+  DecBuiltIn = 11,
+  DecNonWritable = 24,
+  DecBinding = 33,
+  DecSet = 34,
   DecOffset = 35
 };
 constexpr uint32_t kBuiltInWorkgroupSize = 25;
@@ -41,7 +60,9 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
   std::map<uint32_t, std::map<uint32_t, uint32_t>> member_offset;
   std::map<uint32_t, std::vector<uint32_t>> composites;  // spec constant composites: id -> constituents
   uint32_t workgroup_size = 0;                           // the id decorated BuiltIn WorkgroupSize
-  struct Var { uint32_t type, id, sc; };
+  struct Var {
+    uint32_t type, id, sc;
+  };
   std::vector<Var> vars;
 
   for (size_t i = 5; i < count;) {
@@ -49,28 +70,54 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
     require(n > 0 && i + n <= count, where.c_str(), "truncated instruction");
     const uint32_t* a = words + i + 1;
     switch (op) {
-      case OpName: names[a[0]] = reinterpret_cast<const char*>(a + 1); break;
-      case OpTypeInt: case OpTypeFloat: case OpTypeVector: case OpTypeMatrix: case OpTypeImage:
-      case OpTypeSampledImage: case OpTypeArray: case OpTypeRuntimeArray: case OpTypeStruct: case OpTypePointer:
+      case OpName:
+        names[a[0]] = reinterpret_cast<const char*>(a + 1);
+        break;
+      case OpTypeInt:
+      case OpTypeFloat:
+      case OpTypeVector:
+      case OpTypeMatrix:
+      case OpTypeImage:
+      case OpTypeSampledImage:
+      case OpTypeArray:
+      case OpTypeRuntimeArray:
+      case OpTypeStruct:
+      case OpTypePointer:
         types[a[0]] = TypeInfo{op, std::vector<uint32_t>(a + 1, a + n - 1)};
         break;
-      case OpConstant: if (n >= 4) constants[a[1]] = a[2]; break;
-      case OpSpecConstantComposite: composites[a[1]] = std::vector<uint32_t>(a + 2, a + n - 1); break;
-      case OpVariable: vars.push_back({a[0], a[1], a[2]}); break;
+      case OpConstant:
+        if (n >= 4) constants[a[1]] = a[2];
+        break;
+      case OpSpecConstantComposite:
+        composites[a[1]] = std::vector<uint32_t>(a + 2, a + n - 1);
+        break;
+      case OpVariable:
+        vars.push_back({a[0], a[1], a[2]});
+        break;
       case OpDecorate:
-        if (a[1] == DecBinding) binding[a[0]] = a[2];
-        else if (a[1] == DecSet) set[a[0]] = a[2];
-        else if (a[1] == DecSpecId) spec_id[a[0]] = a[2];
-        else if (a[1] == DecBlock) block[a[0]] = true;
-        else if (a[1] == DecBufferBlock) buffer_block[a[0]] = true;
-        else if (a[1] == DecNonWritable) nonwritable[a[0]] = true;
-        else if (a[1] == DecBuiltIn && a[2] == kBuiltInWorkgroupSize) workgroup_size = a[0];
+        if (a[1] == DecBinding)
+          binding[a[0]] = a[2];
+        else if (a[1] == DecSet)
+          set[a[0]] = a[2];
+        else if (a[1] == DecSpecId)
+          spec_id[a[0]] = a[2];
+        else if (a[1] == DecBlock)
+          block[a[0]] = true;
+        else if (a[1] == DecBufferBlock)
+          buffer_block[a[0]] = true;
+        else if (a[1] == DecNonWritable)
+          nonwritable[a[0]] = true;
+        else if (a[1] == DecBuiltIn && a[2] == kBuiltInWorkgroupSize)
+          workgroup_size = a[0];
         break;
       case OpMemberDecorate:
-        if (a[2] == DecOffset) member_offset[a[0]][a[1]] = a[3];
-        else if (a[2] == DecNonWritable) nonwritable[a[0]] = true;
+        if (a[2] == DecOffset)
+          member_offset[a[0]][a[1]] = a[3];
+        else if (a[2] == DecNonWritable)
+          nonwritable[a[0]] = true;
         break;
-      default: break;
+      default:
+        break;
     }
     i += n;
   }
@@ -81,15 +128,21 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
     require(it != types.end(), where.c_str(), "unknown type in push constants");
     const TypeInfo& t = it->second;
     switch (t.op) {
-      case OpTypeInt: case OpTypeFloat: return t.w[0] / 8;
-      case OpTypeVector: case OpTypeMatrix: return t.w[1] * size_of(t.w[0]);
-      case OpTypeArray: return constants[t.w[1]] * size_of(t.w[0]);
+      case OpTypeInt:
+      case OpTypeFloat:
+        return t.w[0] / 8;
+      case OpTypeVector:
+      case OpTypeMatrix:
+        return t.w[1] * size_of(t.w[0]);
+      case OpTypeArray:
+        return constants[t.w[1]] * size_of(t.w[0]);
       case OpTypeStruct: {
         uint32_t s = 0;
         for (uint32_t m = 0; m < t.w.size(); ++m) s = std::max(s, member_offset[id][m] + size_of(t.w[m]));
         return s;
       }
-      default: fail(where, "unsupported type in push constants");
+      default:
+        fail(where, "unsupported type in push constants");
     }
   };
 
@@ -111,7 +164,8 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
       res.kind = ResourceKind::storage_buffer;
       res.readonly = nonwritable[pointee] || nonwritable[v.id];
     } else if (v.sc == ScUniform) {
-      fail(where, "uniform buffers are not part of the pipeline convention (binding " + std::to_string(res.binding) + ")");
+      fail(where,
+           "uniform buffers are not part of the pipeline convention (binding " + std::to_string(res.binding) + ")");
     } else {
       uint32_t image = pointee;
       bool sampled = pt.op == OpTypeSampledImage;
@@ -144,7 +198,8 @@ ShaderReflection reflect_spirv(const uint32_t* words, size_t count, const std::s
     const char* end = std::strchr(p, ';');
     require(eq && end && eq < end, where.c_str(), "malformed specialization constant table");
     const uint32_t sid = uint32_t(std::strtoul(eq + 1, nullptr, 10));
-    if (std::binary_search(r.spec_ids.begin(), r.spec_ids.end(), sid)) r.spec_constants.emplace(std::string(p, eq), sid);
+    if (std::binary_search(r.spec_ids.begin(), r.spec_ids.end(), sid))
+      r.spec_constants.emplace(std::string(p, eq), sid);
     p = end + 1;
   }
   return r;

@@ -7,20 +7,30 @@ namespace esam::gpu {
 
 size_t dtype_size(DType t) {
   switch (t) {
-    case DType::f32: case DType::i32: case DType::u32: return 4;
-    case DType::f16: return 2;
-    case DType::u8: return 1;
+    case DType::f32:
+    case DType::i32:
+    case DType::u32:
+      return 4;
+    case DType::f16:
+      return 2;
+    case DType::u8:
+      return 1;
   }
   return 0;
 }
 
 const char* dtype_name(DType t) {
   switch (t) {
-    case DType::f32: return "f32";
-    case DType::i32: return "i32";
-    case DType::u32: return "u32";
-    case DType::f16: return "f16";
-    case DType::u8: return "u8";
+    case DType::f32:
+      return "f32";
+    case DType::i32:
+      return "i32";
+    case DType::u32:
+      return "u32";
+    case DType::f16:
+      return "f16";
+    case DType::u8:
+      return "u8";
   }
   return "?";
 }

@@ -11,9 +11,9 @@ const char* vk_result_name(VkResult r);
 
 }  // namespace esam::gpu
 
-#define ESAM_VK_CHECK_CTX(call, context)                                          \
-  do {                                                                            \
-    VkResult esam_vk_r_ = (call);                                                 \
+#define ESAM_VK_CHECK_CTX(call, context)                                                                  \
+  do {                                                                                                    \
+    VkResult esam_vk_r_ = (call);                                                                         \
     if (esam_vk_r_ != VK_SUCCESS) ::esam::gpu::vk_fail(esam_vk_r_, #call, __FILE__, __LINE__, (context)); \
   } while (0)
 #define ESAM_VK_CHECK(call) ESAM_VK_CHECK_CTX(call, std::string())

@@ -21,8 +21,8 @@ void set_conv_log(std::vector<ConvLogEntry>* log, const char* stage) {
   conv_stage = stage;
 }
 
-FoldedConv FoldedConv::load(gpu::Context& ctx, const Weights& w, const std::string& conv_key,
-                            const std::string& bn_key, uint32_t K) {
+FoldedConv FoldedConv::load(gpu::Context& ctx, const Weights& w, const std::string& conv_key, const std::string& bn_key,
+                            uint32_t K) {
   FoldedConv c;
   c.K = K;
   const HostTensor& k = w.host(conv_key + ".kernel");
@@ -73,8 +73,8 @@ Backbone::Backbone(gpu::Context& ctx, const Weights& w) {
   for (int s = 0; s < 4; ++s) {
     std::string conv = "conv" + std::to_string(s + 1) + "p" + std::to_string(1 << s) + "s2";
     down_[size_t(s)] = FoldedConv::load(ctx, w, bb + conv, bb + "bn" + std::to_string(s + 1) + ".bn", 2);
-    enc_stages_[size_t(s)] = load_stage(ctx, w, bb + "block" + std::to_string(s + 1), c.layers[size_t(s)],
-                                        enc_in[s] != c.planes[size_t(s)]);
+    enc_stages_[size_t(s)] =
+        load_stage(ctx, w, bb + "block" + std::to_string(s + 1), c.layers[size_t(s)], enc_in[s] != c.planes[size_t(s)]);
   }
   int32_t skip[4] = {c.planes[2], c.planes[1], c.planes[0], c.init_dim};
   for (int s = 0; s < 4; ++s) {

@@ -33,8 +33,8 @@ void require_loop_budget(gpu::Recorder& rec, uint64_t iterations, const char* wh
 }
 
 template <class P>
-void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants spec, std::initializer_list<gpu::Arg> args,
-                   const P& push, uint64_t invocations, const char* where) {
+void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants spec,
+                   std::initializer_list<gpu::Arg> args, const P& push, uint64_t invocations, const char* where) {
   if (invocations == 0) return;
   ops::detail::require_u32_elements(invocations, where, "the invocation count");
   spec.insert(spec.begin(), {"local_size_x", kWorkgroup});
@@ -65,7 +65,9 @@ void gap_normalize(gpu::Recorder& rec, const Tensor& xyz, const Tensor& ids, con
   expect(max, DType::f32, {M, 3}, where, "max");
   expect(negmin, DType::f32, {M, 3}, where, "negmin");
   expect(out, DType::f32, {N, 3}, where, "out");
-  struct { uint32_t N; } push{uint32_t(N)};
+  struct {
+    uint32_t N;
+  } push{uint32_t(N)};
   flat_dispatch(rec, "gap_normalize", {},
                 {gpu::in(xyz), gpu::in(ids), gpu::in(mean), gpu::in(max), gpu::in(negmin), gpu::out(out)}, push,
                 uint64_t(N), where);
@@ -74,16 +76,20 @@ void gap_normalize(gpu::Recorder& rec, const Tensor& xyz, const Tensor& ids, con
 void gap_weights(gpu::Recorder& rec, const Tensor& hidden, const Tensor& v, const Tensor& feats, const Tensor& w,
                  const Tensor& weighted) {
   const char* where = "gap_weights";
-  require(feats.dtype == DType::f32 && feats.shape.size() == 2, where, "feats must be f32 [N, C], got " + feats.describe());
+  require(feats.dtype == DType::f32 && feats.shape.size() == 2, where,
+          "feats must be f32 [N, C], got " + feats.describe());
   const int64_t N = feats.shape[0], C = feats.shape[1];
   require(hidden.dtype == DType::f32 && hidden.shape.size() == 2 && hidden.shape[0] == N, where,
           "hidden must be f32 [" + std::to_string(N) + ", Ch], got " + hidden.describe());
   const int64_t Ch = hidden.shape[1];
-  require(v.dtype == DType::f32 && v.numel() == Ch, where, "v must be f32 [" + std::to_string(Ch) + "], got " + v.describe());
+  require(v.dtype == DType::f32 && v.numel() == Ch, where,
+          "v must be f32 [" + std::to_string(Ch) + "], got " + v.describe());
   require(w.dtype == DType::f32 && w.numel() == N, where, "w must be f32 [N], got " + w.describe());
   expect(weighted, DType::f32, {N, C}, where, "weighted");
   require_loop_budget(rec, uint64_t(C + Ch), where, "a point row of " + std::to_string(C + Ch) + " channels");
-  struct { uint32_t N, C, Ch; } push{uint32_t(N), uint32_t(C), uint32_t(Ch)};
+  struct {
+    uint32_t N, C, Ch;
+  } push{uint32_t(N), uint32_t(C), uint32_t(Ch)};
   flat_dispatch(rec, "gap_weights", {}, {gpu::in(hidden), gpu::in(v), gpu::in(feats), gpu::out(w), gpu::out(weighted)},
                 push, uint64_t(N), where);
 }
@@ -97,8 +103,11 @@ void point_mask_input(gpu::Recorder& rec, const Tensor& xyz, const Tensor& feats
   expect(out, DType::f32, {N, C + 4}, where, "out");
   require(feats.view.offset % 16 == 0 && out.view.offset % 16 == 0, where, "feats and out must be 16-byte aligned");
   ops::detail::require_u32_elements(uint64_t(N) * uint64_t(C + 4), where, "out " + out.describe());
-  struct { uint32_t N, C4; } push{uint32_t(N), uint32_t(C / 4)};
-  flat_dispatch(rec, "point_mask_input", {}, {gpu::in(xyz), gpu::in(feats, 4), gpu::out(out)}, push, uint64_t(N), where);
+  struct {
+    uint32_t N, C4;
+  } push{uint32_t(N), uint32_t(C / 4)};
+  flat_dispatch(rec, "point_mask_input", {}, {gpu::in(xyz), gpu::in(feats, 4), gpu::out(out)}, push, uint64_t(N),
+                where);
 }
 
 void superpoint_columns(gpu::Recorder& rec, const Tensor& sp_logits, const Tensor& superpoints, const Tensor& out) {
@@ -114,7 +123,9 @@ void superpoint_columns(gpu::Recorder& rec, const Tensor& sp_logits, const Tenso
   if (total == 0) return;
   require(M >= 1, where, "sp_logits has no superpoint columns");
   const auto div = ops::detail::fast_div(uint32_t(N));
-  struct { uint32_t total, N, n_magic, n_shift, M; } push{uint32_t(total), uint32_t(N), div.magic, div.shift, uint32_t(M)};
+  struct {
+    uint32_t total, N, n_magic, n_shift, M;
+  } push{uint32_t(total), uint32_t(N), div.magic, div.shift, uint32_t(M)};
   flat_dispatch(rec, "superpoint_columns", {}, {gpu::in(sp_logits), gpu::in(superpoints), gpu::out(out)}, push, total,
                 where);
 }
@@ -127,7 +138,9 @@ void attention_block_mask(gpu::Recorder& rec, const Tensor& logits, const Tensor
   const uint64_t R = uint64_t(logits.shape[0]), C = uint64_t(logits.shape[1]);
   ops::detail::require_u32_elements(R * C, where, "logits " + logits.describe());
   require_loop_budget(rec, 2 * C, where, "a mask row of " + std::to_string(C) + " entries");
-  struct { uint32_t R, C; } push{uint32_t(R), uint32_t(C)};
+  struct {
+    uint32_t R, C;
+  } push{uint32_t(R), uint32_t(C)};
   flat_dispatch(rec, "attention_block_mask", {}, {gpu::in(logits), gpu::out(blocked)}, push, C == 0 ? 0 : R, where);
 }
 
@@ -135,8 +148,11 @@ void segment_starts(gpu::Recorder& rec, const Tensor& sorted, uint32_t S, const 
   const char* where = "segment_starts";
   require(sorted.dtype == DType::u32, where, "sorted must be u32 [n], got " + sorted.describe());
   expect(start, DType::i32, {int64_t(S) + 1}, where, "start");
-  struct { uint32_t n, S; } push{uint32_t(sorted.numel()), S};
-  flat_dispatch(rec, "segment_starts", {}, {gpu::in(sorted), gpu::out(start)}, push, uint64_t(sorted.numel()) + 1, where);
+  struct {
+    uint32_t n, S;
+  } push{uint32_t(sorted.numel()), S};
+  flat_dispatch(rec, "segment_starts", {}, {gpu::in(sorted), gpu::out(start)}, push, uint64_t(sorted.numel()) + 1,
+                where);
 }
 
 void pool_block_score(gpu::Recorder& rec, const Tensor& logits, const Tensor& row_max, const Tensor& w,
@@ -145,7 +161,8 @@ void pool_block_score(gpu::Recorder& rec, const Tensor& logits, const Tensor& ro
   require(logits.dtype == DType::f32 && logits.shape.size() == 2, where,
           "logits must be f32 [Q, N], got " + logits.describe());
   const int64_t Q = logits.shape[0], N = logits.shape[1];
-  require(row_max.dtype == DType::f32 && row_max.numel() == Q, where, "row_max must be f32 [Q], got " + row_max.describe());
+  require(row_max.dtype == DType::f32 && row_max.numel() == Q, where,
+          "row_max must be f32 [Q], got " + row_max.describe());
   require(w.dtype == DType::f32 && w.numel() == N, where, "w must be f32 [N], got " + w.describe());
   require(order.dtype == DType::i32 && order.numel() == N, where, "order must be i32 [N], got " + order.describe());
   require(start.dtype == DType::i32 && start.shape.size() == 1 && start.shape[0] >= 1, where,
@@ -155,7 +172,9 @@ void pool_block_score(gpu::Recorder& rec, const Tensor& logits, const Tensor& ro
   ops::detail::require_u32_elements(uint64_t(Q) * uint64_t(N), where, "logits " + logits.describe());
   // One invocation walks one superpoint's points; a superpoint has at most N points.
   require_loop_budget(rec, uint64_t(N), where, "a superpoint of up to " + std::to_string(N) + " points");
-  struct { uint32_t Q, M, N; } push{uint32_t(Q), uint32_t(M), uint32_t(N)};
+  struct {
+    uint32_t Q, M, N;
+  } push{uint32_t(Q), uint32_t(M), uint32_t(N)};
   flat_dispatch(rec, "pool_block_score", {},
                 {gpu::in(logits), gpu::in(row_max), gpu::in(w), gpu::in(order), gpu::in(start), gpu::out(score)}, push,
                 uint64_t(Q) * uint64_t(M), where);
@@ -163,11 +182,14 @@ void pool_block_score(gpu::Recorder& rec, const Tensor& logits, const Tensor& ro
 
 void pool_block_mask(gpu::Recorder& rec, const Tensor& score, const Tensor& blocked) {
   const char* where = "pool_block_mask";
-  require(score.dtype == DType::f32 && score.shape.size() == 2, where, "score must be f32 [Q, M], got " + score.describe());
+  require(score.dtype == DType::f32 && score.shape.size() == 2, where,
+          "score must be f32 [Q, M], got " + score.describe());
   expect(blocked, DType::u32, score.shape, where, "blocked");
   const uint64_t Q = uint64_t(score.shape[0]), M = uint64_t(score.shape[1]);
   require_loop_budget(rec, 2 * M, where, "a row of " + std::to_string(M) + " superpoints");
-  struct { uint32_t Q, M; } push{uint32_t(Q), uint32_t(M)};
+  struct {
+    uint32_t Q, M;
+  } push{uint32_t(Q), uint32_t(M)};
   flat_dispatch(rec, "pool_block_mask", {}, {gpu::in(score), gpu::out(blocked)}, push, M == 0 ? 0 : Q, where);
 }
 
@@ -199,8 +221,17 @@ void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, ui
   struct {
     uint32_t rows, keys, heads, q_off, q_stride, k_off, k_stride, v_off, v_stride, out_stride;
     float scale_div;
-  } push{rows,         keys,         heads,        q.offset / 4, q.stride / 4, k.offset / 4,
-         k.stride / 4, v.offset / 4, v.stride / 4, D / 4,        float(std::sqrt(double(head_dim)))};
+  } push{rows,
+         keys,
+         heads,
+         q.offset / 4,
+         q.stride / 4,
+         k.offset / 4,
+         k.stride / 4,
+         v.offset / 4,
+         v.stride / 4,
+         D / 4,
+         float(std::sqrt(double(head_dim)))};
   flat_dispatch(rec, "masked_attention", {{"HD4", head_dim / 4}, {"HAS_MASK", mask ? 1u : 0u}, {"QB", qb}},
                 {gpu::in(*q.tensor, 4), gpu::in(*k.tensor, 4), gpu::in(*v.tensor, 4), gpu::in(mask ? *mask : *q.tensor),
                  gpu::out(out)},
@@ -210,15 +241,19 @@ void masked_attention(gpu::Recorder& rec, RowsView q, RowsView k, RowsView v, ui
 void topk_rank(gpu::Recorder& rec, const Tensor& probs, uint32_t classes, uint32_t k, const Tensor& pair,
                const Tensor& query, const Tensor& score) {
   const char* where = "topk_rank";
-  require(probs.dtype == DType::f32 && probs.shape.size() == 2, where, "probs must be f32 [Q, C], got " + probs.describe());
+  require(probs.dtype == DType::f32 && probs.shape.size() == 2, where,
+          "probs must be f32 [Q, C], got " + probs.describe());
   const uint64_t Q = uint64_t(probs.shape[0]), C = uint64_t(probs.shape[1]);
   require(classes >= 1 && classes <= C, where, "classes must be in [1, C], got " + std::to_string(classes));
-  require(k <= Q * classes, where, "k = " + std::to_string(k) + " exceeds the " + std::to_string(Q * classes) + " candidates");
+  require(k <= Q * classes, where,
+          "k = " + std::to_string(k) + " exceeds the " + std::to_string(Q * classes) + " candidates");
   expect(pair, DType::i32, {int64_t(k)}, where, "pair");
   expect(query, DType::i32, {int64_t(k)}, where, "query");
   expect(score, DType::f32, {int64_t(k)}, where, "score");
   require_loop_budget(rec, Q * classes, where, std::to_string(Q * classes) + " top-k candidates");
-  struct { uint32_t Q, C, classes, k; } push{uint32_t(Q), uint32_t(C), classes, k};
+  struct {
+    uint32_t Q, C, classes, k;
+  } push{uint32_t(Q), uint32_t(C), classes, k};
   flat_dispatch(rec, "topk_rank", {}, {gpu::in(probs), gpu::out(pair), gpu::out(query), gpu::out(score)}, push,
                 k == 0 ? 0 : Q * classes, where);
 }
@@ -234,7 +269,10 @@ void instance_mask_stats(gpu::Recorder& rec, const Tensor& logits, float thr, co
   expect(stats, DType::f32, {K, 4}, where, "stats");
   ops::detail::require_u32_elements(uint64_t(K) * uint64_t(N), where, "logits " + logits.describe());
   require_loop_budget(rec, uint64_t(N), where, "a mask of " + std::to_string(N) + " points");
-  struct { uint32_t K, N; float thr; } push{uint32_t(K), uint32_t(N), thr};
+  struct {
+    uint32_t K, N;
+    float thr;
+  } push{uint32_t(K), uint32_t(N), thr};
   flat_dispatch(rec, "instance_mask_stats", {}, {gpu::in(logits), gpu::out(prob), gpu::out(binary), gpu::out(stats)},
                 push, uint64_t(K), where);
 }
@@ -247,9 +285,11 @@ void soft_intersections(gpu::Recorder& rec, const Tensor& prob, const Tensor& in
   ops::detail::require_u32_elements(uint64_t(K) * uint64_t(N), where, "prob " + prob.describe());
   const bool vec4 = N % 4 == 0 && prob.view.offset % 16 == 0;
   require_loop_budget(rec, uint64_t(vec4 ? N / 4 : N), where, "masks of " + std::to_string(N) + " points");
-  struct { uint32_t K, N; } push{uint32_t(K), uint32_t(N)};
-  flat_dispatch(rec, "soft_intersections", {{"VEC4", vec4 ? 1u : 0u}}, {gpu::in(prob, vec4 ? 4 : 1), gpu::out(inter)}, push,
-                uint64_t(K) * uint64_t(K), where);
+  struct {
+    uint32_t K, N;
+  } push{uint32_t(K), uint32_t(N)};
+  flat_dispatch(rec, "soft_intersections", {{"VEC4", vec4 ? 1u : 0u}}, {gpu::in(prob, vec4 ? 4 : 1), gpu::out(inter)},
+                push, uint64_t(K) * uint64_t(K), where);
 }
 
 void l2_normalize_rows(gpu::Recorder& rec, const Tensor& x, const Tensor& out, float eps) {
@@ -258,7 +298,10 @@ void l2_normalize_rows(gpu::Recorder& rec, const Tensor& x, const Tensor& out, f
   expect(out, DType::f32, x.shape, where, "out");
   const uint64_t C = uint64_t(x.shape[1]);
   require_loop_budget(rec, 2 * C, where, "a row of " + std::to_string(C));
-  struct { uint32_t R, C; float eps; } push{uint32_t(x.shape[0]), uint32_t(C), eps};
+  struct {
+    uint32_t R, C;
+    float eps;
+  } push{uint32_t(x.shape[0]), uint32_t(C), eps};
   flat_dispatch(rec, "l2_normalize_rows", {}, {gpu::in(x), gpu::out(out)}, push, uint64_t(x.shape[0]), where);
 }
 

@@ -4,9 +4,10 @@ namespace esam::model {
 
 FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
   FrameFlops f;
-  for (const ConvRecord& r : s.convs) (r.stage == "adapters" ? f.adapters : f.backbone) += 2.0 * double(r.pairs) * r.cin * r.cout;
-  const double N = double(s.points), M = double(s.superpoints), Q = M, P = c.point_dim(), D = c.d_model,
-               F = c.ffn_dim, L = c.num_decoder_layers;
+  for (const ConvRecord& r : s.convs)
+    (r.stage == "adapters" ? f.adapters : f.backbone) += 2.0 * double(r.pairs) * r.cin * r.cout;
+  const double N = double(s.points), M = double(s.superpoints), Q = M, P = c.point_dim(), D = c.d_model, F = c.ffn_dim,
+               L = c.num_decoder_layers;
   // Pooling: per point Lin(3→P), Lin(P→P), Lin(2P→P), Lin(P→1), plus the weighted mean.
   f.pooling = 2.0 * N * (3 * P + P * P + 2 * P * P + P + P);
   // Decoder: the once-per-frame projections, the heads' mask products, the layers, the last heads. The
@@ -24,7 +25,7 @@ FrameFlops frame_flops(const ModelConfig& c, const FrameStats& s) {
       heads += Q * D * DH + Q * N * DH;
   }
   double layer = Q * D * D + M * 2 * D * D + 2 * Q * M * D + Q * D * D  // cross-attention
-                 + Q * 3 * D * D + 2 * Q * Q * D + Q * D * D           // self-attention
+                 + Q * 3 * D * D + 2 * Q * Q * D + Q * D * D            // self-attention
                  + 2 * Q * D * F;                                       // FFN
   double last = Q * (D * D + D * (c.num_classes + 1) + D * (c.num_sem_classes + 1));
   if (c.box_head) last += Q * (D * D + 6 * D);

@@ -26,8 +26,10 @@ struct Builder {
     if (bias) add(p + ".bias", {out_c});
   }
   void kernel(const std::string& p, int64_t k, int64_t cin, int64_t cout) {
-    if (k == 1) add(p + ".kernel", {cin, cout});
-    else add(p + ".kernel", {k * k * k, cin, cout});
+    if (k == 1)
+      add(p + ".kernel", {cin, cout});
+    else
+      add(p + ".kernel", {k * k * k, cin, cout});
   }
   void stage(const std::string& p, int blocks, int64_t cin, int64_t c) {
     for (int b = 0; b < blocks; ++b) {
@@ -148,7 +150,8 @@ void validate_layout(const Weights& w) {
     return t + "]";
   };
   for (auto& [k, shape] : want) {
-    if (!w.has(k)) missing.push_back(k);
+    if (!w.has(k))
+      missing.push_back(k);
     else if (w.tensors().at(k).shape != shape)
       misshaped.push_back(k + " is " + shape_of(w.tensors().at(k).shape) + ", expected " + shape_of(shape));
   }

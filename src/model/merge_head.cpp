@@ -54,7 +54,9 @@ Tensor merge_head(gpu::Recorder& rec, gpu::Arena& arena, const Weights& weights,
   Tensor out = arena.tensor(DType::f32, {K, D});
   if (K == 0) return out;
   auto& ctx = rec.context();
-  auto W = [&](const std::string& key, gpu::Shape s) -> const Tensor& { return weights.device(ctx, "merge_head." + key, s); };
+  auto W = [&](const std::string& key, gpu::Shape s) -> const Tensor& {
+    return weights.device(ctx, "merge_head." + key, s);
+  };
   Tensor h = rec.scratch(DType::f32, {K, H}), f = rec.scratch(DType::f32, {K, D});
   ops::gemm(rec, queries, W("net.0.weight", {H, d}), &W("net.0.bias", {H}), h);
   normalize(rec, weights, "merge_head.net.1", H, h);

@@ -123,7 +123,8 @@ FrameInstances Model::forward(const FrameInput& in) {
   lap(enc_ms);
   std::array<Tensor, 4> adapted;
   if (options_.count_flops) set_conv_log(&conv_log, "adapters");
-  if (m.adapters) adapted = m.adapters->apply(rec, m.frame, m.cm, enc);
+  if (m.adapters)
+    adapted = m.adapters->apply(rec, m.frame, m.cm, enc);
   else
     for (size_t i = 0; i < 4; ++i) adapted[i] = enc.levels[i].feats;
   lap(times_.adapters);

@@ -7,9 +7,9 @@
 namespace esam::model {
 
 struct NpyArray {
-  std::string dtype;            // numpy descr without byte order: "f4", "i4", "i8", "u1", "f8", "b1"
+  std::string dtype;  // numpy descr without byte order: "f4", "i4", "i8", "u1", "f8", "b1"
   std::vector<int64_t> shape;
-  std::vector<uint8_t> bytes;   // raw little-endian data
+  std::vector<uint8_t> bytes;  // raw little-endian data
   int64_t numel() const;
   std::vector<float> as_f32() const;    // converts f4/f8/i4/i8/u1/b1
   std::vector<int32_t> as_i32() const;  // converts integer types (and b1); throws on float or overflow

@@ -43,8 +43,8 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   require(point_feats.dtype == DType::f32 && point_feats.shape.size() == 2 && point_feats.shape[1] == C, where,
           "point_feats must be f32 [N, " + std::to_string(C) + "], got " + point_feats.describe());
   const int64_t N = point_feats.shape[0], M = num_superpoints;
-  require(N >= 1 && M >= 1, where, "needs at least one point and one superpoint, got N = " + std::to_string(N) +
-                                       ", M = " + std::to_string(M));
+  require(N >= 1 && M >= 1, where,
+          "needs at least one point and one superpoint, got N = " + std::to_string(N) + ", M = " + std::to_string(M));
   require(xyz.dtype == DType::f32 && xyz.shape == gpu::Shape{N, 3}, where,
           "xyz must be f32 [" + std::to_string(N) + ", 3], got " + xyz.describe());
   require(superpoints.dtype == DType::i32 && superpoints.numel() == N, where,
@@ -76,7 +76,7 @@ PoolingResult geo_pool(gpu::Recorder& rec, gpu::Arena& arena, const Weights& wei
   // Centre, scalar diameter, normalised offsets.
   ops::segment_reduce(rec, xyz, superpoints, r.sp_xyz, ops::SegmentOp::mean);
   if (weights.config().pooling == Pooling::average) {  // the ablation: plain mean, unit weights
-    rec.fill(r.weights, 0x3f800000u);                   // 1.0f
+    rec.fill(r.weights, 0x3f800000u);                  // 1.0f
     ops::segment_reduce(rec, point_feats, superpoints, r.sp_feats, ops::SegmentOp::mean);
     return r;
   }

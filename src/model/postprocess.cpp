@@ -91,13 +91,13 @@ FrameInstances postprocess(gpu::Recorder& rec, const Weights& weights, const Mod
             "the last mask level is superpoint-level: logits must be [Q, M] = [" + std::to_string(Q) + ", " +
                 std::to_string(M) + "] with the points' superpoint ids, got " + logits.describe());
   else
-    require(full ? logits.shape == gpu::Shape{Q, N} : dec.point_hidden.shape.size() == 2 &&
-                                                          dec.point_hidden.shape[0] == N,
-            where,
-            "the last mask level must be point-level: logits [Q, N] = [" + std::to_string(Q) + ", " +
-                std::to_string(N) + "] or point mask features [N, d], got " +
-                (full ? logits.describe() : dec.point_hidden.describe()));
-  require(dec.cls.shape == gpu::Shape{Q, classes + 1}, where, "cls must be [Q, num_classes + 1], got " + dec.cls.describe());
+    require(
+        full ? logits.shape == gpu::Shape{Q, N} : dec.point_hidden.shape.size() == 2 && dec.point_hidden.shape[0] == N,
+        where,
+        "the last mask level must be point-level: logits [Q, N] = [" + std::to_string(Q) + ", " + std::to_string(N) +
+            "] or point mask features [N, d], got " + (full ? logits.describe() : dec.point_hidden.describe()));
+  require(dec.cls.shape == gpu::Shape{Q, classes + 1}, where,
+          "cls must be [Q, num_classes + 1], got " + dec.cls.describe());
   const int64_t K0 = std::min<int64_t>(cfg.topk_insts, Q * classes);
 
   FrameInstances out;
@@ -174,7 +174,9 @@ FrameInstances postprocess(gpu::Recorder& rec, const Weights& weights, const Mod
     out.labels.push_back(labels[i]);
     for (size_t j = 0; j < size_t(N); ++j) out.masks.push_back(uint8_t(h_binary[i * size_t(N) + j]));
     out.queries.insert(out.queries.end(), h_queries.begin() + long(i * d), h_queries.begin() + long((i + 1) * d));
-    if (D) out.merge_features.insert(out.merge_features.end(), h_merge.begin() + long(i * D), h_merge.begin() + long((i + 1) * D));
+    if (D)
+      out.merge_features.insert(out.merge_features.end(), h_merge.begin() + long(i * D),
+                                h_merge.begin() + long((i + 1) * D));
     float corners[6] = {0, 0, 0, 0, 0, 0};
     if (cfg.box_head)
       for (int a = 0; a < 3; ++a) {  // centre = superpoint mean + offset, size = exp(log size)

@@ -106,7 +106,8 @@ Tensor point_hidden(const Ctx& c, gpu::Arena& arena, const Tensor& xyz, const Te
     const auto& w0 = c.weights.host("decoder.x_pts_mask.0.weight", {d, C + 3});
     std::vector<float> w(size_t(d * in), 0.f);
     for (int64_t o = 0; o < d; ++o)
-      for (int64_t i = 0; i < C + 3; ++i) w[size_t(o * in + (vec4 && i >= 3 ? i + 1 : i))] = w0.data[size_t(o * (C + 3) + i)];
+      for (int64_t i = 0; i < C + 3; ++i)
+        w[size_t(o * in + (vec4 && i >= 3 ? i + 1 : i))] = w0.data[size_t(o * (C + 3) + i)];
     return w;
   });
   const Tensor& b_aug = c.weights.device_derived(ctx, "decoder.x_pts_mask.0.bias#hidden", {dh}, [&] {
@@ -147,8 +148,9 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
                             const DecoderOptions& options) {
   const char* where = "query_decoder";
   const int64_t C = cfg.point_dim(), d = cfg.d_model, F = cfg.ffn_dim, L = cfg.num_decoder_layers;
-  require(d > 0 && cfg.num_heads > 0 && d % cfg.num_heads == 0, where,
-          "d_model " + std::to_string(d) + " must be a positive multiple of num_heads " + std::to_string(cfg.num_heads));
+  require(
+      d > 0 && cfg.num_heads > 0 && d % cfg.num_heads == 0, where,
+      "d_model " + std::to_string(d) + " must be a positive multiple of num_heads " + std::to_string(cfg.num_heads));
   require(L >= 0 && cfg.mask_pred_mode.size() == size_t(L + 1), where,
           "mask_pred_mode needs num_decoder_layers + 1 = " + std::to_string(L + 1) + " entries");
   for (const auto& m : cfg.mask_pred_mode)
@@ -191,7 +193,8 @@ DecoderResult query_decoder(gpu::Recorder& rec, gpu::Arena& arena, const Weights
     if (point_level)
       point_mask_logits(rec, weights, cfg, r, qn, logits);
     else
-      ops::gemm(rec, qn, mf_sp, nullptr, logits, ops::Epilogue::none, /*varying_n=*/true);  // N: the frame's superpoints
+      ops::gemm(rec, qn, mf_sp, nullptr, logits, ops::Epilogue::none,
+                /*varying_n=*/true);  // N: the frame's superpoints
     r.mask_logits.push_back(logits);
     if (l == L) break;
 

@@ -33,7 +33,8 @@ float half_to_float(uint16_t h) {
   uint32_t sign = uint32_t(h >> 15) << 31, exp = (h >> 10) & 31, man = h & 1023;
   uint32_t bits;
   if (exp == 0) {
-    if (man == 0) bits = sign;
+    if (man == 0)
+      bits = sign;
     else {  // subnormal: normalise
       int e = -1;
       do {
@@ -42,8 +43,10 @@ float half_to_float(uint16_t h) {
       } while (!(man & 1024));
       bits = sign | uint32_t(127 - 15 - e) << 23 | (man & 1023) << 13;
     }
-  } else if (exp == 31) bits = sign | 0x7f800000u | man << 13;
-  else bits = sign | (exp + 127 - 15) << 23 | man << 13;
+  } else if (exp == 31)
+    bits = sign | 0x7f800000u | man << 13;
+  else
+    bits = sign | (exp + 127 - 15) << 23 | man << 13;
   float f;
   std::memcpy(&f, &bits, 4);
   return f;
@@ -52,7 +55,8 @@ float half_to_float(uint16_t h) {
 std::vector<float> to_f32(const std::string& dtype, const uint8_t* p, size_t n) {
   std::vector<float> out(n);
   for (size_t i = 0; i < n; ++i) {
-    if (dtype == "F32") std::memcpy(&out[i], p + 4 * i, 4);
+    if (dtype == "F32")
+      std::memcpy(&out[i], p + 4 * i, 4);
     else if (dtype == "F64") {
       double v;
       std::memcpy(&v, p + 8 * i, 8);
@@ -153,8 +157,9 @@ Weights Weights::load(const std::string& path) {
 
   auto fmt = w.metadata_.find("format");
   require(fmt != w.metadata_.end() && fmt->second == "esam-vk-weights", where,
-          path + ": metadata \"format\" must be \"esam-vk-weights\" (convert official checkpoints with "
-                 "tools/convert_checkpoint.py)");
+          path +
+              ": metadata \"format\" must be \"esam-vk-weights\" (convert official checkpoints with "
+              "tools/convert_checkpoint.py)");
   auto cfg = w.metadata_.find("config");
   require(cfg != w.metadata_.end(), where, path + ": metadata has no \"config\"");
   try {
@@ -199,12 +204,13 @@ const gpu::Tensor& Weights::device(gpu::Context& ctx, const std::string& key, co
   return device_[key] = t;
 }
 
-const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string& name, const std::vector<int64_t>& shape,
-                                           const std::vector<float>& data) const {
+const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string& name,
+                                           const std::vector<int64_t>& shape, const std::vector<float>& data) const {
   return device_derived(ctx, name, shape, [&] { return data; });
 }
 
-const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string& name, const std::vector<int64_t>& shape,
+const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string& name,
+                                           const std::vector<int64_t>& shape,
                                            const std::function<std::vector<float>()>& make) const {
   auto it = device_.find(name);
   if (it != device_.end()) return it->second;
@@ -219,7 +225,9 @@ const gpu::Tensor& Weights::device_derived(gpu::Context& ctx, const std::string&
 
 void Weights::save(const std::string& path, const std::map<std::string, std::string>& extra) const {
   nlohmann::json header;
-  nlohmann::json meta = {{"format", "esam-vk-weights"}, {"format_version", "1"}, {"variant", config_.variant},
+  nlohmann::json meta = {{"format", "esam-vk-weights"},
+                         {"format_version", "1"},
+                         {"variant", config_.variant},
                          {"config", config_.to_json()}};
   for (auto& [k, v] : extra) meta[k] = v;
   header["__metadata__"] = meta;

@@ -61,8 +61,10 @@ void attention(gpu::Recorder& rec, const AttentionOperand& q, const AttentionOpe
   } ops_[] = {{&q, "q", a.queries}, {&k, "k", a.keys}, {&v, "v", a.keys}, {&out, "out", a.queries}};
   for (const auto& o : ops_) {
     require(o.x->tensor != nullptr, where, std::string(o.name) + " has no tensor");
-    require(o.x->tensor->dtype == DType::f32, where, std::string(o.name) + " must be f32, got " + o.x->tensor->describe());
-    detail::require_u32_elements(uint64_t(o.x->tensor->numel()), where, std::string(o.name) + " " + o.x->tensor->describe());
+    require(o.x->tensor->dtype == DType::f32, where,
+            std::string(o.name) + " must be f32, got " + o.x->tensor->describe());
+    detail::require_u32_elements(uint64_t(o.x->tensor->numel()), where,
+                                 std::string(o.name) + " " + o.x->tensor->describe());
   }
   if (a.batch == 0 || a.heads == 0 || a.queries == 0) return;
   require(a.keys >= 1, where, "keys must be >= 1 when there are queries (softmax over no keys)");
@@ -76,10 +78,11 @@ void attention(gpu::Recorder& rec, const AttentionOperand& q, const AttentionOpe
   }
   for (const auto* x : {&q, &k, &v})
     require(!detail::overlaps(*out.tensor, *x->tensor), where,
-            std::string("out must not overlap ") + (x == &q ? "q" : x == &k ? "k" : "v"));
+            std::string("out must not overlap ") + (x == &q   ? "q"
+                                                    : x == &k ? "k"
+                                                              : "v"));
   if (a.bias) {
-    require(a.bias->dtype == DType::f32 &&
-                a.bias->numel() == int64_t(a.heads) * int64_t(a.queries) * int64_t(a.keys),
+    require(a.bias->dtype == DType::f32 && a.bias->numel() == int64_t(a.heads) * int64_t(a.queries) * int64_t(a.keys),
             where,
             "bias must be f32 [heads, queries, keys] = [" + std::to_string(a.heads) + ", " + std::to_string(a.queries) +
                 ", " + std::to_string(a.keys) + "], got " + a.bias->describe());
@@ -105,14 +108,17 @@ void attention(gpu::Recorder& rec, const AttentionOperand& q, const AttentionOpe
   auto pack = [&](const AttentionOperand& x, uint32_t* dst) {
     dst[0] = x.off / unit, dst[1] = x.batch_stride / unit, dst[2] = x.row_stride / unit, dst[3] = x.head_stride / unit;
   };
-  AttentionPush push{uint32_t(total), a.queries, a.keys, a.head_dim, a.heads, qblocks, qdiv.magic, qdiv.shift,
-                     hdiv.magic,      hdiv.shift, {},     {},      {},      {},        a.scale};
+  AttentionPush push{uint32_t(total), a.queries,  a.keys, a.head_dim, a.heads, qblocks, qdiv.magic, qdiv.shift,
+                     hdiv.magic,      hdiv.shift, {},     {},         {},      {},      a.scale};
   pack(q, push.q);
   pack(k, push.k);
   pack(v, push.v);
   pack(out, push.o);
-  auto& p = rec.context().pipeline(
-      "attention_bias", {{"local_size_x", kWorkgroup}, {"HD4", hd4}, {"QB", qb}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_BIAS", a.bias ? 1u : 0u}});
+  auto& p = rec.context().pipeline("attention_bias", {{"local_size_x", kWorkgroup},
+                                                      {"HD4", hd4},
+                                                      {"QB", qb},
+                                                      {"VEC4", vec4 ? 1u : 0u},
+                                                      {"HAS_BIAS", a.bias ? 1u : 0u}});
   const auto g = detail::flat_grid(detail::ceil_div(total, kWorkgroup), where);
   rec.dispatch(p,
                {gpu::in(*q.tensor, unit), gpu::in(*k.tensor, unit), gpu::in(*v.tensor, unit),

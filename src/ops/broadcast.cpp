@@ -17,7 +17,10 @@ void add_broadcast(gpu::Recorder& rec, const Tensor& a, const Tensor& b, const T
   const char* where = "add_broadcast";
   for (const Tensor* t : {&a, &b, &out})
     require(t->dtype == DType::f32, where,
-            std::string(t == &a ? "a" : t == &b ? "b" : "out") + " must be f32, got " + t->describe());
+            std::string(t == &a   ? "a"
+                        : t == &b ? "b"
+                                  : "out") +
+                " must be f32, got " + t->describe());
   require(out.shape == a.shape, where, "out " + out.describe() + " must have the shape of a " + a.describe());
   const int64_t n = a.numel(), nb = b.numel();
   if (n == 0) return;

@@ -68,8 +68,8 @@ void check_bias(const Tensor* bias, uint32_t C, const Tensor& out, const char* w
 }
 
 template <class P>
-void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants spec, std::initializer_list<gpu::Arg> args,
-                   const P& push, uint64_t invocations, const char* where) {
+void flat_dispatch(gpu::Recorder& rec, const char* shader, gpu::SpecConstants spec,
+                   std::initializer_list<gpu::Arg> args, const P& push, uint64_t invocations, const char* where) {
   if (invocations == 0) return;
   detail::require_u32_elements(invocations, where, "the invocation count");
   spec.insert(spec.begin(), {"local_size_x", kWorkgroup});
@@ -124,7 +124,9 @@ void conv2d_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& weight, cons
   // reads both operands as RGBA32F texels).
   const uint32_t Kp = (K + 3) / 4 * 4;
   Tensor wp = rec.scratch(DType::f32, {Cout, Kp});
-  struct { uint32_t total, Cin, taps, K, Kp; } wpush{Cout * Kp, in.C, kh * kw, K, Kp};
+  struct {
+    uint32_t total, Cin, taps, K, Kp;
+  } wpush{Cout * Kp, in.C, kh * kw, K, Kp};
   flat_dispatch(rec, "conv_weight_pack", {}, {gpu::in(weight), gpu::out(wp)}, wpush, uint64_t(Cout) * Kp,
                 "conv2d_nhwc weight pack");
 
@@ -138,10 +140,9 @@ void conv2d_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& weight, cons
   g.K = Kp;
   for (uint64_t r0 = 0; r0 < M; r0 += chunk) {
     const uint32_t rows = uint32_t(std::min(chunk, M - r0));
-    const Im2colPush ip{rows * (Kp / 4), in.H,     in.W,       in.C,      Ho,        Wo,        kw,
-                        args.stride,     args.pad, K,          uint32_t(r0), kp4.magic, kp4.shift, Kp / 4,
-                        wo.magic,        wo.shift, ho.magic,   ho.shift,  cin.magic, cin.shift, kwd.magic,
-                        kwd.shift};
+    const Im2colPush ip{rows * (Kp / 4), in.H,     in.W,         in.C,      Ho,        Wo,       kw,       args.stride,
+                        args.pad,        K,        uint32_t(r0), kp4.magic, kp4.shift, Kp / 4,   wo.magic, wo.shift,
+                        ho.magic,        ho.shift, cin.magic,    cin.shift, kwd.magic, kwd.shift};
     flat_dispatch(rec, "im2col_nhwc", {{"VEC4", vec4 ? 1u : 0u}}, {gpu::in(x, vec4 ? 4 : 1), gpu::out(cols)}, ip,
                   uint64_t(rows) * (Kp / 4), "conv2d_nhwc im2col");
     g.M = rows;
@@ -173,23 +174,30 @@ void depthwise_conv2d_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& we
   const auto cgd = detail::fast_div(cg), xbd = detail::fast_div(xb), hod = detail::fast_div(Ho);
   struct {
     uint32_t total, H, W, C, Ho, Wo, pad, cg, cg_magic, cg_shift, xb, xb_magic, xb_shift, ho_magic, ho_shift;
-  } push{uint32_t(total), in.H, in.W, in.C, Ho, Wo, args.pad, cg, cgd.magic, cgd.shift, xb, xbd.magic, xbd.shift,
-         hod.magic, hod.shift};
+  } push{uint32_t(total), in.H,      in.W, in.C,      Ho,        Wo,        args.pad, cg,
+         cgd.magic,       cgd.shift, xb,   xbd.magic, xbd.shift, hod.magic, hod.shift};
   // With texels, the weight is read from a transposed copy [kh·kw, C] (conv_weight_pack with Cout = 1 and
   // Cin = C writes exactly that), so that one RGBA fetch gives a tap's 4 channels.
   Tensor wt = weight;
   if (vec4) {
     wt = rec.scratch(DType::f32, {int64_t(kh) * kw, in.C});
     const uint32_t taps = kh * kw;
-    struct { uint32_t total, Cin, taps, K, Kp; } wpush{in.C * taps, in.C, taps, in.C * taps, in.C * taps};
+    struct {
+      uint32_t total, Cin, taps, K, Kp;
+    } wpush{in.C * taps, in.C, taps, in.C * taps, in.C * taps};
     flat_dispatch(rec, "conv_weight_pack", {}, {gpu::in(weight), gpu::out(wt)}, wpush, uint64_t(in.C) * taps,
                   "depthwise_conv2d_nhwc weight pack");
   }
   flat_dispatch(rec, "depthwise_conv_nhwc",
-                {{"KH", kh}, {"KW", kw}, {"STRIDE", args.stride}, {"PX", kDepthwisePixels}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_BIAS", bias ? 1u : 0u},
+                {{"KH", kh},
+                 {"KW", kw},
+                 {"STRIDE", args.stride},
+                 {"PX", kDepthwisePixels},
+                 {"VEC4", vec4 ? 1u : 0u},
+                 {"HAS_BIAS", bias ? 1u : 0u},
                  {"EPILOGUE", uint32_t(args.epilogue)}},
-                {gpu::in(x, vec4 ? 4 : 1), gpu::in(wt, vec4 ? 4 : 1), gpu::in(bias ? *bias : weight), gpu::out(out)}, push, total,
-                where);
+                {gpu::in(x, vec4 ? 4 : 1), gpu::in(wt, vec4 ? 4 : 1), gpu::in(bias ? *bias : weight), gpu::out(out)},
+                push, total, where);
 }
 
 void conv_transpose2x2_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& weight, const Tensor* bias,
@@ -210,7 +218,9 @@ void conv_transpose2x2_nhwc(gpu::Recorder& rec, const Tensor& x, const Tensor& w
   Tensor wp = rec.scratch(DType::f32, {2, 2 * int64_t(Cout), in.C});
   Tensor bp = rec.scratch(DType::f32, {2 * int64_t(Cout)});
   const uint32_t weights = 4 * Cout * in.C;
-  struct { uint32_t weights, Cin, Cout; } pp{weights, in.C, Cout};
+  struct {
+    uint32_t weights, Cin, Cout;
+  } pp{weights, in.C, Cout};
   flat_dispatch(rec, "conv_transpose_pack", {{"HAS_BIAS", bias ? 1u : 0u}},
                 {gpu::in(weight), gpu::in(bias ? *bias : weight), gpu::out(wp), gpu::out(bp)}, pp,
                 uint64_t(weights) + (bias ? 2 * Cout : 0), "conv_transpose2x2_nhwc weight pack");

@@ -37,9 +37,11 @@ void record(gpu::Recorder& rec, EwOp op, const Tensor& a, const Tensor& b, const
   const uint64_t n = uint64_t(out.numel());
   if (n == 0) return;
   detail::require_u32_elements(n, label, out.describe());
-  auto& p = rec.context().pipeline(
-      "elementwise",
-      {{"local_size_x", kWorkgroup}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_SCALE", has_scale ? 1u : 0u}, {"HAS_SHIFT", has_shift ? 1u : 0u}});
+  auto& p = rec.context().pipeline("elementwise", {{"local_size_x", kWorkgroup},
+                                                   {"OP", uint32_t(op)},
+                                                   {"VEC4", vec4 ? 1u : 0u},
+                                                   {"HAS_SCALE", has_scale ? 1u : 0u},
+                                                   {"HAS_SHIFT", has_shift ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const auto g = detail::flat_grid(detail::ceil_div(n, kWorkgroup * kPerInvocation), label);
   const auto div = detail::fast_div(C);

@@ -42,7 +42,8 @@ void record(gpu::Recorder& rec, bool scatter, const Tensor& src, const Tensor& i
   const uint64_t total = n * C;
   if (total == 0) return;
   const bool vec4 = C % 4 == 0 && src.view.offset % 16 == 0;
-  auto& p = rec.context().pipeline("index_rows", {{"local_size_x", kWorkgroup}, {"SCATTER", scatter ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}});
+  auto& p = rec.context().pipeline(
+      "index_rows", {{"local_size_x", kWorkgroup}, {"SCATTER", scatter ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}});
   const auto g = detail::flat_grid(detail::ceil_div(total, kWorkgroup * kPerInvocation), where);
   const auto div = detail::fast_div(uint32_t(C));
   const IndexRowsPush push{uint32_t(total), uint32_t(C), div.magic, div.shift, uint32_t(rows)};

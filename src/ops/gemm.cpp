@@ -51,8 +51,8 @@ ColumnBlock column_block(uint32_t N, bool varying_n, const gpu::KernelTuning& t)
 void check_extent(const Tensor& t, uint64_t last, const char* name) {
   require(t.dtype == DType::f32, "gemm", std::string(name) + " must be f32, got " + t.describe());
   require(last <= uint64_t(t.numel()), "gemm",
-          std::string(name) + " " + t.describe() + " is too small for the requested GEMM (needs " + std::to_string(last) +
-              " elements)");
+          std::string(name) + " " + t.describe() + " is too small for the requested GEMM (needs " +
+              std::to_string(last) + " elements)");
 }
 }  // namespace
 
@@ -80,8 +80,12 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
           "K = " + std::to_string(g.K) + " is too long for one pass on " + ctx.caps().name + " (" +
               ctx.caps().loop_limit_note() + "); split K into chunks and add the partial products");
   const ColumnBlock cb = column_block(g.N, g.varying_n, ctx.options().tuning);
-  auto& p = ctx.pipeline("gemm", {{"local_size_x", cb.lanes}, {"TM", cb.rows}, {"EPILOGUE", uint32_t(g.epilogue)},
-                                  {"HAS_BIAS", bias ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}, {"TN4", cb.col4},
+  auto& p = ctx.pipeline("gemm", {{"local_size_x", cb.lanes},
+                                  {"TM", cb.rows},
+                                  {"EPILOGUE", uint32_t(g.epilogue)},
+                                  {"HAS_BIAS", bias ? 1u : 0u},
+                                  {"VEC4", vec4 ? 1u : 0u},
+                                  {"TN4", cb.col4},
                                   {"LANES_ON_M", cb.lanes_on_m ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const Tensor& bias_t = bias ? *bias : A;
@@ -95,8 +99,9 @@ void gemm_strided(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Te
   for (uint32_t r0 = 0; r0 < g.M; r0 += max_rows) {
     const uint32_t rows = std::min(max_rows, g.M - r0);
     const uint32_t row_groups = (rows + group_rows - 1) / group_rows;
-    const GemmPush push{rows,     g.N,      g.K,      g.lda,      g.ldb, g.ldc, g.a_off + r0 * g.lda, g.b_off,
-                        g.c_off + r0 * g.ldc, g.bias_off, g.sa, g.sb, g.sc};
+    const GemmPush push{
+        rows,       g.N,  g.K,  g.lda, g.ldb, g.ldc, g.a_off + r0 * g.lda, g.b_off, g.c_off + r0 * g.ldc,
+        g.bias_off, g.sa, g.sb, g.sc};
     rec.dispatch(p, {gpu::in(A, comps), gpu::in(B, comps), gpu::in(bias_t), gpu::out(C)}, push,
                  cb.lanes_on_m ? row_groups : col_groups, cb.lanes_on_m ? col_groups : row_groups, g.batch, "gemm");
   }
@@ -108,7 +113,8 @@ void gemm(gpu::Recorder& rec, const Tensor& A, const Tensor& B, const Tensor* bi
           "expects 2-D A, B, C, got " + A.describe() + ", " + B.describe() + ", " + C.describe());
   require(A.shape[1] == B.shape[1] && C.shape[0] == A.shape[0] && C.shape[1] == B.shape[0], "gemm",
           "shape mismatch: A " + A.describe() + " · B " + B.describe() + "ᵀ -> C " + C.describe());
-  require(!bias || bias->numel() == B.shape[0], "gemm", "bias must have N = " + std::to_string(B.shape[0]) + " elements");
+  require(!bias || bias->numel() == B.shape[0], "gemm",
+          "bias must have N = " + std::to_string(B.shape[0]) + " elements");
   GemmArgs g;
   g.M = uint32_t(A.shape[0]);
   g.N = uint32_t(B.shape[0]);

@@ -37,9 +37,11 @@ void layer_norm(gpu::Recorder& rec, const Tensor& x, const Tensor* gamma, const 
   bool vec4 = C % 4 == 0 && x.view.offset % 16 == 0;
   for (const Tensor* t : {gamma, beta}) vec4 = vec4 && (!t || t->view.offset % 16 == 0);
   const auto l = detail::row_layout(rec.context().caps(), rows, vec4 ? uint64_t(C) / 4 : uint64_t(C), where);
-  auto& p = rec.context().pipeline(
-      "layernorm",
-      {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_GAMMA", gamma ? 1u : 0u}, {"HAS_BETA", beta ? 1u : 0u}});
+  auto& p = rec.context().pipeline("layernorm", {{"local_size_x", detail::kRowWorkgroup},
+                                                 {"LANES", l.lanes},
+                                                 {"VEC4", vec4 ? 1u : 0u},
+                                                 {"HAS_GAMMA", gamma ? 1u : 0u},
+                                                 {"HAS_BETA", beta ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const LayerNormPush push{uint32_t(rows), uint32_t(C), eps};
   rec.dispatch(p,

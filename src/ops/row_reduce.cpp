@@ -32,8 +32,9 @@ void reduce_rows(gpu::Recorder& rec, RowReduce op, const Tensor& x, const Tensor
   // a frame with more or fewer rows (queries) than any before does not build a new pipeline mid-stream.
   auto l = detail::row_layout(rec.context().caps(), op == RowReduce::sum ? rows : 1, vec4 ? C / 4 : C, where);
   l.grid = detail::flat_grid(detail::ceil_div(rows, detail::kRowWorkgroup / l.lanes), where);
-  auto& p = rec.context().pipeline("row_reduce",
-                                   {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
+  auto& p = rec.context().pipeline(
+      "row_reduce",
+      {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
   const ReducePush push{uint32_t(rows), uint32_t(C)};
   rec.dispatch(p, {gpu::in(x, vec4 ? 4 : 1), gpu::out(out)}, push, l.grid.x, l.grid.y, 1, "reduce_rows");
 }

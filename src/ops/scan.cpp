@@ -46,7 +46,12 @@ void scan_recursive(gpu::Recorder& rec, const char* where, const Tensor& src, ui
   const Tensor dummy = rec.scratch(DType::u32, {1});  // binds the unused outputs
   const uint32_t pred = predicate ? 1 : 0, comp = compact ? 1 : 0;
   if (blocks == 1) {
-    auto& p = ctx.pipeline("scan_block", {{"local_size_x", c.wg}, {"VECS", c.vecs}, {"PREDICATE", pred}, {"HAS_OFFSETS", 0}, {"COMPACT", comp}, {"WRITE_TOTAL", total ? 1u : 0u}});
+    auto& p = ctx.pipeline("scan_block", {{"local_size_x", c.wg},
+                                          {"VECS", c.vecs},
+                                          {"PREDICATE", pred},
+                                          {"HAS_OFFSETS", 0},
+                                          {"COMPACT", comp},
+                                          {"WRITE_TOTAL", total ? 1u : 0u}});
     rec.dispatch(p, {gpu::in(src, 4), gpu::in(src), gpu::out(out), gpu::out(total ? *total : dummy)}, push, 1, 1, 1,
                  "scan_block");
     return;
@@ -57,7 +62,12 @@ void scan_recursive(gpu::Recorder& rec, const char* where, const Tensor& src, ui
   auto& up = ctx.pipeline("scan_reduce", {{"local_size_x", c.wg}, {"VECS", c.vecs}, {"PREDICATE", pred}});
   rec.dispatch(up, {gpu::in(src, 4), gpu::out(sums)}, push, g.x, g.y, 1, "scan_reduce");
   scan_recursive(rec, where, sums, uint32_t(blocks), false, false, offsets, total, c);
-  auto& down = ctx.pipeline("scan_block", {{"local_size_x", c.wg}, {"VECS", c.vecs}, {"PREDICATE", pred}, {"HAS_OFFSETS", 1}, {"COMPACT", comp}, {"WRITE_TOTAL", 0}});
+  auto& down = ctx.pipeline("scan_block", {{"local_size_x", c.wg},
+                                           {"VECS", c.vecs},
+                                           {"PREDICATE", pred},
+                                           {"HAS_OFFSETS", 1},
+                                           {"COMPACT", comp},
+                                           {"WRITE_TOTAL", 0}});
   rec.dispatch(down, {gpu::in(src, 4), gpu::in(offsets), gpu::out(out), gpu::out(dummy)}, push, g.x, g.y, 1,
                "scan_block");
 }

@@ -30,10 +30,13 @@ void segment_reduce(gpu::Recorder& rec, const Tensor& values, const Tensor& segm
   const char* where = "segment_reduce";
   require(values.dtype == DType::f32 && out.dtype == DType::f32, where,
           "values and out must be f32, got " + values.describe() + " -> " + out.describe());
-  require(detail::is_32bit_int(segment_ids.dtype), where, "segment_ids must be i32 or u32, got " + segment_ids.describe());
-  require(values.shape.size() == 1 || values.shape.size() == 2, where, "values must be [N] or [N, C], got " + values.describe());
+  require(detail::is_32bit_int(segment_ids.dtype), where,
+          "segment_ids must be i32 or u32, got " + segment_ids.describe());
+  require(values.shape.size() == 1 || values.shape.size() == 2, where,
+          "values must be [N] or [N, C], got " + values.describe());
   require(out.shape.size() == values.shape.size(), where,
-          "out must be " + std::string(values.shape.size() == 1 ? "[S]" : "[S, C]") + " like values, got " + out.describe());
+          "out must be " + std::string(values.shape.size() == 1 ? "[S]" : "[S, C]") + " like values, got " +
+              out.describe());
   require(op == SegmentOp::sum || op == SegmentOp::mean || op == SegmentOp::max, where, "unknown SegmentOp");
   const int64_t n = values.dim(0), cols = values.shape.size() == 2 ? values.dim(1) : 1, segments = out.dim(0);
   require(out.cols() == cols || values.shape.size() == 1, where,
@@ -42,7 +45,8 @@ void segment_reduce(gpu::Recorder& rec, const Tensor& values, const Tensor& segm
           "segment_ids " + segment_ids.describe() + " must have one id per row of " + values.describe());
   require(uint64_t(n) * uint64_t(cols) < (1ull << 32) && uint64_t(segments) * uint64_t(cols) < (1ull << 32), where,
           "N·C and S·C must stay below 2^32");
-  require(!detail::overlaps(out, values) && !detail::overlaps(out, segment_ids), where, "out must not overlap the inputs");
+  require(!detail::overlaps(out, values) && !detail::overlaps(out, segment_ids), where,
+          "out must not overlap the inputs");
   if (out.empty()) return;
   if (n == 0) {  // every segment is empty
     rec.fill(out, 0);
@@ -64,7 +68,8 @@ void segment_reduce(gpu::Recorder& rec, const Tensor& values, const Tensor& segm
   const uint32_t col4s = (C + 3) / 4;
   const bool vec4 = C % 4 == 0;
   const detail::Grid rg = detail::flat_grid((uint64_t(S) * col4s + kWorkgroup - 1) / kWorkgroup, where);
-  auto& p = ctx.pipeline("segment_reduce", {{"local_size_x", kWorkgroup}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
+  auto& p =
+      ctx.pipeline("segment_reduce", {{"local_size_x", kWorkgroup}, {"OP", uint32_t(op)}, {"VEC4", vec4 ? 1u : 0u}});
   rec.dispatch(p, {gpu::in(sorted_keys), gpu::in(sorted_rows), gpu::in(values, vec4 ? 4 : 1), gpu::out(out)},
                ReducePush{N, S, C, col4s}, rg.x, rg.y, 1, "segment_reduce");
 }

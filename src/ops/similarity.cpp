@@ -14,7 +14,8 @@ void merge_similarity(gpu::Recorder& rec, const Tensor& prev_feats, const Tensor
   const char* where = "merge_similarity";
   auto is2d = [](const Tensor& t, DType dt) { return t.dtype == dt && t.shape.size() == 2; };
   require(is2d(prev_feats, DType::f32) && is2d(cur_feats, DType::f32) && prev_feats.shape[1] == cur_feats.shape[1],
-          where, "features must be f32 [M, D] and [K, D], got " + prev_feats.describe() + " and " + cur_feats.describe());
+          where,
+          "features must be f32 [M, D] and [K, D], got " + prev_feats.describe() + " and " + cur_feats.describe());
   const int64_t M = prev_feats.shape[0], K = cur_feats.shape[0], D = prev_feats.shape[1];
   require(is2d(prev_boxes, DType::f32) && prev_boxes.shape == gpu::Shape{M, 6} && is2d(cur_boxes, DType::f32) &&
               cur_boxes.shape == gpu::Shape{K, 6},
@@ -30,13 +31,17 @@ void merge_similarity(gpu::Recorder& rec, const Tensor& prev_feats, const Tensor
   if (M == 0 || K == 0) return;
   const bool vec4 = D % 4 == 0;
   constexpr uint32_t kWorkgroup = 64;
-  auto& p = rec.context().pipeline("merge_similarity", {{"local_size_x", kWorkgroup}, {"VEC4", vec4 ? 1u : 0u}, {"LABELS", prev_labels ? 1u : 0u}});
-  struct { uint32_t M, K, D; } push{uint32_t(M), uint32_t(K), uint32_t(D)};
+  auto& p = rec.context().pipeline(
+      "merge_similarity", {{"local_size_x", kWorkgroup}, {"VEC4", vec4 ? 1u : 0u}, {"LABELS", prev_labels ? 1u : 0u}});
+  struct {
+    uint32_t M, K, D;
+  } push{uint32_t(M), uint32_t(K), uint32_t(D)};
   const Tensor& pl = prev_labels ? *prev_labels : prev_boxes;  // unused binding when class-agnostic
   const Tensor& cl = cur_labels ? *cur_labels : cur_boxes;
   const uint32_t c = vec4 ? 4 : 1;
-  rec.dispatch(p, {gpu::in(prev_feats, c), gpu::in(cur_feats, c), gpu::in(prev_boxes), gpu::in(cur_boxes), gpu::in(pl),
-                   gpu::in(cl), gpu::out(out)},
+  rec.dispatch(p,
+               {gpu::in(prev_feats, c), gpu::in(cur_feats, c), gpu::in(prev_boxes), gpu::in(cur_boxes), gpu::in(pl),
+                gpu::in(cl), gpu::out(out)},
                push, uint32_t((K + kWorkgroup - 1) / kWorkgroup), uint32_t(M), 1, "merge_similarity");
 }
 

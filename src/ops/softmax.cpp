@@ -28,8 +28,10 @@ void softmax_rows(gpu::Recorder& rec, const Tensor& x, const Tensor* mask, const
   detail::require_u32_elements(rows * C, where, "x " + x.describe());
   const bool vec4 = C % 4 == 0 && x.view.offset % 16 == 0 && (!mask || mask->view.offset % 16 == 0);
   const auto l = detail::row_layout(rec.context().caps(), rows, vec4 ? C / 4 : C, where);
-  auto& p = rec.context().pipeline(
-      "softmax", {{"local_size_x", detail::kRowWorkgroup}, {"LANES", l.lanes}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_MASK", mask ? 1u : 0u}});
+  auto& p = rec.context().pipeline("softmax", {{"local_size_x", detail::kRowWorkgroup},
+                                               {"LANES", l.lanes},
+                                               {"VEC4", vec4 ? 1u : 0u},
+                                               {"HAS_MASK", mask ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const SoftmaxPush push{uint32_t(rows), uint32_t(C)};
   rec.dispatch(p, {gpu::in(x, comps), gpu::in(mask ? *mask : x, comps), gpu::out(out)}, push, l.grid.x, l.grid.y, 1,

@@ -79,9 +79,10 @@ void sort_impl(gpu::Recorder& rec, const char* where, const Tensor& keys_in, con
     rec.dispatch(count, {gpu::in(*src_k, 4), gpu::out(cnt)}, push, grid.x, grid.y, 1, "radix_count");
     exclusive_scan_u32(rec, cnt, off, nullptr);
     const bool iota = pass == 0 && !values_in;
-    auto& scatter = ctx.pipeline("radix_scatter", {{"local_size_x", kWorkgroup}, {"VECS", kChunkVecs}, {"IOTA", iota ? 1u : 0u}});
-    rec.dispatch(scatter, {gpu::in(*src_k, 4), gpu::in(*src_v, 4), gpu::in(off), gpu::out(dst_k), gpu::out(dst_v)}, push,
-                 grid.x, grid.y, 1, "radix_scatter");
+    auto& scatter =
+        ctx.pipeline("radix_scatter", {{"local_size_x", kWorkgroup}, {"VECS", kChunkVecs}, {"IOTA", iota ? 1u : 0u}});
+    rec.dispatch(scatter, {gpu::in(*src_k, 4), gpu::in(*src_v, 4), gpu::in(off), gpu::out(dst_k), gpu::out(dst_v)},
+                 push, grid.x, grid.y, 1, "radix_scatter");
     src_k = &dst_k;
     src_v = &dst_v;
   }

@@ -42,9 +42,7 @@ Geometry geometry(const Tensor& map, uint32_t win, const char* where, const char
   return g;
 }
 
-Shape windows_shape(const Geometry& g, uint32_t win) {
-  return {int64_t(g.B) * g.nh * g.nw, int64_t(win) * win, g.C};
-}
+Shape windows_shape(const Geometry& g, uint32_t win) { return {int64_t(g.B) * g.nh * g.nw, int64_t(win) * win, g.C}; }
 
 void record(gpu::Recorder& rec, bool reverse, const Tensor& src, const Tensor* residual, const Tensor& out,
             const Geometry& g, uint32_t win, const char* where) {
@@ -58,10 +56,13 @@ void record(gpu::Recorder& rec, bool reverse, const Tensor& src, const Tensor* r
   const uint32_t a = reverse ? g.W : win * win, b = reverse ? g.H : g.nw, c = reverse ? 1 : g.nh;
   const auto ud = detail::fast_div(units), ad = detail::fast_div(a), bd = detail::fast_div(b), cd = detail::fast_div(c),
              wd = detail::fast_div(win);
-  const WindowPush push{uint32_t(total), units, g.H,      g.W,      win, g.nh,     g.nw,     ud.magic, ud.shift, ad.magic,
-                        ad.shift,        a,     bd.magic, bd.shift, b,   cd.magic, cd.shift, c,        wd.magic, wd.shift};
-  auto& p = rec.context().pipeline(
-      "window_shuffle", {{"local_size_x", kWorkgroup}, {"REVERSE", reverse ? 1u : 0u}, {"VEC4", vec4 ? 1u : 0u}, {"HAS_RESIDUAL", residual ? 1u : 0u}});
+  const WindowPush push{uint32_t(total), units,    g.H,      g.W,     win,      g.nh,     g.nw, ud.magic,
+                        ud.shift,        ad.magic, ad.shift, a,       bd.magic, bd.shift, b,    cd.magic,
+                        cd.shift,        c,        wd.magic, wd.shift};
+  auto& p = rec.context().pipeline("window_shuffle", {{"local_size_x", kWorkgroup},
+                                                      {"REVERSE", reverse ? 1u : 0u},
+                                                      {"VEC4", vec4 ? 1u : 0u},
+                                                      {"HAS_RESIDUAL", residual ? 1u : 0u}});
   const uint32_t comps = vec4 ? 4 : 1;
   const auto grid = detail::flat_grid(detail::ceil_div(total, kWorkgroup), where);
   rec.dispatch(p, {gpu::in(src, comps), gpu::in(residual ? *residual : src, comps), gpu::out(out)}, push, grid.x,
@@ -81,7 +82,8 @@ void window_partition(gpu::Recorder& rec, const Tensor& x, uint32_t win, const T
   record(rec, false, x, nullptr, out, g, win, where);
 }
 
-void window_reverse(gpu::Recorder& rec, const Tensor& windows, uint32_t win, const Tensor* residual, const Tensor& out) {
+void window_reverse(gpu::Recorder& rec, const Tensor& windows, uint32_t win, const Tensor* residual,
+                    const Tensor& out) {
   const char* where = "window_reverse";
   const Geometry g = geometry(out, win, where, "out");
   const Shape want = windows_shape(g, win);

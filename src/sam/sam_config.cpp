@@ -9,7 +9,8 @@ namespace esam::sam {
 
 int SamConfig::stage_side(int s) const {
   int side = img_size / 4;  // the patch embedding's two stride-2 convs
-  for (int i = 0; i < s && i < int(downsample_strides.size()); ++i) side = (side - 1) / downsample_strides[size_t(i)] + 1;
+  for (int i = 0; i < s && i < int(downsample_strides.size()); ++i)
+    side = (side - 1) / downsample_strides[size_t(i)] + 1;
   return side;
 }
 
@@ -36,9 +37,19 @@ SamConfig SamConfig::from_json(const std::string& text) {
     fail(where, std::string("metadata \"architecture\" is not JSON (") + e.what() + ")");
   }
   require(j.is_object(), where, "metadata \"architecture\" is not a JSON object");
-  static const char* known[] = {"img_size", "in_chans", "embed_dims", "depths", "num_heads", "window_sizes",
-                                "mlp_ratio", "mbconv_expand_ratio", "downsample_strides", "neck_dim",
-                                "layer_norm_eps", "layer_norm2d_eps", "decoder"};
+  static const char* known[] = {"img_size",
+                                "in_chans",
+                                "embed_dims",
+                                "depths",
+                                "num_heads",
+                                "window_sizes",
+                                "mlp_ratio",
+                                "mbconv_expand_ratio",
+                                "downsample_strides",
+                                "neck_dim",
+                                "layer_norm_eps",
+                                "layer_norm2d_eps",
+                                "decoder"};
   for (auto& [k, v] : j.items()) {
     bool ok = false;
     for (const char* n : known) ok = ok || k == n;
@@ -105,16 +116,27 @@ SamConfig SamConfig::from_json(const std::string& text) {
 }
 
 std::string SamConfig::to_json() const {
-  nlohmann::json d = {{"transformer_dim", decoder.transformer_dim}, {"depth", decoder.depth},
-                      {"num_heads", decoder.num_heads}, {"mlp_dim", decoder.mlp_dim},
+  nlohmann::json d = {{"transformer_dim", decoder.transformer_dim},
+                      {"depth", decoder.depth},
+                      {"num_heads", decoder.num_heads},
+                      {"mlp_dim", decoder.mlp_dim},
                       {"attention_downsample", decoder.attention_downsample},
                       {"num_multimask_outputs", decoder.num_multimask_outputs},
-                      {"iou_head_depth", decoder.iou_head_depth}, {"iou_head_hidden_dim", decoder.iou_head_hidden_dim}};
-  nlohmann::json j = {{"img_size", img_size}, {"in_chans", in_chans}, {"embed_dims", embed_dims}, {"depths", depths},
-                      {"num_heads", num_heads}, {"window_sizes", window_sizes}, {"mlp_ratio", mlp_ratio},
-                      {"mbconv_expand_ratio", mbconv_expand_ratio}, {"downsample_strides", downsample_strides},
-                      {"neck_dim", neck_dim}, {"layer_norm_eps", layer_norm_eps},
-                      {"layer_norm2d_eps", layer_norm2d_eps}, {"decoder", d}};
+                      {"iou_head_depth", decoder.iou_head_depth},
+                      {"iou_head_hidden_dim", decoder.iou_head_hidden_dim}};
+  nlohmann::json j = {{"img_size", img_size},
+                      {"in_chans", in_chans},
+                      {"embed_dims", embed_dims},
+                      {"depths", depths},
+                      {"num_heads", num_heads},
+                      {"window_sizes", window_sizes},
+                      {"mlp_ratio", mlp_ratio},
+                      {"mbconv_expand_ratio", mbconv_expand_ratio},
+                      {"downsample_strides", downsample_strides},
+                      {"neck_dim", neck_dim},
+                      {"layer_norm_eps", layer_norm_eps},
+                      {"layer_norm2d_eps", layer_norm2d_eps},
+                      {"decoder", d}};
   return j.dump();
 }
 

@@ -182,8 +182,8 @@ DecoderBatch mask_decoder(const Stages& s, const DecoderImageSide& image, const 
   const uint32_t M = uint32_t(c.mask_tokens());
   Tensor hyper = s.tensor({P, M, C8});
   for (uint32_t m = 0; m < M; ++m)
-    mlp_rows(s, md + "output_hypernetworks_mlps." + std::to_string(m), 3, queries, P, 1 + m, T, hyper,
-             M * uint32_t(C8), m * uint32_t(C8));
+    mlp_rows(s, md + "output_hypernetworks_mlps." + std::to_string(m), 3, queries, P, 1 + m, T, hyper, M * uint32_t(C8),
+             m * uint32_t(C8));
   DecoderBatch out;
   out.low_res = s.tensor({P, L, L, M});
   ops::GemmArgs g;

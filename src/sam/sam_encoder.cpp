@@ -99,8 +99,8 @@ Tensor tinyvit_block(const Stages& s, const Tensor& x, const std::string& b, int
   ops::window_reverse(s.rec, reshaped(proj, {nwin, N, C}), uint32_t(win), &x1, x1);
   Tensor x2 = depthwise(s, x, b + "local_conv.c", 1, Epilogue::none);
   Tensor ln = s.tensor({H * W, C});
-  ops::layer_norm(s.rec, reshaped(x2, {H * W, C}), &s.weight(b + "mlp.norm.weight"), &s.weight(b + "mlp.norm.bias"),
-                  ln, s.cfg.layer_norm_eps);
+  ops::layer_norm(s.rec, reshaped(x2, {H * W, C}), &s.weight(b + "mlp.norm.weight"), &s.weight(b + "mlp.norm.bias"), ln,
+                  s.cfg.layer_norm_eps);
   Tensor h = linear(s, ln, b + "mlp.fc1", Epilogue::gelu);
   Tensor m = linear(s, h, b + "mlp.fc2");
   ops::binary(s.rec, ops::Binary::add, reshaped(m, {H, W, C}), x2, x2);

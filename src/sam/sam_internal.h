@@ -19,7 +19,7 @@ using StageHook = std::function<void(const std::string& name, const gpu::Tensor&
 
 struct Stages {
   gpu::Recorder& rec;
-  gpu::Arena& arena;            // activations (not the recorder's scratch: dumps run the recorder mid-way)
+  gpu::Arena& arena;  // activations (not the recorder's scratch: dumps run the recorder mid-way)
   const model::Weights& w;
   const SamConfig& cfg;
   const StageHook* hook = nullptr;

@@ -113,8 +113,9 @@ model::Weights SamModel::load_weights(const std::string& path) {
   model::Weights w = model::Weights::read(path);
   auto fmt = w.metadata().find("format");
   require(fmt != w.metadata().end() && fmt->second == "esam-vk-sam", where,
-          path + ": metadata \"format\" must be \"esam-vk-sam\" (not a SAM weights file; convert the ONNX "
-                 "model with tools/convert_sam_onnx.py)");
+          path +
+              ": metadata \"format\" must be \"esam-vk-sam\" (not a SAM weights file; convert the ONNX "
+              "model with tools/convert_sam_onnx.py)");
   auto arch = w.metadata().find("architecture");
   require(arch != w.metadata().end(), where, path + ": metadata has no \"architecture\"");
   SamConfig cfg;

@@ -16,12 +16,13 @@ using Clock = std::chrono::steady_clock;
 
 struct SamModel::Impl {
   explicit Impl(gpu::Context& ctx)
-      : rec(ctx), act(ctx, "sam activations", gpu::MemoryKind::device, 256ull << 20),
+      : rec(ctx),
+        act(ctx, "sam activations", gpu::MemoryKind::device, 256ull << 20),
         kept(ctx, "sam embedding", gpu::MemoryKind::device, 8ull << 20) {}
   gpu::Recorder rec;
-  gpu::Arena act;   // one encode's or one decoder batch's activations
-  gpu::Arena kept;  // the image embedding between encode() and decode()
-  Tensor embedding;  // [G·G, D]
+  gpu::Arena act;                       // one encode's or one decoder batch's activations
+  gpu::Arena kept;                      // the image embedding between encode() and decode()
+  Tensor embedding;                     // [G·G, D]
   detail::DecoderImageSide image_side;  // the decoder's prompt-independent part, in `kept`
   bool has_embedding = false;
 };
@@ -139,7 +140,8 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
   // buffers: a batch is capped so that they fit the device's maxStorageBufferRange.
   const uint64_t per_prompt = uint64_t(std::max<int64_t>(G * G * D, 16 * G * G * (D / 8))) * sizeof(float);
   const uint64_t range = ctx_.caps().max_storage_buffer_range;
-  const int batch = std::max(1, int(std::min<uint64_t>(uint64_t(options_.decoder_batch), range ? range / per_prompt : 256)));
+  const int batch =
+      std::max(1, int(std::min<uint64_t>(uint64_t(options_.decoder_batch), range ? range / per_prompt : 256)));
   std::vector<float> lr, iou;
   for (int first = 0; first < out.prompts; first += batch) {
     const int P = std::min(batch, out.prompts - first);
@@ -171,7 +173,7 @@ DecodeOutputs SamModel::decode(const std::vector<PointPrompt>& prompts) {
         for (int i = 0; i < L * L; ++i) dst[i] = src[size_t(i) * M];
       }
     }
-    }
+  }
   times_.decoder_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   times_.decoded_prompts += out.prompts;
   times_.batch = batch;

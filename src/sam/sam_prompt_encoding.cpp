@@ -30,7 +30,8 @@ std::vector<float> prompt_tokens(const model::Weights& w, const SamConfig& cfg, 
   const auto& mask_tokens = w.host("mask_decoder.mask_tokens.weight");
   const auto& not_a_point = w.host("prompt_encoder.not_a_point_embed.weight");
   const model::HostTensor* point_embed[4];
-  for (int i = 0; i < 4; ++i) point_embed[i] = &w.host("prompt_encoder.point_embeddings." + std::to_string(i) + ".weight");
+  for (int i = 0; i < 4; ++i)
+    point_embed[i] = &w.host("prompt_encoder.point_embeddings." + std::to_string(i) + ".weight");
   std::vector<float> out(xy.size() * size_t(T) * size_t(D));
   for (size_t p = 0; p < xy.size(); ++p) {
     float* row = out.data() + p * size_t(T) * size_t(D);
@@ -60,7 +61,8 @@ std::vector<float> dense_positional_encoding(const model::Weights& w, const SamC
   std::vector<float> pe(size_t(G) * size_t(G) * size_t(D));
   for (int y = 0; y < G; ++y)
     for (int x = 0; x < G; ++x)
-      fourier(g, (float(x) + 0.5f) / float(G), (float(y) + 0.5f) / float(G), pe.data() + (size_t(y) * G + x) * D, D / 2);
+      fourier(g, (float(x) + 0.5f) / float(G), (float(y) + 0.5f) / float(G), pe.data() + (size_t(y) * G + x) * D,
+              D / 2);
   return pe;
 }
 

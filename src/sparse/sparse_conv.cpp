@@ -79,11 +79,11 @@ Block choose_block(const gpu::DeviceCaps& caps, const gpu::KernelTuning& t, uint
   Block b;
   const uint32_t groups = uint32_t((cout + 3) / 4);
   // 16 columns per lane from Cout = 128 up, 12 for Cout = 96, else 8: wider blocks amortise each input fetch.
-  b.col4 = t.spconv_col4                         ? t.spconv_col4
-           : groups % 4 == 0 && groups >= 32    ? 4
-           : groups % 3 == 0 && groups >= 24    ? 3
-           : groups >= 8                        ? 2
-                                                : 1;
+  b.col4 = t.spconv_col4                     ? t.spconv_col4
+           : groups % 4 == 0 && groups >= 32 ? 4
+           : groups % 3 == 0 && groups >= 24 ? 3
+           : groups >= 8                     ? 2
+                                             : 1;
   b.col4 = std::min(b.col4, groups);
   b.lanes = std::clamp<uint32_t>((groups + b.col4 - 1) / b.col4, 1, std::max(1u, t.spconv_lanes));
   b.slots = t.spconv_slots ? t.spconv_slots : 12;
@@ -91,7 +91,11 @@ Block choose_block(const gpu::DeviceCaps& caps, const gpu::KernelTuning& t, uint
   const uint32_t cin4 = uint32_t((cin + 3) / 4);
   // 16 input channels per Cin step where there are few columns per lane (col4 <= 2, Cout <= 64), 8 otherwise
   // (16 at col4 = 4 would need twice the weight registers).
-  b.unroll = std::min<uint32_t>(t.spconv_unroll ? t.spconv_unroll : cin4 % 4 == 0 && b.col4 <= 2 ? 4 : cin4 % 2 == 0 ? 2 : 1, cin4);
+  b.unroll = std::min<uint32_t>(t.spconv_unroll                ? t.spconv_unroll
+                                : cin4 % 4 == 0 && b.col4 <= 2 ? 4
+                                : cin4 % 2 == 0                ? 2
+                                                               : 1,
+                                cin4);
   const uint64_t col_groups = ops::detail::ceil_div(cout, 4ull * b.col4 * b.lanes);
   // Maps with few pairs per output row (the stride-2 K = 2 maps: one pair of 8 offsets per fine voxel) and
   // inputs with few channels (the 5³ input conv: one Cin step per slot group) want larger pools, so that each
@@ -99,11 +103,12 @@ Block choose_block(const gpu::DeviceCaps& caps, const gpu::KernelTuning& t, uint
   // workgroup count and equalised below); smaller 3³ layers keep 128.
   b.pool = t.spconv_pool         ? t.spconv_pool
            : t.spconv_pool_start ? t.spconv_pool_start
-           : cin < 16    ? 256
-           : n_out >= 1024 ? 800
-           : volume == 8 ? 256
-                         : 128;
-  while (!t.spconv_pool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups) b.pool /= 2;
+           : cin < 16            ? 256
+           : n_out >= 1024       ? 800
+           : volume == 8         ? 256
+                                 : 128;
+  while (!t.spconv_pool && b.pool > b.slots && ops::detail::ceil_div(n_out, b.pool) * col_groups < min_groups)
+    b.pool /= 2;
   while (b.pool > b.slots && loop_iterations(volume, cin, b) > budget) b.pool /= 2;
   while (b.unroll < 8 && loop_iterations(volume, cin, b) > budget) b.unroll *= 2;
   // The slot count is a specialisation constant, so it depends on the layer's shape only, never on its row
@@ -117,7 +122,8 @@ Block choose_block(const gpu::DeviceCaps& caps, const gpu::KernelTuning& t, uint
   // shrinks, so the loop budget holds.
   if (!t.spconv_pool && n_out > 0) {
     uint64_t blocks = ops::detail::ceil_div(n_out, b.pool);
-    if (cpu && blocks * col_groups < 32) blocks = std::min<uint64_t>(n_out, (blocks + cpu_groups - 1) / cpu_groups * cpu_groups);
+    if (cpu && blocks * col_groups < 32)
+      blocks = std::min<uint64_t>(n_out, (blocks + cpu_groups - 1) / cpu_groups * cpu_groups);
     b.pool = uint32_t(ops::detail::ceil_div(n_out, blocks));
   }
   return b;
@@ -141,26 +147,29 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   const uint64_t n_out = uint64_t(out_feats.shape[0]), cout = uint64_t(out_feats.shape[1]);
   require(cin >= 1 && cout >= 1, where, "channel counts must be >= 1");
   require(map.n_in == n_in && map.n_out == n_out, where,
-          "kernel map (n_in " + std::to_string(map.n_in) + ", n_out " + std::to_string(map.n_out) + ") does not match " +
-              in_feats.describe() + " -> " + out_feats.describe());
+          "kernel map (n_in " + std::to_string(map.n_in) + ", n_out " + std::to_string(map.n_out) +
+              ") does not match " + in_feats.describe() + " -> " + out_feats.describe());
   const uint64_t volume = map.volume;
   if (map.identity) {
     require(volume == 1 && n_in == n_out, where, "an identity map needs volume 1 and n_in == n_out");
     require((weight.shape.size() == 2 && uint64_t(weight.shape[0]) == cin && uint64_t(weight.shape[1]) == cout) ||
                 (weight.shape.size() == 3 && weight.shape[0] == 1 && uint64_t(weight.shape[1]) == cin &&
                  uint64_t(weight.shape[2]) == cout),
-            where, "weight " + weight.describe() + " must be [Cin, Cout] = [" + std::to_string(cin) + ", " +
-                       std::to_string(cout) + "] for a 1x1 conv");
+            where,
+            "weight " + weight.describe() + " must be [Cin, Cout] = [" + std::to_string(cin) + ", " +
+                std::to_string(cout) + "] for a 1x1 conv");
   } else {
     require(volume >= 1, where, "kernel map volume must be >= 1");
     require(weight.shape.size() == 3 && uint64_t(weight.shape[0]) == volume && uint64_t(weight.shape[1]) == cin &&
                 uint64_t(weight.shape[2]) == cout,
-            where, "weight " + weight.describe() + " must be [K^3, Cin, Cout] = [" + std::to_string(volume) + ", " +
-                       std::to_string(cin) + ", " + std::to_string(cout) + "]");
+            where,
+            "weight " + weight.describe() + " must be [K^3, Cin, Cout] = [" + std::to_string(volume) + ", " +
+                std::to_string(cin) + ", " + std::to_string(cout) + "]");
     require((map.neighbors.dtype == DType::i32 || map.neighbors.dtype == DType::u32) &&
                 uint64_t(map.neighbors.numel()) == n_out * volume,
-            where, "neighbors " + map.neighbors.describe() + " must be i32 [n_out, volume] = [" + std::to_string(n_out) +
-                       ", " + std::to_string(volume) + "]");
+            where,
+            "neighbors " + map.neighbors.describe() + " must be i32 [n_out, volume] = [" + std::to_string(n_out) +
+                ", " + std::to_string(volume) + "]");
   }
   require(!epi.scale == !epi.shift, where, "scale and shift come together");
   for (const Tensor* t : {epi.scale, epi.shift}) {
@@ -202,12 +211,16 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
     const uint32_t rows = t.spconv_rows_r ? t.spconv_rows_r : cpu ? 8 : 2;
     const uint32_t col4 = uint32_t(std::min<uint64_t>(8, ops::detail::ceil_div(cout, 4)));
     const uint64_t col_blocks = ops::detail::ceil_div(cout, 4ull * col4);
-    const auto grid = ops::detail::flat_grid(
-        ops::detail::ceil_div(ops::detail::ceil_div(n_out, rows), kRowsWorkgroup), where);
-    auto& rp = rec.context().pipeline(
-        "sparse_conv_rows", {{"local_size_x", kRowsWorkgroup}, {"R", rows}, {"TN4", col4}, {"VEC_OUT", vec_out ? 1u : 0u},
-                             {"AFFINE", epi.scale ? 1u : 0u}, {"RESIDUAL", epi.residual ? 1u : 0u}, {"RELU", epi.relu ? 1u : 0u},
-                             {"CIN", uint32_t(cin)}});
+    const auto grid =
+        ops::detail::flat_grid(ops::detail::ceil_div(ops::detail::ceil_div(n_out, rows), kRowsWorkgroup), where);
+    auto& rp = rec.context().pipeline("sparse_conv_rows", {{"local_size_x", kRowsWorkgroup},
+                                                           {"R", rows},
+                                                           {"TN4", col4},
+                                                           {"VEC_OUT", vec_out ? 1u : 0u},
+                                                           {"AFFINE", epi.scale ? 1u : 0u},
+                                                           {"RESIDUAL", epi.residual ? 1u : 0u},
+                                                           {"RELU", epi.relu ? 1u : 0u},
+                                                           {"CIN", uint32_t(cin)}});
     const RowsPush push{uint32_t(n_out), uint32_t(cout), uint32_t(volume)};
     rec.dispatch(rp,
                  {gpu::in(feats, 1), gpu::in(weight, co), gpu::in(map.neighbors), gpu::in(scale, co),
@@ -225,19 +238,25 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
             where, "the kernel map's tile plan does not match the map (" + map.order.describe() + ")");
     // The loop budget (see loop_iterations): the mask loop, then per offset its Cin loop.
     const uint64_t steps = (cin + 4 * b.unroll - 1) / (4 * b.unroll);
-    require_loop_budget(caps, 2 * map.part_volume + map.part_volume * (steps + 2) + 8, where,
-                        "Cin " + std::to_string(cin) + " with parts of " + std::to_string(map.part_volume) + " offsets");
+    require_loop_budget(
+        caps, 2 * map.part_volume + map.part_volume * (steps + 2) + 8, where,
+        "Cin " + std::to_string(cin) + " with parts of " + std::to_string(map.part_volume) + " offsets");
     // Tiles of `tile` rows; a part's dispatch starts from the sums of the previous ones, so only the last one
     // applies the epilogue.
     const uint32_t tile = std::max(1u, t.spconv_tile);
     const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(n_out, tile), where);
     for (uint32_t q = 0; q < map.parts; ++q) {
       const bool last = q + 1 == map.parts;
-      auto& tp = rec.context().pipeline(
-          "sparse_conv_tiles",
-          {{"local_size_x", b.lanes}, {"T", tile}, {"TN4", b.col4}, {"U", b.unroll}, {"VEC_IN", vec_in ? 1u : 0u}, {"VEC_OUT", vec_out ? 1u : 0u},
-           {"AFFINE", last && epi.scale ? 1u : 0u}, {"RESIDUAL", last && epi.residual ? 1u : 0u}, {"RELU", last && epi.relu ? 1u : 0u},
-           {"ACCUMULATE", q > 0 ? 1u : 0u}});
+      auto& tp = rec.context().pipeline("sparse_conv_tiles", {{"local_size_x", b.lanes},
+                                                              {"T", tile},
+                                                              {"TN4", b.col4},
+                                                              {"U", b.unroll},
+                                                              {"VEC_IN", vec_in ? 1u : 0u},
+                                                              {"VEC_OUT", vec_out ? 1u : 0u},
+                                                              {"AFFINE", last && epi.scale ? 1u : 0u},
+                                                              {"RESIDUAL", last && epi.residual ? 1u : 0u},
+                                                              {"RELU", last && epi.relu ? 1u : 0u},
+                                                              {"ACCUMULATE", q > 0 ? 1u : 0u}});
       const TilesPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), q, map.part_volume};
       rec.dispatch(tp,
                    {gpu::in(feats, ci), gpu::in(weight, co), gpu::in(map.neighbors), gpu::in(map.order),
@@ -270,13 +289,22 @@ void sparse_conv(gpu::Recorder& rec, const Tensor& in_feats, const KernelMap& ma
   }
 
   // The convolution over present pairs with the fused epilogue.
-  auto& p = rec.context().pipeline(
-      "sparse_conv", {{"local_size_x", b.lanes}, {"local_size_y", row_groups}, {"S", b.slots}, {"R", b.rest}, {"TN4", b.col4}, {"U", b.unroll},
-                      {"VEC_IN", vec_in ? 1u : 0u}, {"VEC_OUT", vec_out ? 1u : 0u}, {"AFFINE", epi.scale ? 1u : 0u},
-                      {"RESIDUAL", epi.residual ? 1u : 0u}, {"RELU", epi.relu ? 1u : 0u},
-                      {"SINGLE", (map.identity || map.one_pair_per_row) && !t.spconv_no_single ? 1u : 0u},
-                      {"OUT_TEXEL", cpu && vec_out && !t.spconv_no_out_texel ? 1u : 0u}, {"OWN_LISTS", own_lists ? 1u : 0u},
-                      {"SUBGROUP_SYNC", subgroup_sync ? 1u : 0u}});
+  auto& p = rec.context().pipeline("sparse_conv",
+                                   {{"local_size_x", b.lanes},
+                                    {"local_size_y", row_groups},
+                                    {"S", b.slots},
+                                    {"R", b.rest},
+                                    {"TN4", b.col4},
+                                    {"U", b.unroll},
+                                    {"VEC_IN", vec_in ? 1u : 0u},
+                                    {"VEC_OUT", vec_out ? 1u : 0u},
+                                    {"AFFINE", epi.scale ? 1u : 0u},
+                                    {"RESIDUAL", epi.residual ? 1u : 0u},
+                                    {"RELU", epi.relu ? 1u : 0u},
+                                    {"SINGLE", (map.identity || map.one_pair_per_row) && !t.spconv_no_single ? 1u : 0u},
+                                    {"OUT_TEXEL", cpu && vec_out && !t.spconv_no_out_texel ? 1u : 0u},
+                                    {"OWN_LISTS", own_lists ? 1u : 0u},
+                                    {"SUBGROUP_SYNC", subgroup_sync ? 1u : 0u}});
   const auto grid = ops::detail::flat_grid(ops::detail::ceil_div(blocks, row_groups), where);
   const ConvPush push{uint32_t(n_out), uint32_t(cin), uint32_t(cout), uint32_t(volume), b.pool};
   // Without OWN_LISTS the list outputs and the table get the lists themselves (bound, never touched).

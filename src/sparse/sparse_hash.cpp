@@ -60,7 +60,8 @@ void lookup_rows(gpu::Recorder& rec, const CoordHash& h, const Tensor& queries, 
   const Tensor dummy = flags ? *flags : rec.scratch(DType::u32, {1});
   dispatch_1d(rec, "sparse_hash_lookup",
               {gpu::in(h.keys, 4), gpu::in(h.table), gpu::in(queries, 4), gpu::out(out), gpu::out(dummy)},
-              LookupPush{nq, h.capacity - 1}, nq, where, {{"WRITE_FLAGS", flags ? 1u : 0u}, {"MISS_FLAGS", miss_flags ? 1u : 0u}});
+              LookupPush{nq, h.capacity - 1}, nq, where,
+              {{"WRITE_FLAGS", flags ? 1u : 0u}, {"MISS_FLAGS", miss_flags ? 1u : 0u}});
 }
 
 void unique_coords(gpu::Recorder& rec, const Tensor& coords, const Tensor& unique_out, const Tensor& inverse,

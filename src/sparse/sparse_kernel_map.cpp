@@ -162,8 +162,9 @@ Downsampling downsample_map(gpu::Recorder& rec, gpu::Arena& arena, const Tensor&
       }
     }
     const uint32_t budget = std::clamp(tuning.fused_probe_budget, 1u, kMaxFusedProbeBudget);
-    rec.dispatch(rec.context().pipeline("sparse_down_map_fused",
-                                        {{"local_size_x", kFusedDownLanes}, {"PROBE_BUDGET", budget}, {"CLEARS", clears ? 1u : 0u}}),
+    rec.dispatch(rec.context().pipeline(
+                     "sparse_down_map_fused",
+                     {{"local_size_x", kFusedDownLanes}, {"PROBE_BUDGET", budget}, {"CLEARS", clears ? 1u : 0u}}),
                  {gpu::in(coords, 4), gpu::inout(table), gpu::inout(rep), gpu::inout(rank), gpu::out(out_coords),
                   gpu::inout(neighbors), gpu::out(count), gpu::out(over_budget), gpu::out(table), gpu::out(neighbors)},
                  FusedDownPush{n, keep, log2s, capacity - 1}, 1, 1, 1, "sparse_down_map_fused");

@@ -107,10 +107,9 @@ Tensor concat_channels(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& a, c
     return out;
   }
   // Whole texels per row (the network's channel counts): vec4 copies.
-  const uint32_t unit = Ca % 4 == 0 && Cb % 4 == 0 && a.view.offset % 16 == 0 && b.view.offset % 16 == 0 &&
-                                out.view.offset % 16 == 0
-                            ? 4
-                            : 1;
+  const uint32_t unit =
+      Ca % 4 == 0 && Cb % 4 == 0 && a.view.offset % 16 == 0 && b.view.offset % 16 == 0 && out.view.offset % 16 == 0 ? 4
+                                                                                                                    : 1;
   const uint64_t total = uint64_t(V) * C / unit;
   const auto div = ops::detail::fast_div(C / unit);
   detail::dispatch_1d(rec, unit == 4 ? "sparse_concat4" : "sparse_concat",
@@ -148,8 +147,8 @@ SparseTensor select_box(gpu::Recorder& rec, gpu::Arena& arena, const SparseTenso
   const Tensor count = rec.scratch(DType::u32, {1});
   rec.fill(idx, 0xFFFFFFFFu);  // rows past the count gather zeros (-1) and are cut below
   ops::compact(rec, flags, idx, count);
-  detail::dispatch_1d(rec, "sparse_gather_coords", {gpu::in(t.coords, 4), gpu::in(idx), gpu::in(count), gpu::out(coords)},
-                      CountPush{n}, n, where);
+  detail::dispatch_1d(rec, "sparse_gather_coords",
+                      {gpu::in(t.coords, 4), gpu::in(idx), gpu::in(count), gpu::out(coords)}, CountPush{n}, n, where);
   if (C > 0) ops::gather_rows(rec, t.feats, as_i32(idx), feats);
   rec.run();
   const uint32_t m = detail::download_u32(rec.context(), count);
@@ -190,7 +189,8 @@ Tensor features_at(gpu::Recorder& rec, gpu::Arena& arena, const SparseTensor& t,
 }
 
 Tensor slice_to_points(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& voxel_feats, const Tensor& point_voxel) {
-  require(voxel_feats.shape.size() == 2, "slice_to_points", "voxel_feats must be f32 [V, C], got " + voxel_feats.describe());
+  require(voxel_feats.shape.size() == 2, "slice_to_points",
+          "voxel_feats must be f32 [V, C], got " + voxel_feats.describe());
   Tensor out = arena.tensor(DType::f32, {point_voxel.numel(), voxel_feats.shape[1]});
   ops::gather_rows(rec, voxel_feats, point_voxel, out);
   return out;

@@ -50,8 +50,10 @@ void plan_tiles(gpu::Recorder& rec, gpu::Arena& arena, KernelMap& map, uint32_t 
                             caps.min_subgroup_size == caps.max_subgroup_size;
   if (caps.one_subgroup_workgroups && one_subgroup && n <= small_max && bins <= kSmallBins &&
       caps.loops_within_budget(small_plan_iterations(n, bins, pv, caps.subgroup_size))) {
-    rec.dispatch(rec.context().pipeline("sparse_tile_plan_small", {{"local_size_x", caps.subgroup_size}, {"BINS", uint32_t(bins)}}),
-                 {gpu::in(map.neighbors), gpu::inout(keys), gpu::out(map.order)}, push, 1, 1, 1, "sparse_tile_plan_small");
+    rec.dispatch(rec.context().pipeline("sparse_tile_plan_small",
+                                        {{"local_size_x", caps.subgroup_size}, {"BINS", uint32_t(bins)}}),
+                 {gpu::in(map.neighbors), gpu::inout(keys), gpu::out(map.order)}, push, 1, 1, 1,
+                 "sparse_tile_plan_small");
   } else {
     detail::dispatch_1d(rec, "sparse_tile_keys", {gpu::in(map.neighbors), gpu::out(keys)}, push, n, "plan_tiles");
     const gpu::Tensor sorted_keys = rec.scratch(gpu::DType::u32, {int64_t(n)});

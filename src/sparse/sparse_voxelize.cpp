@@ -29,7 +29,8 @@ Voxelization voxelize(gpu::Recorder& rec, gpu::Arena& arena, const Tensor& point
           "points must be f32 [N, 3], got " + points.describe());
   require(feats.dtype == DType::f32 && feats.shape.size() == 2 && feats.shape[0] == points.shape[0], where,
           "feats must be f32 [N, C] with one row per point, got " + feats.describe() + " for " + points.describe());
-  require(std::isfinite(voxel_size) && voxel_size > 0, where, "voxel_size must be positive, got " + std::to_string(voxel_size));
+  require(std::isfinite(voxel_size) && voxel_size > 0, where,
+          "voxel_size must be positive, got " + std::to_string(voxel_size));
   require(points.shape[0] < (int64_t(1) << 30), where, "too many points: " + points.describe());
   const int64_t N = points.shape[0], C = feats.shape[1];
   // float32 reciprocal as in the reference (x * 50.0f for 2 cm, not x / 0.02).

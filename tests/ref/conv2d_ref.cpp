@@ -70,7 +70,8 @@ std::vector<double> conv_transpose2x2_nhwc(const std::vector<float>& x, uint32_t
             for (uint32_t co = 0; co < Cout; ++co) {
               double s = bias ? (*bias)[co] : 0.0;
               for (uint32_t ci = 0; ci < Cin; ++ci)
-                s += double(x[((size_t(b) * H + y) * W + xx) * Cin + ci]) * w[((size_t(ci) * Cout + co) * 2 + dy) * 2 + dx];
+                s += double(x[((size_t(b) * H + y) * W + xx) * Cin + ci]) *
+                     w[((size_t(ci) * Cout + co) * 2 + dy) * 2 + dx];
               out[((size_t(b) * 2 * H + 2 * y + dy) * 2 * W + 2 * xx + dx) * Cout + co] = epilogue(s, epi);
             }
   return out;

@@ -114,7 +114,8 @@ namespace {
 const std::vector<float>& P(const Weights& w, const std::string& key) { return w.host(key).data; }
 
 // y[r] = W x[r] + b, W [out, in] (PyTorch layout); `bias` false for bias-free layers.
-Vec linear(const Weights& w, const std::string& key, const Vec& x, size_t rows, size_t in, size_t out, bool bias = true) {
+Vec linear(const Weights& w, const std::string& key, const Vec& x, size_t rows, size_t in, size_t out,
+           bool bias = true) {
   const auto& W = P(w, key + ".weight");
   const std::vector<float>* b = bias ? &P(w, key + ".bias") : nullptr;
   Vec y(rows * out);
@@ -359,7 +360,8 @@ Vec merge_head(const Weights& w, const Vec& queries, size_t K) {
     const auto &g = P(w, key + ".weight"), &b = P(w, key + ".bias");
     const auto &mu = P(w, key + ".running_mean"), &var = P(w, key + ".running_var");
     for (size_t r = 0; r < K; ++r)
-      for (size_t c = 0; c < C; ++c) x[r * C + c] = (x[r * C + c] - mu[c]) / std::sqrt(double(var[c]) + 1e-5) * g[c] + b[c];
+      for (size_t c = 0; c < C; ++c)
+        x[r * C + c] = (x[r * C + c] - mu[c]) / std::sqrt(double(var[c]) + 1e-5) * g[c] + b[c];
   };
   Vec h = linear(w, "merge_head.net.0", queries, K, d, Hd);
   norm("merge_head.net.1", h, Hd);

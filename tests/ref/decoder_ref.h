@@ -35,8 +35,8 @@ PoolRef geo_pool(const model::Weights& w, const std::vector<float>& feats, const
 // Attention masks from logits (1 = blocked) with the row-unblock rule (docs/inference.md §5.2), and the
 // mask pooling (§5.4).
 std::vector<uint8_t> block_mask(const std::vector<double>& logits, size_t rows, size_t cols);
-std::vector<double> pool_block_score(const std::vector<uint8_t>& blocked, size_t Q, size_t N, const std::vector<double>& w,
-                                     const std::vector<int32_t>& ids, size_t M);
+std::vector<double> pool_block_score(const std::vector<uint8_t>& blocked, size_t Q, size_t N,
+                                     const std::vector<double>& w, const std::vector<int32_t>& ids, size_t M);
 std::vector<uint8_t> pool_block_mask(const std::vector<double>& score, size_t Q, size_t M);
 
 // Attention core on already projected q [rows, h·d], k, v [keys, h·d]; mask [rows, keys] (1 = blocked) or
@@ -58,8 +58,9 @@ std::vector<double> merge_head(const model::Weights& w, const std::vector<double
 
 // mmdet mask_matrix_nms, linear kernel, written as its matrix form: returns (original index, decayed score)
 // in output order.
-std::vector<std::pair<int32_t, double>> matrix_nms(const std::vector<double>& scores, const std::vector<int32_t>& labels,
-                                                   const std::vector<double>& areas, const std::vector<double>& inter);
+std::vector<std::pair<int32_t, double>> matrix_nms(const std::vector<double>& scores,
+                                                   const std::vector<int32_t>& labels, const std::vector<double>& areas,
+                                                   const std::vector<double>& inter);
 
 struct InstanceRef {
   int32_t query = 0, label = 0;

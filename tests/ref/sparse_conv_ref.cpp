@@ -31,8 +31,8 @@ std::vector<double> sparse_conv(const std::vector<float>& in, const std::vector<
   return out;
 }
 
-std::vector<double> dense_conv3d(const std::vector<float>& in, const std::vector<float>& w, uint32_t cin,
-                                 uint32_t cout, uint32_t D, uint32_t H, uint32_t W, uint32_t K) {
+std::vector<double> dense_conv3d(const std::vector<float>& in, const std::vector<float>& w, uint32_t cin, uint32_t cout,
+                                 uint32_t D, uint32_t H, uint32_t W, uint32_t K) {
   const int r = int(K / 2);
   std::vector<double> out(size_t(cout) * D * H * W, 0.0);
   for (uint32_t co = 0; co < cout; ++co)

@@ -15,7 +15,7 @@ std::vector<double> sparse_conv(const std::vector<float>& in, const std::vector<
 
 // Cross-correlation with zero padding K/2 (odd K), stride 1, like torch.nn.functional.conv3d:
 // in [Cin][D][H][W], w [Cout][Cin][K][K][K] -> out [Cout][D][H][W].
-std::vector<double> dense_conv3d(const std::vector<float>& in, const std::vector<float>& w, uint32_t cin,
-                                 uint32_t cout, uint32_t D, uint32_t H, uint32_t W, uint32_t K);
+std::vector<double> dense_conv3d(const std::vector<float>& in, const std::vector<float>& w, uint32_t cin, uint32_t cout,
+                                 uint32_t D, uint32_t H, uint32_t W, uint32_t K);
 
 }  // namespace esam::ref

@@ -13,9 +13,9 @@ using Coord = std::array<int32_t, 3>;
 int32_t floor_div(int32_t a, int32_t m);
 
 struct VoxelRef {
-  std::vector<Coord> coords;        // first-occurrence order
-  std::vector<double> feats;        // [V, C] means
-  std::vector<int32_t> point_voxel; // [N]
+  std::vector<Coord> coords;         // first-occurrence order
+  std::vector<double> feats;         // [V, C] means
+  std::vector<int32_t> point_voxel;  // [N]
 };
 // points [N*3], feats [N*C]; c = floor(float(x) * float(1 / voxel_size)).
 VoxelRef voxelize(const std::vector<float>& points, const std::vector<float>& feats, uint32_t C, float voxel_size);

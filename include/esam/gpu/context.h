@@ -19,12 +19,12 @@
 namespace esam::gpu {
 
 struct ContextOptions {
-  std::string device;               // index or name substring; empty = best
-  bool validation = false;          // VK_LAYER_KHRONOS_validation + error-counting messenger
-  bool profile = false;             // timestamps per dispatch
-  std::string profile_trace;        // Chrome-trace JSON path written at destruction
+  std::string device;         // index or name substring; empty = best
+  bool validation = false;    // VK_LAYER_KHRONOS_validation + error-counting messenger
+  bool profile = false;       // timestamps per dispatch
+  std::string profile_trace;  // Chrome-trace JSON path written at destruction
   bool allow_push_descriptors = true;
-  bool quiet = false;               // no informational messages on stderr
+  bool quiet = false;  // no informational messages on stderr
   // Most device memory the arenas may hold; 0 = from the device: 90 % of its largest device-local heap, or
   // for CPU drivers, whose "device" memory is the host memory the rest of the process uses too, half of
   // the machine's memory.
@@ -32,7 +32,7 @@ struct ContextOptions {
   // CPU drivers: pin the driver's compute workers to distinct CPUs (esam/gpu/cpu_driver_threads.h). Off by
   // default: a library must not move the threads of the program that embeds it; `esam bench` turns it on.
   bool pin_cpu_driver_threads = false;
-  KernelTuning tuning;              // developer overrides of the kernels (docs/tuning.md)
+  KernelTuning tuning;  // developer overrides of the kernels (docs/tuning.md)
 
   // `defaults` with every ESAM_* variable that is set applied on top: ESAM_DEVICE, ESAM_VALIDATION,
   // ESAM_PROFILE, ESAM_PROFILE_TRACE, ESAM_NO_PUSH_DESCRIPTORS, ESAM_PIN_CPU_THREADS and the kernel knobs
@@ -94,8 +94,7 @@ class Context {
  private:
   static VKAPI_ATTR VkBool32 VKAPI_CALL messenger_cb(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                      VkDebugUtilsMessageTypeFlagsEXT types,
-                                                     const VkDebugUtilsMessengerCallbackDataEXT* data,
-                                                     void* user);
+                                                     const VkDebugUtilsMessengerCallbackDataEXT* data, void* user);
   void release();
   VkCommandBuffer begin_one_shot();
   void end_one_shot(VkCommandBuffer cb);

@@ -13,16 +13,16 @@ struct KernelTuning {
   uint32_t gemm_col4 = 0;   // groups of 4 columns of C per invocation
 
   // Sparse convolution register block (src/sparse/sparse_conv.cpp).
-  uint32_t spconv_pool = 0;        // output rows per invocation (P), fixed
-  uint32_t spconv_pool_start = 0;  // largest automatic pool
-  uint32_t spconv_slots = 0;       // pairs per register block (S); 0: 12, fewer for small pools
-  uint32_t spconv_col4 = 0;        // 4-column groups per invocation (TN4)
-  uint32_t spconv_lanes = 16;      // most lanes along Cout per workgroup
-  uint32_t spconv_unroll = 0;      // 4-channel steps per Cin loop iteration
-  uint32_t spconv_wg_rows = 1;     // row pools per workgroup
-  uint32_t spconv_min_groups = 0;  // keep at least this many workgroups
-  uint32_t spconv_rest = 4;        // pairs per group after the whole groups of S
-  uint32_t spconv_tile = 12;       // rows per tile (maps with a tile plan)
+  uint32_t spconv_pool = 0;          // output rows per invocation (P), fixed
+  uint32_t spconv_pool_start = 0;    // largest automatic pool
+  uint32_t spconv_slots = 0;         // pairs per register block (S); 0: 12, fewer for small pools
+  uint32_t spconv_col4 = 0;          // 4-column groups per invocation (TN4)
+  uint32_t spconv_lanes = 16;        // most lanes along Cout per workgroup
+  uint32_t spconv_unroll = 0;        // 4-channel steps per Cin loop iteration
+  uint32_t spconv_wg_rows = 1;       // row pools per workgroup
+  uint32_t spconv_min_groups = 0;    // keep at least this many workgroups
+  uint32_t spconv_rest = 4;          // pairs per group after the whole groups of S
+  uint32_t spconv_tile = 12;         // rows per tile (maps with a tile plan)
   uint32_t spconv_rows_max_cin = 4;  // the row kernel takes convs of at most this many input channels
   uint32_t spconv_rows_r = 0;        // rows per lane of the row kernel
   // Sparse convolution code paths: each flag turns one specialisation off.

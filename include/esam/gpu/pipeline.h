@@ -26,8 +26,8 @@ struct ResourceInfo {
 struct ShaderReflection {
   std::vector<ResourceInfo> resources;  // sorted by binding, bindings 0..n-1 of set 0
   uint32_t push_bytes = 0;
-  std::vector<uint32_t> spec_ids;                     // sorted constant_ids
-  std::map<std::string, uint32_t> spec_constants;     // name -> constant_id; local_size_x_id etc. as local_size_x
+  std::vector<uint32_t> spec_ids;                  // sorted constant_ids
+  std::map<std::string, uint32_t> spec_constants;  // name -> constant_id; local_size_x_id etc. as local_size_x
 };
 
 // Parses the parts of a SPIR-V module that the runtime needs; throws esam::Error on what it cannot bind.

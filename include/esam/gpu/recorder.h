@@ -50,11 +50,11 @@ class Recorder {
   Context& context() const { return ctx_; }
 
   // Records one dispatch of `groups` workgroups. `push` must be exactly the shader's push-constant size.
-  void dispatch(Pipeline& p, std::initializer_list<Arg> args, const void* push, uint32_t push_bytes,
-                uint32_t gx, uint32_t gy, uint32_t gz, const std::string& label);
+  void dispatch(Pipeline& p, std::initializer_list<Arg> args, const void* push, uint32_t push_bytes, uint32_t gx,
+                uint32_t gy, uint32_t gz, const std::string& label);
   template <class P>
-  void dispatch(Pipeline& p, std::initializer_list<Arg> args, const P& push, uint32_t gx, uint32_t gy,
-                uint32_t gz, const std::string& label) {
+  void dispatch(Pipeline& p, std::initializer_list<Arg> args, const P& push, uint32_t gx, uint32_t gy, uint32_t gz,
+                const std::string& label) {
     dispatch(p, args, &push, sizeof(P), gx, gy, gz, label);
   }
   void dispatch(Pipeline& p, std::initializer_list<Arg> args, uint32_t gx, uint32_t gy, uint32_t gz,
@@ -62,8 +62,8 @@ class Recorder {
     dispatch(p, args, nullptr, 0, gx, gy, gz, label);
   }
 
-  void copy(const Tensor& src, const Tensor& dst);          // whole tensor, same byte size
-  void fill(const Tensor& dst, uint32_t value);              // 32-bit pattern; byte size multiple of 4
+  void copy(const Tensor& src, const Tensor& dst);  // whole tensor, same byte size
+  void fill(const Tensor& dst, uint32_t value);     // 32-bit pattern; byte size multiple of 4
 
   // Memory from the per-batch transient arena, valid until the next recording after wait().
   Tensor scratch(DType dtype, Shape shape);
@@ -79,11 +79,14 @@ class Recorder {
 
   void submit();
   void wait();
-  void run() { submit(); wait(); }
+  void run() {
+    submit();
+    wait();
+  }
   bool in_flight() const { return submitted_; }
   const RecorderStats& stats() const { return stats_; }  // of the current/last batch
 
- struct Range {
+  struct Range {
     VkBuffer buffer;
     VkDeviceSize begin, end;
   };

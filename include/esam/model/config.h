@@ -21,9 +21,9 @@ struct ModelConfig {
   int32_t init_dim = 32;                                              // conv0 output (out_p1)
   std::array<int32_t, 8> planes{32, 64, 128, 256, 256, 128, 96, 96};  // block1..block8 channels
   std::array<int32_t, 8> layers{2, 3, 4, 6, 2, 2, 2, 2};              // BasicBlocks per stage
-  bool memory = true;        // the four memory adapters (online model)
+  bool memory = true;                                                 // the four memory adapters (online model)
   int32_t d_model = 256, num_heads = 8, ffn_dim = 1024, num_decoder_layers = 3;
-  int32_t num_classes = 1;   // instance classes (1 = class-agnostic); cls head has num_classes + 1 outputs
+  int32_t num_classes = 1;        // instance classes (1 = class-agnostic); cls head has num_classes + 1 outputs
   int32_t num_sem_classes = 200;  // semantic head has num_sem_classes + 1 outputs
   bool box_head = true;
   bool merge_head = true;
@@ -42,7 +42,9 @@ struct ModelConfig {
   int32_t point_dim() const { return planes[7]; }  // backbone output = pooling channels (96)
   // Mask levels: whether any head is point-level (the x_pts_mask features are then needed), and whether the
   // last level has the given mode ("SP": its superpoint logits are broadcast to the points).
-  bool any_point_level() const { return std::find(mask_pred_mode.begin(), mask_pred_mode.end(), "P") != mask_pred_mode.end(); }
+  bool any_point_level() const {
+    return std::find(mask_pred_mode.begin(), mask_pred_mode.end(), "P") != mask_pred_mode.end();
+  }
   bool last_level_is(const char* mode) const { return !mask_pred_mode.empty() && mask_pred_mode.back() == mode; }
   // Parses the JSON object stored under the "config" metadata key; unknown keys are an error.
   static ModelConfig from_json(const std::string& json);

@@ -14,8 +14,7 @@ inline constexpr std::array<double, 3> kColorStd{72.27912483750035, 70.293701792
 
 inline void normalize_colors(const float* rgb255, float* out, size_t n) {
   for (size_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c)
-      out[3 * i + c] = float((double(rgb255[3 * i + c]) - kColorMean[c]) / kColorStd[c]);
+    for (int c = 0; c < 3; ++c) out[3 * i + c] = float((double(rgb255[3 * i + c]) - kColorMean[c]) / kColorStd[c]);
 }
 
 // One frame's points as the network sees them.
@@ -30,14 +29,14 @@ struct FrameInput {
 
 // The frame's instances kept after post-processing (docs/inference.md §6), ready for merging.
 struct FrameInstances {
-  int32_t num_points = 0;               // N: width of each mask
+  int32_t num_points = 0;                // N: width of each mask
   int32_t merge_dim = 0, query_dim = 0;  // 0 when the segmenter has no merge head / queries
-  std::vector<uint8_t> masks;           // K×N, 0 or 1
-  std::vector<float> scores;            // K
-  std::vector<int32_t> labels;          // K (0 in class-agnostic models)
-  std::vector<float> boxes;             // K×6 corners x1, y1, z1, x2, y2, z2 (world, axis-aligned)
-  std::vector<float> merge_features;    // K×merge_dim, unit length
-  std::vector<float> queries;           // K×query_dim (object queries after the output norm)
+  std::vector<uint8_t> masks;            // K×N, 0 or 1
+  std::vector<float> scores;             // K
+  std::vector<int32_t> labels;           // K (0 in class-agnostic models)
+  std::vector<float> boxes;              // K×6 corners x1, y1, z1, x2, y2, z2 (world, axis-aligned)
+  std::vector<float> merge_features;     // K×merge_dim, unit length
+  std::vector<float> queries;            // K×query_dim (object queries after the output norm)
   size_t size() const { return scores.size(); }
 };
 

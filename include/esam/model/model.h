@@ -15,8 +15,8 @@
 namespace esam::model {
 
 struct ConvRecord {
-  std::string stage;  // "backbone" or "adapters"
-  uint64_t pairs = 0; // existing (output, input) pairs of the kernel map
+  std::string stage;   // "backbone" or "adapters"
+  uint64_t pairs = 0;  // existing (output, input) pairs of the kernel map
   uint32_t cin = 0, cout = 0;
 };
 
@@ -32,8 +32,8 @@ struct StageTimes {
   double upload = 0, voxelize = 0, backbone = 0, adapters = 0, pooling = 0, decoder = 0, postprocess = 0;
   double total() const { return upload + voxelize + backbone + adapters + pooling + decoder + postprocess; }
 };
-inline constexpr std::array<const char*, 7> kStageNames{"upload", "voxelize", "backbone", "adapters",
-                                                        "pooling", "decoder", "postprocess"};
+inline constexpr std::array<const char*, 7> kStageNames{"upload",  "voxelize", "backbone",   "adapters",
+                                                        "pooling", "decoder",  "postprocess"};
 
 struct ModelOptions {
   bool reset_memory_every_frame = false;  // the stream demo's behaviour (docs/inference.md §3.4 caveat)

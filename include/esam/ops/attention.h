@@ -15,9 +15,9 @@ struct AttentionOperand {
 
 struct AttentionArgs {
   uint32_t batch = 1, heads = 1;
-  uint32_t queries = 0, keys = 0;  // rows of q (and out) and of k and v, per batch
-  uint32_t head_dim = 0;           // <= 64
-  float scale = 1.f;               // usually 1 / sqrt(head_dim)
+  uint32_t queries = 0, keys = 0;     // rows of q (and out) and of k and v, per batch
+  uint32_t head_dim = 0;              // <= 64
+  float scale = 1.f;                  // usually 1 / sqrt(head_dim)
   const gpu::Tensor* bias = nullptr;  // [heads, queries, keys] f32 or null; the same for every batch
 };
 

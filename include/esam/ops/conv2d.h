@@ -20,11 +20,11 @@ struct Conv2dArgs {
 void conv2d_nhwc(gpu::Recorder& rec, const gpu::Tensor& x, const gpu::Tensor& weight, const gpu::Tensor* bias,
                  const gpu::Tensor& out, Conv2dArgs args = {});
 
-// Depthwise (groups = C): out[b, oy, ox, c] = epi(bias[c] + Σ_{ky,kx} x[b, oy·s + ky − pad, ox·s + kx − pad, c] · w[c, 0, ky, kx]).
-// x [B, H, W, C], weight [C, 1, kh, kw], bias [C] or null, out [B, Ho, Wo, C]; out must not overlap x.
-// kh, kw in [1, 7] and stride in [1, 4] (the kernel loops are unrolled per size).
-void depthwise_conv2d_nhwc(gpu::Recorder& rec, const gpu::Tensor& x, const gpu::Tensor& weight,
-                           const gpu::Tensor* bias, const gpu::Tensor& out, Conv2dArgs args = {});
+// Depthwise (groups = C): out[b, oy, ox, c] = epi(bias[c] + Σ_{ky,kx} x[b, oy·s + ky − pad, ox·s + kx − pad, c] · w[c,
+// 0, ky, kx]). x [B, H, W, C], weight [C, 1, kh, kw], bias [C] or null, out [B, Ho, Wo, C]; out must not overlap x. kh,
+// kw in [1, 7] and stride in [1, 4] (the kernel loops are unrolled per size).
+void depthwise_conv2d_nhwc(gpu::Recorder& rec, const gpu::Tensor& x, const gpu::Tensor& weight, const gpu::Tensor* bias,
+                           const gpu::Tensor& out, Conv2dArgs args = {});
 
 // ConvTranspose2d with kernel 2, stride 2, no padding:
 // out[b, 2y + dy, 2x + dx, co] = epi(bias[co] + Σ_ci x[b, y, x, ci] · w[ci, co, dy, dx]).

@@ -20,8 +20,8 @@ struct GemmArgs {
 };
 
 // A: [M, K], B: [N, K] (nn.Linear weight), bias: [N] or null, C: [M, N]; f32.
-void gemm(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor* bias,
-          const gpu::Tensor& C, Epilogue epilogue = Epilogue::none, bool varying_n = false);
+void gemm(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor* bias, const gpu::Tensor& C,
+          Epilogue epilogue = Epilogue::none, bool varying_n = false);
 
 void gemm_strided(gpu::Recorder& rec, const gpu::Tensor& A, const gpu::Tensor& B, const gpu::Tensor* bias,
                   const gpu::Tensor& C, GemmArgs args);

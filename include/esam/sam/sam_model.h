@@ -19,8 +19,8 @@ namespace esam::sam {
 // original coordinates × scale) with SAM's labels: 1 foreground, 0 background, 2 / 3 box corners,
 // −1 padding. A single click is {(x, y), 1} plus the padding point {(0, 0), −1}, as SAM's predictor does.
 struct PointPrompt {
-  std::vector<float> xy;     // 2 per point
-  std::vector<int> labels;   // 1 per point
+  std::vector<float> xy;    // 2 per point
+  std::vector<int> labels;  // 1 per point
 };
 
 struct DecodeOutputs {
@@ -33,7 +33,7 @@ struct SamOptions {
   // Prompts per dispatch sequence (device memory grows ~40 MB per prompt at SAM size); capped where a
   // batch's largest tensor would exceed the device's storage-buffer range (16 at SAM size on 128 MiB).
   int decoder_batch = 16;
-  std::string dump_dir;    // non-empty: write every stage's activations there as .npy (parity checks)
+  std::string dump_dir;  // non-empty: write every stage's activations there as .npy (parity checks)
 };
 
 struct SamTimes {

@@ -17,14 +17,14 @@ namespace esam::sparse {
 // each lookup fills the entries of both opposite offsets, and the centre entry is the row itself.
 // The table is allocated in `arena`; only records (no submit). `hash`, if given, is a complete table over
 // exactly `coords` (e.g. CoordinateManager's, or a Downsampling's): the map then skips building its own.
-KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride,
-                          uint32_t K, uint32_t dilation = 1, const CoordHash* hash = nullptr);
+KernelMap submanifold_map(gpu::Recorder& rec, gpu::Arena& arena, const gpu::Tensor& coords, uint32_t stride, uint32_t K,
+                          uint32_t dilation = 1, const CoordHash* hash = nullptr);
 
 // Stride-2, K = 2 down-sampling from tensor stride s to 2s.
 struct Downsampling {
-  gpu::Tensor coords;  // i32 [n_out, 4]: unique(floor(c / 2s) · 2s), ordered by first input voxel
-  uint32_t stride = 0; // 2s
-  KernelMap map;       // [n_out, 8]: output o gathers input o + i·s with k = i_x + 2 i_y + 4 i_z
+  gpu::Tensor coords;   // i32 [n_out, 4]: unique(floor(c / 2s) · 2s), ordered by first input voxel
+  uint32_t stride = 0;  // 2s
+  KernelMap map;        // [n_out, 8]: output o gathers input o + i·s with k = i_x + 2 i_y + 4 i_z
   // A hash table over `coords` (in the arena) where the build leaves one as a by-product (the one-workgroup
   // path); capacity 0 where it does not (then whoever needs one builds it).
   CoordHash hash;
