@@ -60,7 +60,7 @@ demo: build sam-weights
 	  echo "living room, classical segmenter:   $(DEMO)/livingroom/render.png"; \
 	  echo "(no ground truth there. Measured so far: on the synthetic scenes SAM's masks beat the segmenter's with the"; \
 	  echo " shipped model; on this real room SAM does not yet beat the classical segmenter as a whole: too few of"; \
-	  echo " its masks pass its filters per frame, see README 'SAM: the 2D masks')"; fi
+	  echo " its masks pass its filters per frame, see docs/sam.md)"; fi
 
 bench: build
 	$(BUILD)/esam bench all --json $(BUILD)/bench.json

@@ -153,8 +153,8 @@ TEST(SessionGeometric, InstancesCarryAabbOfTheirMapPointsAndFrames) {
 }
 
 // The memory of the map and merger state on a long stream of the same room: it must stop growing once
-// the room has been seen (it grows with the scene, not with the frames). ESAM_MEMORY_FRAMES=1000 gives the
-// README figure; the default keeps the test short.
+// the room has been seen (it grows with the scene, not with the frames). ESAM_MEMORY_FRAMES=N streams N
+// frames instead; the default keeps the test short.
 TEST(SessionGeometric, MemoryPlateausOnALongStream) {
   const char* env = std::getenv("ESAM_MEMORY_FRAMES");
   const size_t frames = env ? size_t(std::atol(env)) : 160;

@@ -1,5 +1,5 @@
 #pragma once
-// Reader of an `esam run --out DIR` result directory (formats fixed in the project README):
+// Reader of an `esam run --out DIR` result directory (formats in docs/formats.md):
 //   points.bin           float32 P×6 (x, y, z, r, g, b): the scene map points
 //   instance_points.bin  uint32: each instance's point indices, sorted ascending, instance j at
 //                        [offset_j, offset_j + num_points_j)

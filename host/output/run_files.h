@@ -1,5 +1,5 @@
 #pragma once
-// The run directory read by `esam eval --pred DIR` (README "A run directory"): points.bin (float32 P×6),
+// The run directory read by `esam eval --pred DIR` (docs/formats.md, "A run directory"): points.bin (float32 P×6),
 // instance_points.bin (uint32, each instance's sorted point indices, concatenated in instances.json
 // order) and instances.json (format "esam-vk-instances", version 1; instances in descending score, each
 // with its "model_order", the position in the model's output).

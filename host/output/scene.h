@@ -1,6 +1,6 @@
 #pragma once
 // What a run hands to the writers: the scene map points (one per occupied 2 cm voxel) and the returned
-// instances as sorted index lists into them (the run-directory format of the README).
+// instances as sorted index lists into them (the run-directory format of docs/formats.md).
 #include <array>
 #include <cstdint>
 #include <optional>

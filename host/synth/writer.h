@@ -1,5 +1,5 @@
 #pragma once
-// Writes a synthetic scene directory (README: "Synthetic scenes"; read by esam run and esam eval):
+// Writes a synthetic scene directory (docs/formats.md, "Synthetic scenes"; read by esam run and esam eval):
 // color/ depth/ pose/ intrinsic.txt (the esam layout), masks/<preset>/<i>/<k>.png and gt/.
 #include <functional>
 #include <string>

@@ -38,7 +38,7 @@ def esam(*args):
 
 
 def read_run(run_dir):
-    """A run directory (README "A run directory"): instances.json, its point lists from
+    """A run directory (docs/formats.md, "A run directory"): instances.json, its point lists from
     instance_points.bin, and points.bin as a float32 (P, 6) array."""
     run_dir = pathlib.Path(run_dir)
     doc = json.loads((run_dir / "instances.json").read_text())
