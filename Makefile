@@ -11,7 +11,7 @@ else
   TEST_ENV :=
 endif
 
-.PHONY: all deps build test demo bench clean sam-weights
+.PHONY: all deps build test demo bench clean sam-weights fuzz
 all: build
 
 deps:
@@ -67,3 +67,8 @@ bench: build
 
 clean:
 	rm -rf $(BUILD) $(BUILD).configure.log
+
+# The libFuzzer targets (clang): FUZZ_SECONDS per target (default 600), tools/fuzz.sh.
+FUZZ_SECONDS ?= 600
+fuzz: deps
+	@tools/fuzz.sh $(FUZZ_SECONDS)

@@ -29,7 +29,8 @@ std::vector<T> read_array(const std::string& path, size_t per_row, const char* w
     fail(path, "size " + std::to_string(bytes.size()) + " bytes is not a multiple of " + std::to_string(record) + " (" +
                    what + ")");
   std::vector<T> out(bytes.size() / sizeof(T));
-  std::memcpy(out.data(), bytes.data(), bytes.size());
+  if (!bytes.empty())
+    std::memcpy(out.data(), bytes.data(), bytes.size());  // memcpy of null is undefined, even for 0 bytes
   return out;
 }
 

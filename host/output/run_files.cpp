@@ -83,14 +83,14 @@ Scene read_run_directory(const std::string& dir) {
   require(pts.size() % 24 == 0, points_path.c_str(),
           "size " + std::to_string(pts.size()) + " is not a multiple of 24 bytes");
   scene.points.resize(pts.size() / 4);
-  std::memcpy(scene.points.data(), pts.data(), pts.size());
+  if (!pts.empty()) std::memcpy(scene.points.data(), pts.data(), pts.size());
   require(doc.at("num_points").get<size_t>() == scene.num_points(), json_path.c_str(),
           "num_points differs from points.bin");
   const std::string idx_path = dir + "/" + doc.at("instance_points_file").get<std::string>();
   const std::string idx = read_whole(idx_path);
   require(idx.size() % 4 == 0, idx_path.c_str(), "size is not a multiple of 4 bytes");
   std::vector<uint32_t> flat(idx.size() / 4);
-  std::memcpy(flat.data(), idx.data(), idx.size());
+  if (!idx.empty()) std::memcpy(flat.data(), idx.data(), idx.size());
   for (const auto& j : doc.at("instances")) {
     SceneInstance inst;
     inst.model_order =
