@@ -210,3 +210,27 @@ TEST(ModelWeights, NpyRoundTripAndErrors) {
   write_all(p, {'x', 'y'});
   esam::test::expect_error([&] { read_npy(p); }, "not a .npy file");
 }
+
+// A forged .npy header whose shape overflows (or exceeds the data) is an error naming the problem, not a
+// wrapped size: found by fuzz_npy.
+TEST(ModelWeights, NpyShapeBeyondTheDataIsAnError) {
+  auto write = [](const std::string& path, const std::string& shape, size_t data_bytes) {
+    std::string h = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + shape + "), }";
+    h.append((64 - (10 + h.size() + 1) % 64) % 64, ' ');
+    h += '\n';
+    std::ofstream f(path, std::ios::binary);
+    const uint16_t len = uint16_t(h.size());
+    f.write("\x93NUMPY\x01\x00", 8);
+    f.write(reinterpret_cast<const char*>(&len), 2);
+    f << h << std::string(data_bytes, '\0');
+  };
+  const std::string p = temp_path("forged.npy");
+  write(p, "5567324075807735808, 3", 12);
+  EXPECT_NE(esam::test::error_of([&] { read_npy(p); }).find("is too large"), std::string::npos);
+  write(p, "99999999999999999999", 4);
+  EXPECT_NE(esam::test::error_of([&] { read_npy(p); }).find("too large"), std::string::npos);
+  write(p, "0, 7", 0);
+  EXPECT_EQ(read_npy(p).numel(), 0);
+  write(p, "3", 12);
+  EXPECT_EQ(read_npy(p).numel(), 3);
+}

@@ -123,10 +123,20 @@ NpyArray read_npy(const std::string& path) {
   if (!std::regex_search(header, m, std::regex("'shape':\\s*\\(([^)]*)\\)"))) bad("no shape in header");
   std::string dims = m[1];
   std::regex num("[0-9]+");
-  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator(); ++it)
-    a.shape.push_back(std::stoll(it->str()));
-  size_t expect = size_t(a.numel()) * item_size(a.dtype);
-  size_t have = file.size() - hstart - hlen;
+  // A product of dimensions that would overflow is refused before it can wrap (a forged header must give an
+  // error, not a small size that happens to match the data).
+  const size_t have = file.size() - hstart - hlen;
+  const uint64_t max_elements = (uint64_t(1) << 60) / item_size(a.dtype);
+  uint64_t elements = 1;
+  for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator(); ++it) {
+    const std::string digits = it->str();
+    if (digits.size() > 18) bad("dimension " + digits + " is too large");
+    const uint64_t d = std::stoull(digits);
+    if (d != 0 && elements != 0 && elements > max_elements / d) bad("shape (" + dims + ") is too large");
+    elements *= d;
+    a.shape.push_back(int64_t(d));
+  }
+  const size_t expect = size_t(elements) * item_size(a.dtype);
   if (have != expect) bad("data is " + std::to_string(have) + " bytes, the header says " + std::to_string(expect));
   a.bytes.assign(file.begin() + long(hstart + hlen), file.end());
   return a;
