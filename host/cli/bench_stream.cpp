@@ -5,7 +5,6 @@
 // the per-stage times beside the measured frame time, and the slowest frames with their stage breakdown.
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -30,12 +29,6 @@ struct StreamRound {
   double warm_up_ms = 0;
 };
 
-// Nearest-rank percentile of `v` (not empty).
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[size_t(std::max(1.0, std::ceil(q * double(v.size())))) - 1];
-}
-
 StreamRound stream_once(gpu::Context& ctx, const session::RunOptions& run, bool overlap) {
   session::RunOptions o = run;
   o.overlap = overlap;
@@ -57,6 +50,8 @@ StreamRound stream_once(gpu::Context& ctx, const session::RunOptions& run, bool 
 
 nlohmann::json round_json(const StreamRound& r) {
   const session::LatencyStats st = session::latency_stats(r.frames);
+  std::vector<double> wall = r.wall_ms;
+  std::sort(wall.begin(), wall.end());
   double stage_sum = 0, wall_sum = 0;
   for (size_t i = 0; i < r.frames.size(); ++i) stage_sum += r.frames[i].total_ms, wall_sum += r.wall_ms[i];
   const double n = double(r.frames.size());
@@ -76,7 +71,8 @@ nlohmann::json round_json(const StreamRound& r) {
         {"max", st.max_ms},
         {"max_frame", st.max_index},
         {"mean", st.mean_ms}}},
-      {"wall_ms", {{"p50", percentile(r.wall_ms, 0.5)}, {"p99", percentile(r.wall_ms, 0.99)}, {"mean", wall_sum / n}}},
+      {"wall_ms",
+       {{"p50", session::nearest_rank(wall, 0.5)}, {"p99", session::nearest_rank(wall, 0.99)}, {"mean", wall_sum / n}}},
       {"stage_sum_mean_ms", stage_sum / n},
       {"stage_mean_ms", stages},
       {"ahead_mean_ms", ahead},

@@ -27,6 +27,10 @@ std::vector<StageTotal> stage_totals(const std::vector<FrameResult>& frames, boo
   return totals;
 }
 
+double nearest_rank(const std::vector<double>& sorted, double q) {
+  return sorted[size_t(std::max(1.0, std::ceil(q * double(sorted.size())))) - 1];
+}
+
 LatencyStats latency_stats(const std::vector<FrameResult>& frames) {
   LatencyStats st;
   std::vector<double> ms;
@@ -42,9 +46,7 @@ LatencyStats latency_stats(const std::vector<FrameResult>& frames) {
   for (double v : ms) sum += v;
   st.mean_ms = sum / double(ms.size());
   std::sort(ms.begin(), ms.end());
-  // Nearest rank: the smallest value with at least q of the frames at or below it.
-  auto rank = [&](double q) { return ms[size_t(std::max(1.0, std::ceil(q * double(ms.size())))) - 1]; };
-  st.p50_ms = rank(0.50), st.p95_ms = rank(0.95), st.p99_ms = rank(0.99);
+  st.p50_ms = nearest_rank(ms, 0.50), st.p95_ms = nearest_rank(ms, 0.95), st.p99_ms = nearest_rank(ms, 0.99);
   return st;
 }
 

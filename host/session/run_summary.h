@@ -35,6 +35,10 @@ struct LatencyStats {
 };
 LatencyStats latency_stats(const std::vector<FrameResult>& frames);
 
+// Nearest-rank percentile of ascending `sorted` (not empty): the smallest value with at least q of the values
+// at or below it.
+double nearest_rank(const std::vector<double>& sorted, double q);
+
 // "latency: first 2403 ms, p50 … ms, p95 …, p99 …, max … (frame 17)" for the end-of-run table.
 std::string latency_line(const LatencyStats& stats);
 
